@@ -1,0 +1,14 @@
+#![no_std]
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+pub mod frequency;
+
+pub use frequency::FrequencyResponse;
+pub use num_complex::Complex;

@@ -1,0 +1,2 @@
+//! The `nanoservo` command line.
+fn main() {}
