@@ -8,7 +8,11 @@
     clippy::indexing_slicing
 )]
 
+pub mod biquad;
+pub mod error;
 pub mod frequency;
 
+pub use biquad::Biquad;
+pub use error::FilterError;
 pub use frequency::FrequencyResponse;
 pub use num_complex::Complex;

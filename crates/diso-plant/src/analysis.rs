@@ -1,0 +1,1 @@
+//! Frequency-domain analysis of discrete loops (design time).
