@@ -1,41 +1,133 @@
 //! Second-order section (biquad) coefficients and their transposed direct form II state.
+//!
+//! Coefficients ([`Biquad`]) and state ([`Df2tState`]) are separate values: one coefficient
+//! set can drive many channels and a reset is `state = Df2tState::default()`.
 
 use crate::error::FilterError;
 use crate::frequency::{poly_z_inv, FrequencyResponse};
+use crate::sample::finite_or_zero;
 use num_complex::Complex;
 use num_traits::Float;
 
 /// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`.
 ///
 /// The papers' convention: `a1`, `a2` are **added** in the denominator, so the difference
-/// equation is `y = b0 x + b1 x[-1] + b2 x[-2] - a1 y[-1] - a2 y[-2]`.
+/// equation is `y = b0 x + b1 x[-1] + b2 x[-2] - a1 y[-1] - a2 y[-2]`. All five coefficients
+/// are finite (checked by the constructors). Signals are in whatever unit the input has;
+/// the coefficients are dimensionless.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Biquad<F> {
     b: [F; 3],
     a: [F; 2],
 }
 
+/// State of a [`Biquad`] in transposed direct form II: the two delay registers `s1`, `s2`.
+///
+/// With `x` the input and `y` the output of a tick:
+/// `y = b0 x + s1`, `s1 ← b1 x − a1 y + s2`, `s2 ← b2 x − a2 y`.
+/// `Default` is the zero (rest) state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Df2tState<F> {
+    s1: F,
+    s2: F,
+}
+
+impl<F: Float> Default for Df2tState<F> {
+    fn default() -> Self {
+        Self {
+            s1: F::zero(),
+            s2: F::zero(),
+        }
+    }
+}
+
+impl<F: Float> Df2tState<F> {
+    /// Back to the zero (rest) state; the same as `*self = Df2tState::default()`.
+    #[inline]
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// The delay registers `[s1, s2]` (same unit as the filter output).
+    #[inline]
+    pub fn registers(&self) -> [F; 2] {
+        [self.s1, self.s2]
+    }
+
+    /// Largest register magnitude `max(|s1|, |s2|)` (NaN-propagating: NaN if any is NaN).
+    #[inline]
+    pub fn max_abs(&self) -> F {
+        let (a, b) = (self.s1.abs(), self.s2.abs());
+        if a.is_nan() || b.is_nan() {
+            F::nan()
+        } else {
+            a.max(b)
+        }
+    }
+
+    /// `true` if both registers are finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.s1.is_finite() & self.s2.is_finite()
+    }
+}
+
 impl<F: Float> Biquad<F> {
     /// Coefficients from `b = [b0, b1, b2]` and `a = [a0, a1, a2]`; everything is divided by `a0`.
+    ///
+    /// Errors: [`FilterError::NonFinite`] for a NaN/inf coefficient (also after the division
+    /// by `a0`, `what = "b/a0"` or `"a/a0"`), [`FilterError::ZeroLeadingDenominator`] for `a0 = 0`.
+    ///
+    /// ```
+    /// use afc_core::Biquad;
+    /// let bq = Biquad::new([2.0, 1.0, 0.0], [2.0, -1.0, 0.5]).unwrap();
+    /// assert_eq!(bq.b(), [1.0, 0.5, 0.0]);
+    /// assert_eq!(bq.a(), [1.0, -0.5, 0.25]);
+    /// assert!(Biquad::new([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]).is_err());
+    /// ```
     pub fn new(b: [F; 3], a: [F; 3]) -> Result<Self, FilterError> {
-        for (index, v) in b.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(FilterError::NonFinite { what: "b", index });
-            }
-        }
-        for (index, v) in a.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(FilterError::NonFinite { what: "a", index });
-            }
-        }
+        check_finite("b", &b)?;
+        check_finite("a", &a)?;
         let [a0, a1, a2] = a;
         if a0 == F::zero() {
             return Err(FilterError::ZeroLeadingDenominator);
         }
-        Ok(Self {
-            b: [b[0] / a0, b[1] / a0, b[2] / a0],
-            a: [a1 / a0, a2 / a0],
-        })
+        let [b0, b1, b2] = b;
+        let bn = [b0 / a0, b1 / a0, b2 / a0];
+        let an = [a1 / a0, a2 / a0];
+        check_finite("b/a0", &bn)?;
+        check_finite("a/a0", &an)?;
+        Ok(Self { b: bn, a: an })
+    }
+
+    /// First-order section `H(z) = (b0 + b1 z^-1) / (a0 + a1 z^-1)`, normalized by `a0`.
+    ///
+    /// ```
+    /// use afc_core::Biquad;
+    /// // integrator y[k] = y[k-1] + x[k]
+    /// let int = Biquad::first_order([1.0, 0.0], [1.0, -1.0]).unwrap();
+    /// assert_eq!(int.b(), [1.0, 0.0, 0.0]);
+    /// assert_eq!(int.a(), [1.0, -1.0, 0.0]);
+    /// ```
+    pub fn first_order(b: [F; 2], a: [F; 2]) -> Result<Self, FilterError> {
+        let [b0, b1] = b;
+        let [a0, a1] = a;
+        Self::new([b0, b1, F::zero()], [a0, a1, F::zero()])
+    }
+
+    /// The pass-through section `H(z) = 1`.
+    ///
+    /// ```
+    /// use afc_core::Biquad;
+    /// let id = Biquad::<f32>::identity();
+    /// assert_eq!(id.b(), [1.0, 0.0, 0.0]);
+    /// assert_eq!(id.a(), [1.0, 0.0, 0.0]);
+    /// ```
+    pub fn identity() -> Self {
+        Self {
+            b: [F::one(), F::zero(), F::zero()],
+            a: [F::zero(), F::zero()],
+        }
     }
 
     /// Numerator `[b0, b1, b2]`.
@@ -45,12 +137,300 @@ impl<F: Float> Biquad<F> {
 
     /// Denominator `[1, a1, a2]`.
     pub fn a(&self) -> [F; 3] {
-        [F::one(), self.a[0], self.a[1]]
+        let [a1, a2] = self.a;
+        [F::one(), a1, a2]
+    }
+
+    /// `H(z = 1) = (b0 + b1 + b2) / (1 + a1 + a2)`; `±inf` or NaN if there is a pole at `z = 1`.
+    ///
+    /// ```
+    /// use afc_core::Biquad;
+    /// let lp = Biquad::first_order([0.5, 0.0], [1.0, -0.5]).unwrap();
+    /// assert_eq!(lp.dc_gain(), 1.0);
+    /// ```
+    pub fn dc_gain(&self) -> F {
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        (b0 + b1 + b2) / (F::one() + a1 + a2)
+    }
+
+    /// Largest pole magnitude `max |p|` over the roots of `z^2 + a1 z + a2`, closed form.
+    ///
+    /// Complex pair (`a1^2 < 4 a2`): `sqrt(a2)`; real roots: `(|a1| + sqrt(a1^2 − 4 a2)) / 2`.
+    ///
+    /// ```
+    /// use afc_core::Biquad;
+    /// let bq = Biquad::new([1.0, 0.0, 0.0], [1.0, 0.0, 0.81]).unwrap(); // p = ±0.9j
+    /// assert!((bq.max_pole_magnitude() - 0.9_f64).abs() < 1e-15);
+    /// ```
+    pub fn max_pole_magnitude(&self) -> F {
+        let [a1, a2] = self.a;
+        let four = F::from(4.0).unwrap_or_else(F::one);
+        let two = F::one() + F::one();
+        let disc = a1 * a1 - four * a2;
+        if disc < F::zero() {
+            a2.sqrt()
+        } else {
+            (a1.abs() + disc.sqrt()) / two
+        }
+    }
+
+    /// `true` if both poles are strictly inside the unit circle (`max_pole_magnitude() < 1`).
+    pub fn is_stable(&self) -> bool {
+        self.max_pole_magnitude() < F::one()
+    }
+
+    /// The same coefficients in another float type; `None` if one does not fit (not finite).
+    ///
+    /// ```
+    /// use afc_core::Biquad;
+    /// let bq = Biquad::new([1.0_f64, 0.5, 0.25], [1.0, -0.5, 0.0]).unwrap();
+    /// let bq32: Biquad<f32> = bq.cast().unwrap();
+    /// assert_eq!(bq32.b(), [1.0_f32, 0.5, 0.25]);
+    /// let big = Biquad::new([1e300_f64, 0.0, 0.0], [1.0, 0.0, 0.0]).unwrap();
+    /// assert!(big.cast::<f32>().is_none());
+    /// ```
+    pub fn cast<G: Float>(&self) -> Option<Biquad<G>> {
+        let c = |v: F| G::from(v).filter(|g| g.is_finite());
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        Some(Biquad {
+            b: [c(b0)?, c(b1)?, c(b2)?],
+            a: [c(a1)?, c(a2)?],
+        })
+    }
+
+    /// One tick of transposed direct form II without the non-finite policy.
+    #[inline(always)]
+    pub(crate) fn step(&self, state: &mut Df2tState<F>, x: F) -> F {
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        let y = b0 * x + state.s1;
+        state.s1 = b1 * x - a1 * y + state.s2;
+        state.s2 = b2 * x - a2 * y;
+        y
+    }
+
+    /// Filters one sample `x`, returns `y` (transposed direct form II, see [`Df2tState`]).
+    ///
+    /// Non-finite samples (crate policy): a NaN/±inf `x` is treated as 0; if the update
+    /// would leave a non-finite value in `state` or the output (overflow), the state is reset
+    /// to zero and 0 is returned for this tick.
+    ///
+    /// ```
+    /// use afc_core::{biquad::Df2tState, Biquad};
+    /// let int = Biquad::first_order([1.0, 0.0], [1.0, -1.0]).unwrap();
+    /// let mut s = Df2tState::default();
+    /// assert_eq!(int.process(&mut s, 1.0), 1.0);
+    /// assert_eq!(int.process(&mut s, f64::NAN), 1.0); // NaN counts as 0
+    /// assert_eq!(int.process(&mut s, 2.0), 3.0);
+    /// ```
+    #[inline]
+    pub fn process(&self, state: &mut Df2tState<F>, x: F) -> F {
+        let y = self.step(state, finite_or_zero(x));
+        if state.is_finite() & y.is_finite() {
+            y
+        } else {
+            state.reset();
+            F::zero()
+        }
     }
 }
 
 impl<F: Float> FrequencyResponse<F> for Biquad<F> {
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         poly_z_inv(&self.b, omega_t) / poly_z_inv(&self.a(), omega_t)
+    }
+}
+
+fn check_finite<F: Float>(what: &'static str, v: &[F]) -> Result<(), FilterError> {
+    match v.iter().position(|c| !c.is_finite()) {
+        Some(index) => Err(FilterError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::testing::{dft_of_impulse_response, isclose};
+    use std::vec::Vec;
+
+    fn resonator() -> Biquad<f64> {
+        // poles 0.95 e^{±j0.3}, zeros at -1 and 0.5
+        let r: f64 = 0.95;
+        Biquad::new([0.2, 0.1, -0.1], [1.0, -2.0 * r * 0.3_f64.cos(), r * r]).unwrap()
+    }
+
+    #[test]
+    fn biquad_difference_equation_uses_added_denominator_convention() {
+        let bq = resonator();
+        let [b0, b1, b2] = bq.b();
+        let [_, a1, a2] = bq.a();
+        let x = [1.0, -0.3, 0.7, 2.0, 0.0, -1.1, 0.4];
+        let mut st = Df2tState::default();
+        let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
+        for &xi in &x {
+            let y_ref = b0 * xi + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            let y = bq.process(&mut st, xi);
+            assert!(isclose(y, y_ref, 1e-14, 1e-15), "{y} vs {y_ref}");
+            (x2, x1, y2, y1) = (x1, xi, y1, y_ref);
+        }
+    }
+
+    #[test]
+    fn biquad_frequency_response_matches_impulse_response_dft() {
+        let bq = resonator();
+        let mut st = Df2tState::default();
+        let h: Vec<f64> = (0..4000)
+            .map(|k| bq.process(&mut st, if k == 0 { 1.0 } else { 0.0 }))
+            .collect();
+        for i in 1..60 {
+            let w = i as f64 * 0.05;
+            let dft = dft_of_impulse_response(&h, w);
+            let hw = bq.freq_response(w);
+            assert!((dft - hw).norm() <= 1e-10 * hw.norm(), "w={w}");
+        }
+    }
+
+    #[test]
+    fn biquad_f32_frequency_response_matches_f64() {
+        let bq = resonator();
+        let bq32: Biquad<f32> = bq.cast().unwrap();
+        for i in 1..30 {
+            let w = i as f64 * 0.1;
+            let h64 = bq.freq_response(w);
+            let h32 = bq32.freq_response(w as f32);
+            let d = Complex::new(h32.re as f64, h32.im as f64) - h64;
+            assert!(d.norm() <= 1e-4 * h64.norm());
+        }
+    }
+
+    #[test]
+    fn biquad_dc_gain_and_pole_magnitude_closed_forms() {
+        let bq = resonator();
+        assert!(isclose(bq.max_pole_magnitude(), 0.95, 1e-14, 0.0));
+        assert!(bq.is_stable());
+        let dc = bq.freq_response(0.0);
+        assert!(isclose(bq.dc_gain(), dc.re, 1e-14, 0.0));
+        // real poles 0.9 and -0.5: a = [1, -0.4, -0.45]
+        let real = Biquad::new([1.0, 0.0, 0.0], [1.0, -0.4, -0.45]).unwrap();
+        assert!(isclose(real.max_pole_magnitude(), 0.9, 1e-14, 0.0));
+        // marginal: poles ±1
+        let marg = Biquad::new([1.0, 0.0, 0.0], [1.0, 0.0, -1.0]).unwrap();
+        assert_eq!(marg.max_pole_magnitude(), 1.0);
+        assert!(!marg.is_stable());
+        let int = Biquad::first_order([1.0, 0.0], [1.0, -1.0]).unwrap();
+        assert!(!int.dc_gain().is_finite());
+    }
+
+    #[test]
+    fn biquad_new_rejects_non_finite_and_zero_a0() {
+        assert_eq!(
+            Biquad::new([1.0, f64::NAN, 0.0], [1.0, 0.0, 0.0]),
+            Err(FilterError::NonFinite {
+                what: "b",
+                index: 1
+            })
+        );
+        assert_eq!(
+            Biquad::new([1.0, 0.0, 0.0], [1.0, 0.0, f64::INFINITY]),
+            Err(FilterError::NonFinite {
+                what: "a",
+                index: 2
+            })
+        );
+        assert_eq!(
+            Biquad::new([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+            Err(FilterError::ZeroLeadingDenominator)
+        );
+        assert_eq!(
+            Biquad::new([1e300, 0.0, 0.0], [1e-300, 0.0, 0.0]),
+            Err(FilterError::NonFinite {
+                what: "b/a0",
+                index: 0
+            })
+        );
+    }
+
+    #[test]
+    fn biquad_identity_passes_input_through() {
+        let id = Biquad::<f32>::identity();
+        let mut st = Df2tState::default();
+        for x in [1.0_f32, -2.5, 3.25] {
+            assert_eq!(id.process(&mut st, x), x);
+        }
+        assert_eq!(id.freq_response(0.7), Complex::new(1.0, 0.0));
+    }
+
+    fn check_non_finite_policy<F: Float + core::fmt::Debug>(bq: Biquad<F>, huge: F) {
+        let input = |k: usize| F::from((k as f64 * 0.37).sin()).unwrap();
+        // NaN / ±inf count as zero: compare with a run that sees zeros there.
+        let mut st = Df2tState::default();
+        let mut st_ref = Df2tState::default();
+        for k in 0..200 {
+            let (x, x_ref) = match k {
+                50 => (F::nan(), F::zero()),
+                51 => (F::infinity(), F::zero()),
+                52 => (F::neg_infinity(), F::zero()),
+                _ => (input(k), input(k)),
+            };
+            let y = bq.process(&mut st, x);
+            let y_ref = bq.process(&mut st_ref, x_ref);
+            assert_eq!(y, y_ref);
+            assert!(st.is_finite());
+        }
+        // Huge finite inputs (1e300 / 1e38) never leave a non-finite state.
+        let mut st = Df2tState::default();
+        for _ in 0..2000 {
+            assert!(bq.process(&mut st, huge).is_finite());
+            assert!(st.is_finite());
+        }
+        // Overflowing inputs reset the state, after which the block is fresh.
+        let mut st = Df2tState::default();
+        let mut reset_seen = false;
+        for _ in 0..2000 {
+            bq.process(&mut st, F::max_value());
+            assert!(st.is_finite());
+            if st == Df2tState::default() {
+                reset_seen = true;
+                break;
+            }
+        }
+        assert!(reset_seen, "huge input never overflowed");
+        let mut fresh = Df2tState::default();
+        for k in 0..100 {
+            assert_eq!(
+                bq.process(&mut st, input(k)),
+                bq.process(&mut fresh, input(k))
+            );
+        }
+    }
+
+    #[test]
+    fn biquad_non_finite_input_is_zero_and_overflow_resets_f64() {
+        check_non_finite_policy(resonator(), 1e300);
+    }
+
+    #[test]
+    fn biquad_non_finite_input_is_zero_and_overflow_resets_f32() {
+        check_non_finite_policy(resonator().cast::<f32>().unwrap(), 1e38);
+    }
+
+    #[test]
+    fn biquad_huge_finite_input_is_processed_linearly() {
+        // Scaling by a power of two is exact, so a huge but non-overflowing input must give
+        // exactly the scaled output of the small input.
+        let bq = resonator();
+        let scale = 2.0_f64.powi(990);
+        let (mut s1, mut s2) = (Df2tState::default(), Df2tState::default());
+        for k in 0..300 {
+            let x = (k as f64 * 0.21).cos();
+            let y1 = bq.process(&mut s1, x);
+            let y2 = bq.process(&mut s2, x * scale);
+            assert_eq!(y2, y1 * scale);
+        }
     }
 }

@@ -79,7 +79,8 @@ mod tests {
     fn poly_z_inv_matches_direct_sum() {
         let p = [1.0_f64, -0.5, 0.25];
         let wt = 0.7_f64;
-        let direct = Complex::new(1.0, 0.0) + Complex::from_polar(-0.5, -wt)
+        let direct = Complex::new(1.0, 0.0)
+            + Complex::from_polar(-0.5, -wt)
             + Complex::from_polar(0.25, -2.0 * wt);
         let h = poly_z_inv(&p, wt);
         assert!((h - direct).norm() < 1e-15);

@@ -8,11 +8,27 @@
     clippy::indexing_slicing
 )]
 
+pub mod afc;
 pub mod biquad;
 pub mod error;
+pub mod fir;
 pub mod frequency;
+pub mod iir;
+pub mod saturation;
+pub mod sos;
 
-pub use biquad::Biquad;
+mod roots;
+mod sample;
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod testing;
+
+pub use afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState, AfcError};
+pub use biquad::{Biquad, Df2tState};
 pub use error::FilterError;
+pub use fir::{Fir, FirState};
 pub use frequency::FrequencyResponse;
+pub use iir::{Iir, IirState};
 pub use num_complex::Complex;
+pub use saturation::Saturation;
+pub use sos::{SosCascade, SosState};

@@ -1,0 +1,232 @@
+//! Finite impulse response filter with a circular delay line.
+
+use crate::error::FilterError;
+use crate::frequency::{poly_z_inv, FrequencyResponse};
+use crate::sample::finite_or_zero;
+use num_complex::Complex;
+use num_traits::Float;
+
+/// `H(z) = h0 + h1 z^-1 + ... + h_{N-1} z^-(N-1)`: `N` taps, `y[k] = Σ_i h_i x[k-i]`.
+///
+/// Cost per sample: `N` multiply-adds, no data movement (the delay line in [`FirState`] is a
+/// ring buffer read as two contiguous slices).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fir<F, const N: usize> {
+    taps: [F; N],
+}
+
+/// Delay line of an `N`-tap [`Fir`]: the last `N` (finite) input samples, the newest at
+/// index `pos`, older ones at increasing indices (wrapping). `Default` is rest (all zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FirState<F, const N: usize> {
+    buf: [F; N],
+    pos: usize,
+}
+
+impl<F: Float, const N: usize> Default for FirState<F, N> {
+    fn default() -> Self {
+        Self {
+            buf: [F::zero(); N],
+            pos: 0,
+        }
+    }
+}
+
+impl<F: Float, const N: usize> FirState<F, N> {
+    /// Back to the zero (rest) state.
+    #[inline]
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Iterator over the stored inputs, newest (the last `process`ed sample) first.
+    pub fn history(&self) -> impl Iterator<Item = F> + '_ {
+        let (older_wrapped, newest_first) = self
+            .buf
+            .split_at_checked(self.pos)
+            .unwrap_or((&[], &self.buf));
+        newest_first.iter().chain(older_wrapped.iter()).copied()
+    }
+
+    /// `true` if every stored sample is finite (always the case under the crate policy).
+    pub fn is_finite(&self) -> bool {
+        self.buf.iter().all(|v| v.is_finite())
+    }
+}
+
+impl<F: Float, const N: usize> Fir<F, N> {
+    /// An FIR filter with taps `[h0, h1, ..., h_{N-1}]` (`h0` multiplies the newest sample).
+    ///
+    /// Errors: [`FilterError::NonFinite`] (`what = "taps"`) for a NaN/inf tap.
+    ///
+    /// ```
+    /// use afc_core::Fir;
+    /// let avg = Fir::new([0.25_f32; 4]).unwrap();
+    /// assert_eq!(avg.taps(), &[0.25; 4]);
+    /// assert!(Fir::new([1.0, f64::NAN]).is_err());
+    /// ```
+    pub fn new(taps: [F; N]) -> Result<Self, FilterError> {
+        match taps.iter().position(|t| !t.is_finite()) {
+            Some(index) => Err(FilterError::NonFinite {
+                what: "taps",
+                index,
+            }),
+            None => Ok(Self { taps }),
+        }
+    }
+
+    /// The taps `[h0, ..., h_{N-1}]`.
+    pub fn taps(&self) -> &[F; N] {
+        &self.taps
+    }
+
+    /// Pushes `x` into the delay line and returns `y = Σ_i h_i x[k-i]`.
+    ///
+    /// Non-finite samples (crate policy): a NaN/±inf `x` is stored as 0; if the output would
+    /// be non-finite (overflow of the sum), the delay line is reset to zero and 0 is returned.
+    ///
+    /// ```
+    /// use afc_core::{fir::FirState, Fir};
+    /// let fir = Fir::new([1.0, 2.0, 3.0]).unwrap();
+    /// let mut s = FirState::default();
+    /// let y: Vec<f64> = [1.0, 0.0, 0.0, 0.0].iter().map(|&x| fir.process(&mut s, x)).collect();
+    /// assert_eq!(y, [1.0, 2.0, 3.0, 0.0]);
+    /// ```
+    #[inline]
+    pub fn process(&self, state: &mut FirState<F, N>, x: F) -> F {
+        // the ring moves one slot "down": the newest sample goes to pos - 1 (wrapping)
+        state.pos = state.pos.checked_sub(1).unwrap_or(N.saturating_sub(1));
+        if let Some(slot) = state.buf.get_mut(state.pos) {
+            *slot = finite_or_zero(x);
+        }
+        let y = self
+            .taps
+            .iter()
+            .zip(state.history())
+            .fold(F::zero(), |acc, (&h, v)| acc + h * v);
+        if y.is_finite() {
+            y
+        } else {
+            state.reset();
+            F::zero()
+        }
+    }
+}
+
+impl<F: Float, const N: usize> FrequencyResponse<F> for Fir<F, N> {
+    fn freq_response(&self, omega_t: F) -> Complex<F> {
+        poly_z_inv(&self.taps, omega_t)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::testing::{dft_of_impulse_response, isclose};
+    use std::vec::Vec;
+
+    fn taps60() -> [f64; 60] {
+        core::array::from_fn(|i| {
+            let t = i as f64 - 29.5;
+            (0.3 * t).sin() / t * (0.54 - 0.46 * (core::f64::consts::TAU * i as f64 / 59.0).cos())
+        })
+    }
+
+    #[test]
+    fn fir_output_equals_direct_convolution_over_many_wraps() {
+        let taps = taps60();
+        let fir = Fir::new(taps).unwrap();
+        let mut st = FirState::default();
+        let x: Vec<f64> = (0..500).map(|k| (k as f64 * 0.77).sin() + 0.1).collect();
+        for k in 0..x.len() {
+            let y_ref: f64 = (0..60)
+                .filter(|&i| i <= k)
+                .map(|i| taps[i] * x[k - i])
+                .sum();
+            assert!(isclose(fir.process(&mut st, x[k]), y_ref, 1e-13, 1e-14));
+        }
+    }
+
+    #[test]
+    fn fir_impulse_response_is_the_taps_and_response_matches_dft() {
+        let fir = Fir::new(taps60()).unwrap();
+        let mut st = FirState::default();
+        let h: Vec<f64> = (0..80)
+            .map(|k| fir.process(&mut st, if k == 0 { 1.0 } else { 0.0 }))
+            .collect();
+        assert_eq!(&h[..60], &taps60()[..]);
+        assert!(h[60..].iter().all(|&v| v == 0.0));
+        for i in 0..50 {
+            let w = i as f64 * 0.06;
+            assert!((fir.freq_response(w) - dft_of_impulse_response(&h, w)).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn fir_single_and_zero_taps_are_panic_free() {
+        let one = Fir::new([2.0_f32]).unwrap();
+        let mut s1 = FirState::default();
+        assert_eq!(one.process(&mut s1, 3.0), 6.0);
+        assert_eq!(one.process(&mut s1, -1.0), -2.0);
+        let none = Fir::<f32, 0>::new([]).unwrap();
+        let mut s0 = FirState::default();
+        assert_eq!(none.process(&mut s0, 3.0), 0.0);
+    }
+
+    #[test]
+    fn fir_history_lists_newest_first() {
+        let fir = Fir::new([1.0; 3]).unwrap();
+        let mut st = FirState::default();
+        for x in [1.0, 2.0, 3.0, 4.0] {
+            fir.process(&mut st, x);
+        }
+        let h: Vec<f64> = st.history().collect();
+        assert_eq!(h, [4.0, 3.0, 2.0]);
+    }
+
+    fn check_policy<F: Float + core::fmt::Debug>(huge: F) {
+        let taps: [F; 60] = taps60().map(|t| F::from(t).unwrap());
+        let fir = Fir::new(taps).unwrap();
+        let input = |k: usize| F::from((k as f64 * 0.31).cos()).unwrap();
+        let (mut st, mut st_ref) = (FirState::default(), FirState::default());
+        for k in 0..200 {
+            let (x, x_ref) = match k {
+                70 => (F::nan(), F::zero()),
+                71 => (F::infinity(), F::zero()),
+                72 => (F::neg_infinity(), F::zero()),
+                _ => (input(k), input(k)),
+            };
+            assert_eq!(fir.process(&mut st, x), fir.process(&mut st_ref, x_ref));
+            assert!(st.is_finite());
+        }
+        // huge finite samples stay finite; once they leave the delay line the output is
+        // exactly that of a fresh filter
+        let mut st = FirState::default();
+        let mut fresh = FirState::default();
+        for k in 0..200 {
+            let y = fir.process(&mut st, if k < 5 { huge } else { input(k) });
+            let y_fresh = fir.process(&mut fresh, if k < 5 { F::zero() } else { input(k) });
+            assert!(st.is_finite() && y.is_finite());
+            if k >= 65 {
+                assert_eq!(y, y_fresh);
+            }
+        }
+        // overflow of the sum resets the delay line
+        let big = Fir::new([F::max_value(); 4]).unwrap();
+        let mut s = FirState::default();
+        assert_eq!(big.process(&mut s, F::from(4.0).unwrap()), F::zero());
+        assert_eq!(s, FirState::default());
+    }
+
+    #[test]
+    fn fir_non_finite_input_is_zero_and_overflow_resets_f64() {
+        check_policy(1e300_f64);
+    }
+
+    #[test]
+    fn fir_non_finite_input_is_zero_and_overflow_resets_f32() {
+        check_policy(1e38_f32);
+    }
+}
