@@ -1,4 +1,24 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod analysis;
+pub mod c2d;
+pub mod continuous;
+pub mod discrete;
+pub mod error;
+pub mod modal;
+pub mod notch;
+mod poly;
+pub mod presets;
+pub mod ss;
+pub mod tf;
+pub mod zpk;
+
+pub use continuous::ContinuousResponse;
+pub use discrete::{DiscreteSs, DiscreteTf};
+pub use error::PlantError;
+pub use modal::{ModalSum, Mode};
+pub use ss::StateSpace;
+pub use tf::Tf;
+pub use zpk::Zpk;

@@ -1,0 +1,274 @@
+//! Modal sums `G(s) = Σ α_i / (s² + 2ζ_i ω_i s + ω_i²)`: eqs. (1)–(2) of the AFC-DISO paper.
+
+use crate::continuous::ContinuousResponse;
+use crate::discrete::{DiscreteSs, DiscreteTf};
+use crate::error::{finite, PlantError};
+use crate::poly;
+use crate::ss::StateSpace;
+use crate::tf::Tf;
+use nalgebra::DMatrix;
+use num_complex::Complex;
+
+/// One mode `α / (s² + 2ζω s + ω²)`.
+///
+/// `alpha` in output-unit/input-unit · (rad/s)² (so `alpha / omega²` is the DC gain),
+/// `zeta` dimensionless, `omega` in rad/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mode {
+    /// modal gain α, (output/input)·(rad/s)²
+    pub alpha: f64,
+    /// damping ratio ζ (> 0), dimensionless
+    pub zeta: f64,
+    /// natural frequency ω (> 0), rad/s
+    pub omega: f64,
+}
+
+impl Mode {
+    /// A mode from ω in rad/s (not validated until put into a [`ModalSum`]).
+    ///
+    /// ```
+    /// use diso_plant::Mode;
+    /// let m = Mode::new(1500.0, 0.015, 703.7);
+    /// assert_eq!(m.omega, 703.7);
+    /// ```
+    pub fn new(alpha: f64, zeta: f64, omega_rad_s: f64) -> Self {
+        Self {
+            alpha,
+            zeta,
+            omega: omega_rad_s,
+        }
+    }
+
+    /// A mode from its natural frequency `f_hz` in Hz (`ω = 2π f`).
+    ///
+    /// ```
+    /// use diso_plant::Mode;
+    /// let m = Mode::from_hz(1500.0, 0.015, 112.0);
+    /// assert!((m.omega - 112.0 * 2.0 * std::f64::consts::PI).abs() < 1e-12);
+    /// ```
+    pub fn from_hz(alpha: f64, zeta: f64, f_hz: f64) -> Self {
+        Self::new(alpha, zeta, core::f64::consts::TAU * f_hz)
+    }
+
+    /// DC gain `α / ω²` (output/input).
+    pub fn dc_gain(&self) -> f64 {
+        self.alpha / (self.omega * self.omega)
+    }
+
+    /// Denominator `[1, 2ζω, ω²]` (descending powers of s).
+    pub fn den(&self) -> [f64; 3] {
+        [1.0, 2.0 * self.zeta * self.omega, self.omega * self.omega]
+    }
+
+    /// The mode's scaled 2×2 realization: `x1' = ω x2`, `x2' = −ω x1 − 2ζω x2 + u`,
+    /// `y = (α/ω) x1`. (State scaling by ω keeps `A·T` well conditioned for the ZOH
+    /// matrix exponential.) Returns `(A, B, C)`.
+    pub(crate) fn block(&self) -> ([[f64; 2]; 2], [f64; 2], [f64; 2]) {
+        let w = self.omega;
+        (
+            [[0.0, w], [-w, -2.0 * self.zeta * w]],
+            [0.0, 1.0],
+            [self.alpha / w, 0.0],
+        )
+    }
+
+    fn check(&self, index: usize) -> Result<(), PlantError> {
+        finite("alpha", self.alpha)?;
+        finite("zeta", self.zeta)?;
+        finite("omega [rad/s]", self.omega)?;
+        if self.zeta <= 0.0 {
+            return Err(PlantError::NonPositiveDamping {
+                index,
+                zeta: self.zeta,
+            });
+        }
+        if self.omega <= 0.0 {
+            return Err(PlantError::NonPositiveFrequency {
+                what: "omega [rad/s]",
+                value: self.omega,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl ContinuousResponse for Mode {
+    fn response_jw(&self, omega_rad_s: f64) -> Complex<f64> {
+        let s = Complex::new(0.0, omega_rad_s);
+        Complex::new(self.alpha, 0.0) / poly::eval_desc(&self.den(), s)
+    }
+}
+
+/// `G(s) = Σ_i α_i / (s² + 2ζ_i ω_i s + ω_i²)` (eqs. (1)–(2) of the AFC-DISO paper).
+///
+/// Every mode has ζ > 0 and ω > 0, so the model is asymptotically stable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModalSum {
+    modes: Vec<Mode>,
+}
+
+impl ModalSum {
+    /// Builds the sum. Rejects an empty list, non-finite values, ζ ≤ 0 and ω ≤ 0.
+    ///
+    /// ```
+    /// use diso_plant::{ContinuousResponse, ModalSum, Mode};
+    /// let g = ModalSum::new(vec![Mode::from_hz(1500.0, 0.015, 112.0)])?;
+    /// let dc = 1500.0 / (112.0 * std::f64::consts::TAU).powi(2);
+    /// assert!((g.response_jw(0.0).re - dc).abs() < 1e-15);
+    /// assert!(ModalSum::new(vec![Mode::from_hz(1.0, 0.0, 10.0)]).is_err()); // ζ = 0
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn new(modes: Vec<Mode>) -> Result<Self, PlantError> {
+        if modes.is_empty() {
+            return Err(PlantError::EmptyModel { what: "ModalSum" });
+        }
+        for (i, m) in modes.iter().enumerate() {
+            m.check(i)?;
+        }
+        Ok(Self { modes })
+    }
+
+    /// The modes.
+    pub fn modes(&self) -> &[Mode] {
+        &self.modes
+    }
+
+    /// DC gain `Σ α_i/ω_i²` (output/input).
+    pub fn dc_gain(&self) -> f64 {
+        self.modes.iter().map(Mode::dc_gain).sum()
+    }
+
+    /// Exact block-diagonal realization: one scaled 2×2 block per mode (see the crate docs),
+    /// 2·(number of modes) states, `D = 0`.
+    ///
+    /// ```
+    /// use diso_plant::{ContinuousResponse, presets::afc_diso};
+    /// let p = afc_diso::lower_piezo();
+    /// let ss = p.to_state_space();
+    /// assert_eq!(ss.order(), 8);
+    /// assert!((ss.response_hz(300.0) - p.response_hz(300.0)).norm() < 1e-12);
+    /// ```
+    pub fn to_state_space(&self) -> StateSpace {
+        let n = 2 * self.modes.len();
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DMatrix::<f64>::zeros(n, 1);
+        let mut c = DMatrix::<f64>::zeros(1, n);
+        for (k, m) in self.modes.iter().enumerate() {
+            let (ma, mb, mc) = m.block();
+            for i in 0..2 {
+                for j in 0..2 {
+                    a[(2 * k + i, 2 * k + j)] = ma[i][j];
+                }
+                b[(2 * k + i, 0)] = mb[i];
+                c[(0, 2 * k + i)] = mc[i];
+            }
+        }
+        StateSpace::from_parts_unchecked(a, b, c, DMatrix::zeros(1, 1))
+    }
+
+    /// The sum over a common denominator `Π_i (s² + 2ζ_i ω_i s + ω_i²)` (descending powers of
+    /// s). Fine for a few modes; high orders lose precision (prefer the state space).
+    ///
+    /// ```
+    /// use diso_plant::{ContinuousResponse, ModalSum, Mode};
+    /// let g = ModalSum::new(vec![Mode::new(4.0, 0.5, 2.0)])?;
+    /// let tf = g.to_tf()?;
+    /// assert_eq!((tf.num(), tf.den()), (&[4.0][..], &[1.0, 2.0, 4.0][..]));
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn to_tf(&self) -> Result<Tf, PlantError> {
+        let mut den = vec![1.0];
+        for m in &self.modes {
+            den = poly::mul(&den, &m.den());
+        }
+        let mut num = vec![0.0];
+        for (i, m) in self.modes.iter().enumerate() {
+            let mut term = vec![m.alpha];
+            for (j, other) in self.modes.iter().enumerate() {
+                if i != j {
+                    term = poly::mul(&term, &other.den());
+                }
+            }
+            num = poly::add_desc(&num, &term);
+        }
+        Tf::new(num, den)
+    }
+
+    /// Exact ZOH discretization, mode by mode (block-diagonal `DiscreteSs`); see
+    /// [`c2d::zoh_modal`](crate::c2d::zoh_modal).
+    ///
+    /// ```
+    /// use diso_plant::presets::afc_diso;
+    /// let pd = afc_diso::lower_piezo().c2d_zoh(afc_diso::TS)?;
+    /// assert!(pd.max_pole_magnitude() < 1.0);
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn c2d_zoh(&self, ts: f64) -> Result<DiscreteSs, PlantError> {
+        crate::c2d::zoh_modal(self, ts)
+    }
+
+    /// Exact ZOH discretization of each mode as a biquad-form [`DiscreteTf`]
+    /// (`(b1 z^-1 + b2 z^-2)/(1 + a1 z^-1 + a2 z^-2)`); their sum is `c2d_zoh`. See
+    /// [`c2d::zoh_mode_tf`](crate::c2d::zoh_mode_tf).
+    pub fn c2d_zoh_modes(&self, ts: f64) -> Result<Vec<DiscreteTf>, PlantError> {
+        self.modes
+            .iter()
+            .map(|m| crate::c2d::zoh_mode_tf(m, ts))
+            .collect()
+    }
+}
+
+impl ContinuousResponse for ModalSum {
+    /// The sum of the modal responses, evaluated term by term.
+    fn response_jw(&self, omega_rad_s: f64) -> Complex<f64> {
+        self.modes.iter().map(|m| m.response_jw(omega_rad_s)).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_non_positive_damping() {
+        let modes = vec![
+            Mode::from_hz(1.0, 0.1, 10.0),
+            Mode::from_hz(1.0, -0.01, 20.0),
+        ];
+        assert_eq!(
+            ModalSum::new(modes),
+            Err(PlantError::NonPositiveDamping {
+                index: 1,
+                zeta: -0.01
+            })
+        );
+    }
+
+    #[test]
+    fn rejects_non_finite_mode_and_empty() {
+        assert!(matches!(
+            ModalSum::new(vec![Mode::new(f64::NAN, 0.1, 1.0)]),
+            Err(PlantError::NonFinite { what: "alpha", .. })
+        ));
+        assert!(matches!(
+            ModalSum::new(vec![Mode::new(1.0, 0.1, 0.0)]),
+            Err(PlantError::NonPositiveFrequency { .. })
+        ));
+        assert_eq!(
+            ModalSum::new(vec![]),
+            Err(PlantError::EmptyModel { what: "ModalSum" })
+        );
+    }
+
+    #[test]
+    fn tf_and_state_space_agree_with_direct_sum() {
+        let g = crate::presets::afc_diso::upper_piezo();
+        let tf = g.to_tf().unwrap();
+        let ss = g.to_state_space();
+        for f in [0.0, 10.0, 55.0, 225.0, 400.0, 470.0, 900.0] {
+            let h = g.response_hz(f);
+            assert!((tf.response_hz(f) - h).norm() <= 1e-8 * h.norm());
+            assert!((ss.response_hz(f) - h).norm() <= 1e-12 * h.norm());
+        }
+    }
+}

@@ -1,0 +1,86 @@
+//! Plant models and constants printed in the papers.
+
+/// The AFC-DISO paper (Yabui et al., IEEE Access 2024): piezo stage of a dual-input
+/// single-output (coarse–fine) system, sampled at 2 kHz.
+///
+/// Units: the input is the actuator voltage and the output the displacement (Section II); the
+/// paper does not state the units of `α` explicitly — we read them as V → µm (the strokes are
+/// given in µm), so `α` is in µm/V·(rad/s)² and `α/ω²` is the DC gain in µm/V.
+pub mod afc_diso {
+    use crate::modal::{ModalSum, Mode};
+
+    /// Sample time `T_s` of the DSP, s (Section III: `T_s = 0.0005`, i.e. 2 kHz).
+    ///
+    /// ```
+    /// assert_eq!(diso_plant::presets::afc_diso::TS, 0.0005);
+    /// ```
+    pub const TS: f64 = 0.0005;
+
+    /// Table 1 `(f_i [Hz], α_i, ζ_i)` of `P_lp(s)`, eq. (1); `ω_i = 2π f_i`.
+    pub const LOWER_PIEZO_TABLE1: [(f64, f64, f64); 4] = [
+        (112.0, 1500.0, 0.015),
+        (387.0, 240_000.0, 0.025),
+        (425.0, -100_000.0, 0.05),
+        (467.0, 150_000.0, 0.02),
+    ];
+
+    /// Table 2 `(f_i [Hz], α_i, ζ_i)` of `P_up(s)`, eq. (2); `ω_i = 2π f_i`.
+    pub const UPPER_PIEZO_TABLE2: [(f64, f64, f64); 5] = [
+        (55.0, 50.0, 0.5),
+        (225.0, 1000.0, 0.01),
+        (395.0, -5000.0, 0.01),
+        (450.0, -15000.0, 0.01),
+        (470.0, 60000.0, 0.02),
+    ];
+
+    fn build(table: &[(f64, f64, f64)]) -> ModalSum {
+        let modes = table
+            .iter()
+            .map(|&(f, alpha, zeta)| Mode::from_hz(alpha, zeta, f))
+            .collect();
+        // The tables are valid (ζ > 0, ω > 0, finite): this cannot fail.
+        ModalSum::new(modes).unwrap_or_else(|_| unreachable!("paper tables are valid"))
+    }
+
+    /// Lower (coarse) piezo `P_lp(s) = Σ_{i=1}^{4} α_i/(s² + 2ζ_i ω_i s + ω_i²)`, eq. (1),
+    /// Table 1. Input V, output µm (units not stated explicitly in the paper).
+    ///
+    /// ```
+    /// use diso_plant::presets::afc_diso;
+    /// let p = afc_diso::lower_piezo();
+    /// assert_eq!(p.modes().len(), 4);
+    /// assert!((p.dc_gain() - 0.04704).abs() < 1e-4); // µm/V
+    /// ```
+    pub fn lower_piezo() -> ModalSum {
+        build(&LOWER_PIEZO_TABLE1)
+    }
+
+    /// Upper (fine) piezo `P_up(s) = Σ_{i=1}^{5} α_i/(s² + 2ζ_i ω_i s + ω_i²)`, eq. (2),
+    /// Table 2. Input V, output µm (units not stated explicitly in the paper).
+    ///
+    /// ```
+    /// use diso_plant::presets::afc_diso;
+    /// let p = afc_diso::upper_piezo();
+    /// assert_eq!(p.modes().len(), 5);
+    /// assert!(p.modes()[0].omega > 345.0 && p.modes()[0].omega < 346.0); // 55·2π rad/s
+    /// ```
+    pub fn upper_piezo() -> ModalSum {
+        build(&UPPER_PIEZO_TABLE2)
+    }
+
+    /// Table 3a `(f0 [Hz], ζ_n, ζ_d)` of the lower-piezo notches `N_lps,i` (ω_n = ω_d = 2π f0).
+    pub const LOWER_NOTCHES_TABLE3A: [(f64, f64, f64); 4] = [
+        (112.0, 0.02, 0.40),
+        (387.0, 0.02, 0.50),
+        (467.0, 0.02, 0.50),
+        (230.0, 0.01, 0.50),
+    ];
+
+    /// Table 4a `(f0 [Hz], ζ_n, ζ_d)` of the upper-piezo notches `N_ups,i` (ω_n = ω_d = 2π f0).
+    pub const UPPER_NOTCHES_TABLE4A: [(f64, f64, f64); 4] = [
+        (225.0, 0.005, 0.50),
+        (395.0, 0.03, 0.50),
+        (470.0, 0.02, 0.50),
+        (160.0, 0.10, 0.50),
+    ];
+}
