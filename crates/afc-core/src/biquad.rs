@@ -205,8 +205,10 @@ impl<F: Float> Biquad<F> {
     pub(crate) fn step(&self, state: &mut Df2tState<F>, x: F) -> F {
         let [b0, b1, b2] = self.b;
         let [a1, a2] = self.a;
-        let y = b0 * x + state.s1;
-        state.s1 = b1 * x - a1 * y + state.s2;
+        // Association matters for speed: the terms that do not depend on `y` are summed
+        // first, so the loop-carried chain per sample is one add, one multiply, one subtract.
+        let y = state.s1 + b0 * x;
+        state.s1 = (state.s2 + b1 * x) - a1 * y;
         state.s2 = b2 * x - a2 * y;
         y
     }
@@ -228,11 +230,13 @@ impl<F: Float> Biquad<F> {
     #[inline]
     pub fn process(&self, state: &mut Df2tState<F>, x: F) -> F {
         let y = self.step(state, finite_or_zero(x));
-        if state.is_finite() & y.is_finite() {
+        // One check for all three values: a NaN/±inf in any of them makes the sum non-finite
+        // (a finite sum that overflows also resets, which only happens within a factor of 3
+        // of F::MAX). Keeping this a single predicted branch keeps the state in registers.
+        if (state.s1 + state.s2 + y).is_finite() {
             y
         } else {
-            state.reset();
-            F::zero()
+            recover(state)
         }
     }
 }
@@ -241,6 +245,15 @@ impl<F: Float> FrequencyResponse<F> for Biquad<F> {
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         poly_z_inv(&self.b, omega_t) / poly_z_inv(&self.a(), omega_t)
     }
+}
+
+/// The overflow branch of [`Biquad::process`] (rare: marked cold so the hot path is a
+/// predicted branch, inlined so the state stays in registers).
+#[cold]
+#[inline]
+fn recover<F: Float>(state: &mut Df2tState<F>) -> F {
+    state.reset();
+    F::zero()
 }
 
 fn check_finite<F: Float>(what: &'static str, v: &[F]) -> Result<(), FilterError> {

@@ -132,18 +132,28 @@ pub(crate) fn cascade_process<F: Float>(
     x: F,
 ) -> F {
     let mut y = finite_or_zero(x);
-    let mut ok = true;
+    // Sum of every register and the output: non-finite iff any of them is (or the sum
+    // overflows, within a factor of ~2N+1 of F::MAX). One predicted branch per tick.
+    let mut check = F::zero();
     for (section, state) in sections.iter().zip(states.iter_mut()) {
         y = section.step(state, y);
-        ok &= state.is_finite();
+        let [s1, s2] = state.registers();
+        check = check + s1 + s2;
     }
     let y = gain * y;
-    if ok & y.is_finite() {
+    if (check + y).is_finite() {
         y
     } else {
-        states.iter_mut().for_each(Df2tState::reset);
-        F::zero()
+        recover(states)
     }
+}
+
+/// The overflow branch of [`cascade_process`] (cold, see `Biquad::process`).
+#[cold]
+#[inline]
+fn recover<F: Float>(states: &mut [Df2tState<F>]) -> F {
+    states.iter_mut().for_each(Df2tState::reset);
+    F::zero()
 }
 
 pub(crate) fn cascade_response<F: Float>(
