@@ -1,0 +1,416 @@
+//! Argument parsing of the `nanoservo` command line (hand-rolled, no dependencies).
+//!
+//! Grammar: `nanoservo <command> <subcommand> [options]`, options as `--name value` or
+//! `--name=value`. An option that takes a value always consumes the next argument, even if it
+//! starts with `-`: `--modal -1e5:0.02:395` and `--modal=-1e5:0.02:395` are the same. Flags
+//! (`--json`, `--help`) take no value. Every problem is a [`UsageError`] with a one-line
+//! message; the binary prints it on stderr and exits with code 2.
+
+use core::fmt;
+
+/// Usage text printed by `nanoservo --help`.
+pub const USAGE: &str = "\
+nanoservo: precision motion-control design and paper reproductions
+
+USAGE:
+  nanoservo design notch --fs HZ --f0 HZ --zeta-num Z --zeta-den Z [--json]
+      matched-z notch (s^2+2 zn w0 s+w0^2)/(s^2+2 zd w0 s+w0^2), DC gain 1
+  nanoservo analyze c2d --fs HZ --method zoh|matched|tustin --modal A:Z:F0,... --freqs F,...
+      [--json]
+      discretize the modal sum  sum A/(s^2+2 Z w0 s+w0^2), w0 = 2 pi F0, and print its
+      frequency response (phase unwrapped from 0 Hz)
+  nanoservo reproduce all|<name> [--json]
+      paper reproductions, paper vs ours (names: see `nanoservo reproduce list`)
+  nanoservo reproduce list
+  nanoservo --help
+
+Options taking a value accept `--name value` and `--name=value`; a value may start with '-'.
+Exit codes: 0 success, 2 bad arguments (one line on stderr), 1 other failure.
+";
+
+/// A one-line description of what is wrong with the arguments.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UsageError(pub String);
+
+impl fmt::Display for UsageError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+fn err<T>(msg: impl Into<String>) -> Result<T, UsageError> {
+    Err(UsageError(msg.into()))
+}
+
+/// Discretization method of `analyze c2d`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum C2dMethod {
+    /// Zero-order hold (exact for piecewise-constant inputs).
+    Zoh,
+    /// Matched pole-zero with the DC gain matched.
+    Matched,
+    /// Tustin (bilinear), no pre-warping.
+    Tustin,
+}
+
+impl C2dMethod {
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Zoh => "zoh",
+            Self::Matched => "matched",
+            Self::Tustin => "tustin",
+        }
+    }
+}
+
+/// One mode `ALPHA / (s² + 2 ZETA ω0 s + ω0²)`, `ω0 = 2π F0_HZ`, as given by `--modal`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeSpec {
+    /// Residue α (output unit · s⁻² per input unit).
+    pub alpha: f64,
+    /// Damping ratio ζ.
+    pub zeta: f64,
+    /// Natural frequency, Hz.
+    pub f0_hz: f64,
+}
+
+/// A parsed command.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// `design notch`.
+    DesignNotch {
+        /// sample rate, Hz
+        fs_hz: f64,
+        /// notch centre, Hz
+        f0_hz: f64,
+        /// numerator damping ratio
+        zeta_num: f64,
+        /// denominator damping ratio
+        zeta_den: f64,
+    },
+    /// `analyze c2d`.
+    AnalyzeC2d {
+        /// sample rate, Hz
+        fs_hz: f64,
+        /// discretization method
+        method: C2dMethod,
+        /// the modes of the modal sum
+        modes: Vec<ModeSpec>,
+        /// frequencies at which to print the response, Hz
+        freqs_hz: Vec<f64>,
+    },
+    /// `reproduce <name>` (`all` runs every reproduction).
+    Reproduce {
+        /// `all` or a reproduction name
+        name: String,
+    },
+    /// `reproduce list`.
+    ReproduceList,
+    /// `--help`.
+    Help,
+}
+
+/// A parsed command line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Invocation {
+    /// What to do.
+    pub command: Command,
+    /// `--json`: print JSON instead of tables.
+    pub json: bool,
+}
+
+/// Options that take a value.
+const VALUE_OPTIONS: &[&str] = &[
+    "fs", "f0", "zeta-num", "zeta-den", "method", "modal", "freqs",
+];
+/// Options that take no value.
+const FLAGS: &[&str] = &["json", "help"];
+
+/// Options and positionals before they are interpreted.
+#[derive(Default)]
+struct Raw {
+    positionals: Vec<String>,
+    values: Vec<(String, String)>,
+    flags: Vec<String>,
+}
+
+fn looks_like_number(s: &str) -> bool {
+    s.parse::<f64>().is_ok()
+}
+
+fn split(args: Vec<String>) -> Result<Raw, UsageError> {
+    let mut raw = Raw::default();
+    let mut it = args.into_iter();
+    while let Some(arg) = it.next() {
+        if arg == "--" {
+            raw.positionals.extend(it.by_ref());
+            break;
+        }
+        if let Some(body) = arg.strip_prefix("--") {
+            let (name, inline) = match body.split_once('=') {
+                Some((n, v)) => (n.to_string(), Some(v.to_string())),
+                None => (body.to_string(), None),
+            };
+            if VALUE_OPTIONS.contains(&name.as_str()) {
+                let value = match inline {
+                    Some(v) => v,
+                    None => match it.next() {
+                        Some(v) => v,
+                        None => return err(format!("option --{name} needs a value")),
+                    },
+                };
+                if raw.values.iter().any(|(n, _)| *n == name) {
+                    return err(format!("option --{name} given more than once"));
+                }
+                raw.values.push((name, value));
+            } else if FLAGS.contains(&name.as_str()) {
+                if inline.is_some() {
+                    return err(format!("option --{name} takes no value"));
+                }
+                raw.flags.push(name);
+            } else {
+                return err(format!("unknown option --{name}"));
+            }
+        } else if arg == "-h" {
+            raw.flags.push("help".to_string());
+        } else if arg.starts_with('-') && arg.len() > 1 && !looks_like_number(&arg) {
+            return err(format!("unknown option {arg}"));
+        } else {
+            raw.positionals.push(arg);
+        }
+    }
+    Ok(raw)
+}
+
+impl Raw {
+    fn check_allowed(&self, command: &str, allowed: &[&str]) -> Result<(), UsageError> {
+        for (name, _) in &self.values {
+            if !allowed.contains(&name.as_str()) {
+                return err(format!("option --{name} does not apply to `{command}`"));
+            }
+        }
+        Ok(())
+    }
+
+    fn value(&self, name: &str) -> Option<&str> {
+        self.values
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn required(&self, command: &str, name: &str) -> Result<&str, UsageError> {
+        match self.value(name) {
+            Some(v) => Ok(v),
+            None => err(format!("`{command}` needs --{name}")),
+        }
+    }
+
+    fn number(&self, command: &str, name: &str) -> Result<f64, UsageError> {
+        parse_number(name, self.required(command, name)?)
+    }
+}
+
+fn parse_number(what: &str, s: &str) -> Result<f64, UsageError> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => err(format!("--{what}: '{s}' is not a finite number")),
+        Err(_) => err(format!("--{what}: expected a number, got '{s}'")),
+    }
+}
+
+fn positive(what: &str, v: f64) -> Result<f64, UsageError> {
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        err(format!("--{what} must be > 0, got {v}"))
+    }
+}
+
+fn non_negative(what: &str, v: f64) -> Result<f64, UsageError> {
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        err(format!("--{what} must be >= 0, got {v}"))
+    }
+}
+
+/// Parses `ALPHA:ZETA:F0_HZ,...`.
+pub fn parse_modal(s: &str) -> Result<Vec<ModeSpec>, UsageError> {
+    let mut modes = Vec::new();
+    for (i, item) in s.split(',').enumerate() {
+        let fields: Vec<&str> = item.split(':').collect();
+        let [alpha, zeta, f0] = fields.as_slice() else {
+            return err(format!(
+                "--modal: mode {} is '{item}', expected ALPHA:ZETA:F0_HZ",
+                i + 1
+            ));
+        };
+        let alpha = parse_number("modal", alpha)?;
+        let zeta = non_negative("modal zeta", parse_number("modal", zeta)?)?;
+        let f0_hz = positive("modal F0_HZ", parse_number("modal", f0)?)?;
+        modes.push(ModeSpec { alpha, zeta, f0_hz });
+    }
+    Ok(modes)
+}
+
+/// Parses `F1,F2,...` (Hz, each >= 0).
+pub fn parse_freqs(s: &str) -> Result<Vec<f64>, UsageError> {
+    s.split(',')
+        .map(|f| parse_number("freqs", f).and_then(|v| non_negative("freqs", v)))
+        .collect()
+}
+
+/// Parses the arguments after the program name.
+pub fn parse<I, S>(args: I) -> Result<Invocation, UsageError>
+where
+    I: IntoIterator<Item = S>,
+    S: Into<String>,
+{
+    let raw = split(args.into_iter().map(Into::into).collect())?;
+    let json = raw.flags.iter().any(|f| f == "json");
+    if raw.flags.iter().any(|f| f == "help") {
+        return Ok(Invocation {
+            command: Command::Help,
+            json,
+        });
+    }
+    let pos: Vec<&str> = raw.positionals.iter().map(String::as_str).collect();
+    let command = match pos.as_slice() {
+        [] => return err("missing command (try `nanoservo --help`)"),
+        ["help"] => Command::Help,
+        [cmd, ..] if !["design", "analyze", "reproduce"].contains(cmd) => {
+            return err(format!("unknown command '{cmd}' (try `nanoservo --help`)"))
+        }
+        [_, _, extra, ..] => return err(format!("unexpected argument '{extra}'")),
+        ["design", "notch"] => {
+            let c = "design notch";
+            raw.check_allowed(c, &["fs", "f0", "zeta-num", "zeta-den"])?;
+            let fs_hz = positive("fs", raw.number(c, "fs")?)?;
+            let f0_hz = positive("f0", raw.number(c, "f0")?)?;
+            if f0_hz >= fs_hz / 2.0 {
+                return err(format!(
+                    "--f0 must be below Nyquist ({} Hz), got {f0_hz}",
+                    fs_hz / 2.0
+                ));
+            }
+            let zeta_num = non_negative("zeta-num", raw.number(c, "zeta-num")?)?;
+            let zeta_den = positive("zeta-den", raw.number(c, "zeta-den")?)?;
+            Command::DesignNotch {
+                fs_hz,
+                f0_hz,
+                zeta_num,
+                zeta_den,
+            }
+        }
+        ["design", other] => return err(format!("unknown design target '{other}' (try: notch)")),
+        ["design"] => return err("`design` needs a target (try: design notch)"),
+        ["analyze", "c2d"] => {
+            let c = "analyze c2d";
+            raw.check_allowed(c, &["fs", "method", "modal", "freqs"])?;
+            let fs_hz = positive("fs", raw.number(c, "fs")?)?;
+            let method = match raw.required(c, "method")? {
+                "zoh" => C2dMethod::Zoh,
+                "matched" => C2dMethod::Matched,
+                "tustin" => C2dMethod::Tustin,
+                other => {
+                    return err(format!(
+                        "--method: unknown method '{other}' (expected zoh, matched or tustin)"
+                    ))
+                }
+            };
+            let modes = parse_modal(raw.required(c, "modal")?)?;
+            let freqs_hz = parse_freqs(raw.required(c, "freqs")?)?;
+            Command::AnalyzeC2d {
+                fs_hz,
+                method,
+                modes,
+                freqs_hz,
+            }
+        }
+        ["analyze", other] => return err(format!("unknown analysis '{other}' (try: c2d)")),
+        ["analyze"] => return err("`analyze` needs a target (try: analyze c2d)"),
+        ["reproduce", "list"] => {
+            raw.check_allowed("reproduce list", &[])?;
+            Command::ReproduceList
+        }
+        ["reproduce", name] => {
+            raw.check_allowed("reproduce", &[])?;
+            Command::Reproduce {
+                name: (*name).to_string(),
+            }
+        }
+        ["reproduce"] => return err("`reproduce` needs a name: all, or see `reproduce list`"),
+        [_, ..] => return err("bad command line (try `nanoservo --help`)"),
+    };
+    Ok(Invocation { command, json })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s: &str) -> Result<Invocation, UsageError> {
+        parse(s.split_whitespace())
+    }
+
+    #[test]
+    fn negative_values_after_value_options_are_values() {
+        let a = p("analyze c2d --fs 2000 --method zoh --modal -1e5:0.02:395 --freqs 10").unwrap();
+        let b = p("analyze c2d --fs=2000 --method=zoh --modal=-1e5:0.02:395 --freqs=10").unwrap();
+        assert_eq!(a, b);
+        let Command::AnalyzeC2d { modes, .. } = a.command else {
+            panic!("wrong command")
+        };
+        assert_eq!(
+            modes,
+            vec![ModeSpec {
+                alpha: -1e5,
+                zeta: 0.02,
+                f0_hz: 395.0
+            }]
+        );
+    }
+
+    #[test]
+    fn design_notch_parses_with_json_anywhere() {
+        let a = p("--json design notch --fs 2000 --f0 112 --zeta-num 0.02 --zeta-den 0.4").unwrap();
+        assert!(a.json);
+        assert_eq!(
+            a.command,
+            Command::DesignNotch {
+                fs_hz: 2000.0,
+                f0_hz: 112.0,
+                zeta_num: 0.02,
+                zeta_den: 0.4
+            }
+        );
+    }
+
+    #[test]
+    fn bad_arguments_are_one_line_errors() {
+        for bad in [
+            "",
+            "frobnicate",
+            "design notch --fs 2000",
+            "design notch --fs abc --f0 1 --zeta-num 0 --zeta-den 1",
+            "design notch --fs 2000 --f0 1500 --zeta-num 0 --zeta-den 1",
+            "design notch --fs 2000 --f0 100 --zeta-num 0 --zeta-den 1 --modal 1:1:1",
+            "analyze c2d --fs 2000 --method foh --modal 1:0.1:10 --freqs 10",
+            "analyze c2d --fs 2000 --method zoh --modal 1:0.1 --freqs 10",
+            "analyze c2d --fs 2000 --method zoh --modal 1:0.1:10 --freqs 10,-3",
+            "analyze c2d --fs 2000 --method zoh --modal 1:0.1:10 --freqs",
+            "reproduce",
+            "reproduce all extra",
+            "reproduce all --bogus",
+            "reproduce all --json=1",
+            "design notch --fs 1 --fs 2 --f0 0.1 --zeta-num 0 --zeta-den 1",
+        ] {
+            let e = p(bad).unwrap_err();
+            assert!(!e.0.is_empty() && !e.0.contains('\n'), "{bad:?}: {e}");
+        }
+    }
+}

@@ -1,0 +1,348 @@
+//! The `nanoservo` commands as library functions returning plain structs, and [`run`], which
+//! turns a parsed [`Invocation`] into the text the binary prints.
+
+use crate::cli::{self, C2dMethod, Command, Invocation, ModeSpec, UsageError};
+use crate::report::{num, Table};
+use crate::scenarios;
+use afc_core::Complex;
+use core::fmt;
+use diso_plant::analysis::bode;
+use diso_plant::{DiscreteTf, ModalSum, Mode, PlantError, Zpk};
+use serde::Serialize;
+
+/// Why a command failed. [`RunError::exit_code`] is the process exit code.
+#[derive(Debug)]
+pub enum RunError {
+    /// The arguments are malformed (exit code 2).
+    Usage(UsageError),
+    /// The arguments are well formed but define a model that cannot be built, e.g. a notch
+    /// above Nyquist (exit code 2).
+    BadModel(PlantError),
+    /// A reproduction failed (exit code 1).
+    Failed(String),
+}
+
+impl RunError {
+    /// 2 for bad arguments ([`RunError::Usage`], [`RunError::BadModel`]), 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Usage(_) | Self::BadModel(_) => 2,
+            Self::Failed(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // One line, always: newlines in nested messages are flattened.
+        let s = match self {
+            Self::Usage(e) => e.to_string(),
+            Self::BadModel(e) => format!("invalid model: {e}"),
+            Self::Failed(e) => e.clone(),
+        };
+        f.write_str(&s.replace('\n', " "))
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<UsageError> for RunError {
+    fn from(e: UsageError) -> Self {
+        Self::Usage(e)
+    }
+}
+
+impl From<PlantError> for RunError {
+    fn from(e: PlantError) -> Self {
+        Self::BadModel(e)
+    }
+}
+
+/// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`; serializes as
+/// `{"b":[b0,b1,b2],"a":[1,a1,a2]}`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SectionCoefficients {
+    /// numerator `[b0, b1, b2]`
+    pub b: [f64; 3],
+    /// denominator `[1, a1, a2]`
+    pub a: [f64; 3],
+}
+
+/// `design notch`: the matched-z discretization (DC gain 1) of
+/// `(s² + 2 ζ_num ω0 s + ω0²) / (s² + 2 ζ_den ω0 s + ω0²)`, `ω0 = 2π f0`, at `fs_hz`
+/// ([`diso_plant::notch::matched_notch`]).
+///
+/// ```
+/// // Table 3b, row 1 of the AFC-DISO paper: 0.878 -1.64 0.866 / 1 -1.65 0.755
+/// let n = sim_harness::commands::design_notch(2000.0, 112.0, 0.02, 0.4)?;
+/// assert!((n.b[0] - 0.878).abs() < 0.005 && (n.a[2] - 0.755).abs() < 0.005);
+/// # Ok::<(), diso_plant::PlantError>(())
+/// ```
+pub fn design_notch(
+    fs_hz: f64,
+    f0_hz: f64,
+    zeta_num: f64,
+    zeta_den: f64,
+) -> Result<SectionCoefficients, PlantError> {
+    let bq = diso_plant::notch::matched_notch(fs_hz, f0_hz, zeta_num, zeta_den)?;
+    Ok(SectionCoefficients {
+        b: bq.b(),
+        a: bq.a(),
+    })
+}
+
+/// A frequency response at requested frequencies; serializes as
+/// `{"freq_hz":[..],"mag_db":[..],"phase_deg":[..]}` (equal lengths).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResponseTable {
+    /// frequencies, Hz
+    pub freq_hz: Vec<f64>,
+    /// `20 log10 |H|`, dB
+    pub mag_db: Vec<f64>,
+    /// `∠H`, degrees, unwrapped from 0 Hz
+    pub phase_deg: Vec<f64>,
+}
+
+/// The modal sum `Σ α/(s² + 2ζω0 s + ω0²)` of the given modes.
+pub fn modal_sum(modes: &[ModeSpec]) -> Result<ModalSum, PlantError> {
+    ModalSum::new(
+        modes
+            .iter()
+            .map(|m| Mode::from_hz(m.alpha, m.zeta, m.f0_hz))
+            .collect(),
+    )
+}
+
+/// `analyze c2d`: discretizes the modal sum at `fs_hz` with `method` and evaluates its
+/// frequency response at `freqs_hz` (phase unwrapped from 0 Hz by
+/// [`diso_plant::analysis::bode`]).
+///
+/// - `zoh`: exact, mode by mode ([`ModalSum::c2d_zoh`]);
+/// - `matched`: the modal sum over a common denominator, converted to ZPK (roots of the summed
+///   numerator), then matched pole-zero with the DC gain matched;
+/// - `tustin`: bilinear transform of the common-denominator transfer function, no pre-warping.
+pub fn analyze_c2d(
+    fs_hz: f64,
+    method: C2dMethod,
+    modes: &[ModeSpec],
+    freqs_hz: &[f64],
+) -> Result<ResponseTable, PlantError> {
+    let g = modal_sum(modes)?;
+    let ts = 1.0 / fs_hz;
+    let b = match method {
+        C2dMethod::Zoh => bode(&g.c2d_zoh(ts)?, fs_hz, freqs_hz),
+        C2dMethod::Matched => {
+            let zpk = modal_to_zpk(&g)?;
+            bode(&diso_plant::c2d::matched(&zpk, ts)?, fs_hz, freqs_hz)
+        }
+        C2dMethod::Tustin => bode(
+            &diso_plant::c2d::tustin_tf(&g.to_tf()?, ts, None)?,
+            fs_hz,
+            freqs_hz,
+        ),
+    };
+    Ok(ResponseTable {
+        freq_hz: b.freq_hz,
+        mag_db: b.mag_db,
+        phase_deg: b.phase_deg,
+    })
+}
+
+/// ZPK form of a modal sum: the poles exactly, mode by mode
+/// (`s = −ζω ± jω√(1−ζ²)`, or the real pair `−ζω ± ω√(ζ²−1)` for ζ ≥ 1), the zeros as the
+/// roots of the summed numerator over the common denominator.
+///
+/// diso-plant has no public `Tf → Zpk` conversion yet, so the numerator roots are found with
+/// its polynomial root finder through [`DiscreteTf::zeros`](diso_plant::DiscreteTf::zeros)
+/// (the roots of `n0 x^m + n1 x^(m−1) + …`, which is exactly a descending polynomial), after
+/// scaling `s = w σ` with `w` the largest mode frequency so that the coefficients are O(1).
+pub fn modal_to_zpk(g: &ModalSum) -> Result<Zpk, PlantError> {
+    let mut poles = Vec::new();
+    for m in g.modes() {
+        let (w, z) = (m.omega, m.zeta);
+        if z < 1.0 {
+            let wd = w * (1.0 - z * z).sqrt();
+            poles.push(Complex::new(-z * w, wd));
+            poles.push(Complex::new(-z * w, -wd));
+        } else {
+            let r = w * (z * z - 1.0).sqrt();
+            poles.push(Complex::new(-z * w + r, 0.0));
+            poles.push(Complex::new(-z * w - r, 0.0));
+        }
+    }
+    let tf = g.to_tf()?;
+    let num = tf.num();
+    let lead_den = tf.den().first().copied().unwrap_or(1.0);
+    let lead_num = num.first().copied().unwrap_or(0.0);
+    let deg = num.len().saturating_sub(1);
+    let w = g.modes().iter().map(|m| m.omega).fold(1.0, f64::max);
+    let scaled: Vec<f64> = num
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| c / lead_num * w.powi(i as i32).recip())
+        .collect();
+    let zeros: Vec<Complex<f64>> = if deg == 0 {
+        Vec::new()
+    } else {
+        DiscreteTf::new(scaled, vec![1.0], 1.0)?
+            .zeros()
+            .into_iter()
+            .map(|sigma| sigma * w)
+            .collect()
+    };
+    Zpk::new(zeros, poles, lead_num / lead_den)
+}
+
+fn to_json<T: Serialize>(v: &T) -> Result<String, RunError> {
+    serde_json::to_string_pretty(v)
+        .map(|s| s + "\n")
+        .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")))
+}
+
+/// Runs a parsed invocation and returns what to print on stdout.
+pub fn run(inv: &Invocation) -> Result<String, RunError> {
+    match &inv.command {
+        Command::Help => Ok(cli::USAGE.to_string()),
+        Command::DesignNotch {
+            fs_hz,
+            f0_hz,
+            zeta_num,
+            zeta_den,
+        } => {
+            let n = design_notch(*fs_hz, *f0_hz, *zeta_num, *zeta_den)?;
+            if inv.json {
+                return serde_json::to_string(&n)
+                    .map(|s| s + "\n")
+                    .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")));
+            }
+            let mut t = Table::new(["coefficient", "value"]).title(format!(
+                "matched-z notch, fs = {fs_hz} Hz, f0 = {f0_hz} Hz, zeta_num = {zeta_num}, \
+                 zeta_den = {zeta_den} (DC gain 1)\n\
+                 H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)"
+            ));
+            for (name, v) in ["b0", "b1", "b2"].iter().zip(n.b) {
+                t.row([name.to_string(), num(v, 6)]);
+            }
+            for (name, v) in ["a1", "a2"].iter().zip([n.a[1], n.a[2]]) {
+                t.row([name.to_string(), num(v, 6)]);
+            }
+            Ok(t.render())
+        }
+        Command::AnalyzeC2d {
+            fs_hz,
+            method,
+            modes,
+            freqs_hz,
+        } => {
+            let r = analyze_c2d(*fs_hz, *method, modes, freqs_hz)?;
+            if inv.json {
+                return serde_json::to_string(&r)
+                    .map(|s| s + "\n")
+                    .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")));
+            }
+            let mut t = Table::new(["freq [Hz]", "mag [dB]", "phase [deg]"])
+                .align(0, crate::report::Align::Right)
+                .title(format!(
+                    "{} discretization at fs = {fs_hz} Hz of a {}-mode modal sum \
+                 (phase unwrapped from 0 Hz)",
+                    method.name(),
+                    modes.len()
+                ));
+            for ((f, m), p) in r.freq_hz.iter().zip(&r.mag_db).zip(&r.phase_deg) {
+                t.row([num(*f, 3), num(*m, 4), num(*p, 3)]);
+            }
+            Ok(t.render())
+        }
+        Command::ReproduceList => {
+            let mut t = Table::new(["name", "reproduces"]).align(1, crate::report::Align::Left);
+            for r in scenarios::REGISTRY {
+                t.row([r.name, r.title]);
+            }
+            Ok(t.render())
+        }
+        Command::Reproduce { name } => {
+            let all = name == "all";
+            let selected: Vec<&scenarios::Reproduction> = if all {
+                scenarios::REGISTRY.iter().collect()
+            } else {
+                match scenarios::find(name) {
+                    Some(r) => vec![r],
+                    None => {
+                        let names: Vec<&str> = scenarios::REGISTRY.iter().map(|r| r.name).collect();
+                        return Err(UsageError(format!(
+                            "unknown reproduction '{name}' (known: all, {})",
+                            names.join(", ")
+                        ))
+                        .into());
+                    }
+                }
+            };
+            let mut json = serde_json::Map::new();
+            let mut text = String::new();
+            for r in selected {
+                let out = (r.run)().map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
+                if inv.json && !all {
+                    // `reproduce NAME --json` prints that reproduction's object itself.
+                    return to_json(&out.json);
+                }
+                if inv.json {
+                    json.insert(r.name.to_string(), out.json);
+                } else {
+                    if !text.is_empty() {
+                        text.push('\n');
+                    }
+                    text.push_str(&out.text);
+                }
+            }
+            if inv.json {
+                // `reproduce all --json` prints {"NAME": {...}, ...}.
+                to_json(&serde_json::Value::Object(json))
+            } else {
+                Ok(text)
+            }
+        }
+    }
+}
+
+/// Parses the arguments after the program name and runs them.
+pub fn run_args<I, S>(args: I) -> Result<String, RunError>
+where
+    I: IntoIterator<Item = S>,
+    S: Into<String>,
+{
+    run(&cli::parse(args)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use diso_plant::ContinuousResponse;
+
+    /// The ZPK form of the lower-piezo modal sum (Table 1) has the same response as the sum.
+    #[test]
+    fn modal_to_zpk_preserves_the_response() {
+        let g = diso_plant::presets::afc_diso::lower_piezo();
+        let zpk = modal_to_zpk(&g).unwrap();
+        assert_eq!((zpk.poles().len(), zpk.zeros().len()), (8, 6));
+        for f in [0.0, 10.0, 112.0, 300.0, 430.0, 1000.0] {
+            let (a, b) = (g.response_hz(f), zpk.response_hz(f));
+            assert!((a - b).norm() <= 1e-8 * a.norm(), "{f} Hz: {a} vs {b}");
+        }
+    }
+
+    /// Well below Nyquist all three methods approximate the continuous response: at 10 Hz
+    /// (ωT = 0.031) within 0.05 dB for the modal sum of Table 1 (a DC-dominated plant).
+    #[test]
+    fn all_methods_agree_with_continuous_at_low_frequency() {
+        let modes: Vec<ModeSpec> = diso_plant::presets::afc_diso::LOWER_PIEZO_TABLE1
+            .iter()
+            .map(|&(f0_hz, alpha, zeta)| ModeSpec { alpha, zeta, f0_hz })
+            .collect();
+        let g = modal_sum(&modes).unwrap();
+        let mag_c = 20.0 * g.response_hz(10.0).norm().log10();
+        for m in [C2dMethod::Zoh, C2dMethod::Matched, C2dMethod::Tustin] {
+            let r = analyze_c2d(2000.0, m, &modes, &[10.0]).unwrap();
+            assert!((r.mag_db[0] - mag_c).abs() < 0.05, "{m:?}: {r:?}");
+        }
+    }
+}

@@ -1,0 +1,609 @@
+//! Reproduction of the AFC-DISO paper (Yabui et al., IEEE Access 2024), Sections II–III: the
+//! base (non-AFC) dual-stage loop at `T_s = 0.5 ms`.
+//!
+//! # What is computed
+//! 1. The eight notches of Tables 3a/4a, discretized by matched-z with DC gain 1
+//!    ([`diso_plant::notch::matched_notch`]), against the printed Tables 3b/4b.
+//! 2. The base loop `L_tp = P_dlp·C_mlp·N_lp + P_dup·C_mup·N_up` (Section III), negative
+//!    feedback, with
+//!    - `P_dlp`, `P_dup`: eqs. (1)–(2), Tables 1–2, discretized by exact ZOH at `T_s`;
+//!    - `C_mlp`: eq. (4) as printed;
+//!    - `C_mup`: eq. (6) with the last denominator term read as `−0.33 z^-3` (see below);
+//!    - `N_lp`, `N_up`: the **cascade** (product) of the four notches of each actuator.
+//! 3. Its gain/phase margins and crossovers ([`diso_plant::analysis::margins`]), the peak of
+//!    `|S| = |1/(1 + L_tp)|` over 100–500 Hz ([`diso_plant::analysis::sensitivity_peak`]), and
+//!    the largest closed-loop pole magnitude from the eigenvalues of the closed-loop
+//!    state-space realization ([`diso_plant::DiscreteSs`] interconnections).
+//!
+//! # Decisions where the paper is ambiguous or wrong (see `shared/papers/README.md`)
+//! - **Notches are a cascade.** Eqs. (7)–(10) print a sum of the four sections; with the sum
+//!   the loop is unstable. We use the product.
+//! - **Eq. (6) denominator.** Printed `1 − 2.10 z^-1 + 1.45 z^-2 − 0.33 z^-2`; read literally
+//!   (`1 − 2.10 z^-1 + 1.12 z^-2`) `C_mup` has poles at `1.05 ± 0.13j` (unstable, tested in
+//!   `tests::eq6_as_printed_is_unstable`). We read the last term as `−0.33 z^-3`.
+//! - **Minimal realization of `C_mlp`.** The printed eq. (4) factors as
+//!   `(1 + z^-1)(1.86 − 1.14 z^-1)(1 − z^-1) / [(1 − z^-1)² (1 − 0.52 z^-1)]`: an exact
+//!   pole/zero cancellation at `z = 1`. A non-minimal (canonical) realization keeps an
+//!   uncontrollable closed-loop eigenvalue at exactly `z = 1` (and drifts). The closed-loop
+//!   state space is therefore built from the second-order sections of [`afc_core::Iir`], which
+//!   removes unit-circle pole/zero cancellations. The frequency response is the same either way.
+//! - **Table 4b `N_up2` `a`** (= `n_upa2`, the scale factor `b0`) is printed 0.600 but computes to
+//!   0.596 from Table 4a: flagged as a known paper typo, not adjusted.
+//! - **Margins.** The paper gives GM 17.39 dB and PM 79.87°; an independent computation gives
+//!   GM ≈ 16 dB. The phase margin depends strongly on the rounding of the printed `C_mup`
+//!   coefficients (two decimals on a pole pair near `z = 1`). We report what we compute and do
+//!   not tune anything.
+
+use crate::commands::SectionCoefficients;
+use crate::report::{num, opt_num, Table};
+use crate::scenarios::ReproductionOutput;
+use afc_core::{Biquad, Complex, FrequencyResponse};
+use diso_plant::analysis::{margins, sensitivity_peak, Crossing};
+use diso_plant::notch::matched_notch;
+use diso_plant::presets::afc_diso as preset;
+use diso_plant::{DiscreteSs, DiscreteTf, PlantError};
+use serde::Serialize;
+
+/// Sample time `T_s`, s (Section III).
+pub const TS: f64 = preset::TS;
+/// Sample rate `1/T_s`, Hz.
+pub const FS_HZ: f64 = 1.0 / preset::TS;
+
+/// Eq. (4) numerator of `C_mlp`, ascending powers of `z^-1`.
+pub const C_MLP_NUM: [f64; 4] = [1.86, -1.14, -1.86, 1.14];
+/// Eq. (4) denominator of `C_mlp`, ascending powers of `z^-1`.
+pub const C_MLP_DEN: [f64; 4] = [1.0, -2.52, 2.04, -0.52];
+/// Eq. (6) numerator of `C_mup`, ascending powers of `z^-1`.
+pub const C_MUP_NUM: [f64; 4] = [74.85, -59.07, -74.85, 59.07];
+/// Eq. (6) denominator of `C_mup` with the last term read as `−0.33 z^-3` (our reading).
+pub const C_MUP_DEN: [f64; 4] = [1.0, -2.10, 1.45, -0.33];
+/// Eq. (6) denominator of `C_mup` exactly as printed (`… + 1.45 z^-2 − 0.33 z^-2`):
+/// `1 − 2.10 z^-1 + 1.12 z^-2`, unstable (poles `1.05 ± 0.13j`). Kept for the test.
+pub const C_MUP_DEN_AS_PRINTED: [f64; 3] = [1.0, -2.10, 1.45 - 0.33];
+
+/// Values printed in the paper for the base loop (Section III). `None` where not printed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PaperLoopValues {
+    /// "gain margin … 17.39 dB"
+    pub gain_margin_db: Option<f64>,
+    /// not printed
+    pub gain_crossover_hz: Option<f64>,
+    /// "phase margin … 79.87 deg"
+    pub phase_margin_deg: Option<f64>,
+    /// not printed
+    pub phase_crossover_hz: Option<f64>,
+    /// "the maximum gain of S_tp is less than 3 dB" (100–500 Hz): an upper bound, not a value
+    pub max_sensitivity_db_100_500hz: Option<f64>,
+    /// not printed (the loop is stated to be stable: any value < 1)
+    pub closed_loop_max_pole_magnitude: Option<f64>,
+}
+
+/// The paper's Section III values.
+pub const PAPER: PaperLoopValues = PaperLoopValues {
+    gain_margin_db: Some(17.39),
+    gain_crossover_hz: None,
+    phase_margin_deg: Some(79.87),
+    phase_crossover_hz: None,
+    max_sensitivity_db_100_500hz: Some(3.0),
+    closed_loop_max_pole_magnitude: None,
+};
+
+/// One notch of Tables 3/4: design parameters (Table 3a/4a) and printed coefficients (3b/4b).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NotchSpec {
+    /// `N_lp1` … `N_up4`
+    pub name: &'static str,
+    /// centre frequency `ω/2π`, Hz (numerator and denominator share it)
+    pub f0_hz: f64,
+    /// numerator damping `ζ_n`
+    pub zeta_num: f64,
+    /// denominator damping `ζ_d`
+    pub zeta_den: f64,
+    /// printed `[n_a, n_b, n_c]`
+    pub paper_b: [f64; 3],
+    /// printed `[1, n_d, n_e]`
+    pub paper_a: [f64; 3],
+    /// a known misprint in the table, if any
+    pub known_typo: Option<&'static str>,
+}
+
+const fn notch(
+    name: &'static str,
+    (f0_hz, zeta_num, zeta_den): (f64, f64, f64),
+    paper_b: [f64; 3],
+    paper_a: [f64; 3],
+    known_typo: Option<&'static str>,
+) -> NotchSpec {
+    NotchSpec {
+        name,
+        f0_hz,
+        zeta_num,
+        zeta_den,
+        paper_b,
+        paper_a,
+        known_typo,
+    }
+}
+
+/// Table 3 (lower piezo) and Table 4 (upper piezo): parameters from `presets`, printed
+/// coefficients from Tables 3b/4b.
+pub const NOTCHES: [NotchSpec; 8] = {
+    let l = preset::LOWER_NOTCHES_TABLE3A;
+    let u = preset::UPPER_NOTCHES_TABLE4A;
+    [
+        notch(
+            "N_lp1",
+            l[0],
+            [0.878, -1.64, 0.866],
+            [1.0, -1.65, 0.755],
+            None,
+        ),
+        notch(
+            "N_lp2",
+            l[1],
+            [0.595, -0.404, 0.566],
+            [1.0, -0.539, 0.297],
+            None,
+        ),
+        notch(
+            "N_lp3",
+            l[2],
+            [0.544, -0.110, 0.513],
+            [1.0, -0.284, 0.231],
+            None,
+        ),
+        notch(
+            "N_lp4",
+            l[3],
+            [0.718, -1.07, 0.707],
+            [1.0, -1.13, 0.486],
+            None,
+        ),
+        notch(
+            "N_up1",
+            u[0],
+            [0.719, -1.09, 0.715],
+            [1.0, -1.15, 0.493],
+            None,
+        ),
+        notch(
+            "N_up2",
+            u[1],
+            [0.600, -0.373, 0.554],
+            [1.0, -0.512, 0.289],
+            Some("Table 4b prints n_upa2 = 0.600; Table 4a gives 0.596 (paper typo)"),
+        ),
+        notch(
+            "N_up3",
+            u[2],
+            [0.542, -0.099, 0.511],
+            [1.0, -0.275, 0.228],
+            None,
+        ),
+        notch(
+            "N_up4",
+            u[3],
+            [0.826, -1.38, 0.747],
+            [1.0, -1.41, 0.605],
+            None,
+        ),
+    ]
+};
+
+/// Our notch against the paper's, one row of the comparison.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NotchComparison {
+    /// `N_lp1` … `N_up4`
+    pub name: String,
+    /// computed (matched-z, DC gain 1)
+    pub ours: SectionCoefficients,
+    /// printed in Table 3b/4b
+    pub paper: SectionCoefficients,
+    /// `max_i |ours_i − paper_i|` over the five free coefficients
+    pub max_abs_diff: f64,
+    /// `max_i |ours_i − paper_i| / unit_i`, `unit_i` one unit of the last printed digit of
+    /// the paper's value ([`printed_unit`]); ≤ 1 means "agrees to the printed precision"
+    pub max_diff_printed_units: f64,
+    /// the known misprint, if any (then `max_abs_diff` is expected to exceed the rounding)
+    pub known_paper_typo: Option<String>,
+}
+
+/// A crossing as reported in JSON.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CrossingReport {
+    /// Hz
+    pub freq_hz: f64,
+    /// dB (phase crossover) or degrees (gain crossover)
+    pub margin: f64,
+}
+
+impl From<&Crossing> for CrossingReport {
+    fn from(c: &Crossing) -> Self {
+        Self {
+            freq_hz: c.freq_hz,
+            margin: c.margin,
+        }
+    }
+}
+
+/// The afc-diso reproduction. The first six fields are the JSON contract (computed values).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AfcDisoReport {
+    /// worst gain margin of `L_tp`, dB
+    pub gain_margin_db: f64,
+    /// gain crossover (|L_tp| = 1) where the phase margin is measured, Hz
+    pub gain_crossover_hz: Option<f64>,
+    /// worst phase margin of `L_tp`, degrees
+    pub phase_margin_deg: f64,
+    /// phase crossover (∠L_tp = −180°) where the gain margin is measured, Hz
+    pub phase_crossover_hz: Option<f64>,
+    /// `max |S|` over 100–500 Hz, dB
+    pub max_sensitivity_db_100_500hz: f64,
+    /// largest `|z|` of the closed-loop eigenvalues (stable iff < 1)
+    pub closed_loop_max_pole_magnitude: f64,
+    /// frequency of the `|S|` peak, Hz
+    pub max_sensitivity_at_hz: f64,
+    /// number of states of the closed-loop realization
+    pub closed_loop_order: usize,
+    /// every gain crossover with its phase margin
+    pub gain_crossovers: Vec<CrossingReport>,
+    /// every phase crossover with its gain margin
+    pub phase_crossovers: Vec<CrossingReport>,
+    /// the eight notches, ours vs Tables 3b/4b
+    pub notches: Vec<NotchComparison>,
+    /// the paper's values, keyed like the computed ones
+    pub paper: PaperLoopValues,
+    /// the decisions taken where the paper is ambiguous
+    pub decisions: Vec<&'static str>,
+}
+
+/// The decisions, as printed in the report (see the module docs).
+pub const DECISIONS: [&str; 5] = [
+    "notches N_lp, N_up are the cascade (product) of the four sections; the printed sum makes the loop unstable",
+    "C_mup eq. (6): last denominator term read as -0.33 z^-3; as printed (-0.33 z^-2) C_mup has poles 1.05 +- 0.13j",
+    "C_mlp eq. (4) has an exact (1 - z^-1) pole/zero cancellation: the closed loop is realized from afc_core::Iir sections (cancellation removed)",
+    "plants P_dlp, P_dup: exact ZOH of eqs. (1)-(2) at Ts = 0.5 ms; negative feedback on L_tp = L_lp + L_up",
+    "Table 4b N_up2 b0 (n_upa2) printed 0.600, computes 0.596: paper typo, reported, not adjusted",
+];
+
+/// One unit of the last printed digit of a Table 3b/4b coefficient: the tables print three
+/// significant digits, i.e. three decimals below 1 in magnitude (`0.878`, `-0.099`) and two
+/// from 1 up (`-1.64`). The leading `1` of the denominator is exact (unit 0.001 is used).
+///
+/// ```
+/// use sim_harness::scenarios::afc_diso::printed_unit;
+/// assert_eq!((printed_unit(0.878), printed_unit(-1.64)), (0.001, 0.01));
+/// ```
+pub fn printed_unit(paper_value: f64) -> f64 {
+    if paper_value.abs() < 1.0 {
+        0.001
+    } else {
+        0.01
+    }
+}
+
+/// Computes the eight notches and compares them with Tables 3b/4b.
+pub fn notch_comparisons() -> Result<Vec<NotchComparison>, PlantError> {
+    NOTCHES
+        .iter()
+        .map(|n| {
+            let bq = matched_notch(FS_HZ, n.f0_hz, n.zeta_num, n.zeta_den)?;
+            let ours = SectionCoefficients {
+                b: bq.b(),
+                a: bq.a(),
+            };
+            let pairs = || {
+                ours.b
+                    .iter()
+                    .zip(&n.paper_b)
+                    .chain(ours.a.iter().zip(&n.paper_a))
+            };
+            let max_abs_diff = pairs().map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            let max_diff_printed_units = pairs()
+                .map(|(x, y)| (x - y).abs() / printed_unit(*y))
+                .fold(0.0, f64::max);
+            Ok(NotchComparison {
+                name: n.name.to_string(),
+                ours,
+                paper: SectionCoefficients {
+                    b: n.paper_b,
+                    a: n.paper_a,
+                },
+                max_abs_diff,
+                max_diff_printed_units,
+                known_paper_typo: n.known_typo.map(str::to_string),
+            })
+        })
+        .collect()
+}
+
+/// The notch biquads of one actuator (`"N_lp"` or `"N_up"`), in table order.
+fn notch_sections(prefix: &str) -> Result<Vec<Biquad<f64>>, PlantError> {
+    NOTCHES
+        .iter()
+        .filter(|n| n.name.starts_with(prefix))
+        .map(|n| matched_notch(FS_HZ, n.f0_hz, n.zeta_num, n.zeta_den))
+        .collect()
+}
+
+/// One actuator's branch `P_d · C_m · N` of the base loop, as the parts that define it.
+#[derive(Clone, Debug)]
+pub struct Branch {
+    /// ZOH-discretized plant (block-diagonal, one 2×2 block per mode)
+    pub plant: DiscreteSs,
+    /// the same plant mode by mode (`Σ` of these is `plant`); used for the frequency
+    /// response, which is much cheaper to evaluate than the state-space resolvent
+    pub plant_modes: Vec<DiscreteTf>,
+    /// main controller exactly as printed (ascending `z^-1`); used for the frequency response
+    pub controller: DiscreteTf,
+    /// the controller's minimal realization from `afc_core::Iir` sections
+    pub controller_ss: DiscreteSs,
+    /// the four notch sections (cascade)
+    pub notches: Vec<Biquad<f64>>,
+}
+
+impl FrequencyResponse<f64> for Branch {
+    fn freq_response(&self, omega_t: f64) -> Complex<f64> {
+        let p: Complex<f64> = self
+            .plant_modes
+            .iter()
+            .map(|m| m.freq_response(omega_t))
+            .sum();
+        self.notches
+            .iter()
+            .fold(p * self.controller.freq_response(omega_t), |acc, n| {
+                acc * n.freq_response(omega_t)
+            })
+    }
+}
+
+impl Branch {
+    /// The branch as one state space `P_d · C_m · N` (controller from the minimal realization).
+    pub fn to_state_space(&self) -> Result<DiscreteSs, PlantError> {
+        let mut k = self.controller_ss.clone();
+        for n in &self.notches {
+            k = k.series(&DiscreteSs::from_biquad(n, TS)?)?;
+        }
+        k.series(&self.plant)
+    }
+}
+
+/// Minimal state-space realization of `num/den` (ascending `z^-1`, order ≤ 4) from the
+/// second-order sections of [`afc_core::Iir`], which removes common pole/zero factors (here
+/// the `(1 − z^-1)` of `C_mlp`) before realizing: `gain · Π sections`, one state per pole.
+pub fn minimal_realization(num: &[f64], den: &[f64]) -> Result<DiscreteSs, String> {
+    let iir = afc_core::Iir::<f64, 4>::new(num, den).map_err(|e| format!("Iir: {e}"))?;
+    let mut ss = DiscreteSs::static_gain(iir.gain(), TS).map_err(|e| e.to_string())?;
+    for s in iir.sections() {
+        // A first-order section is stored as a biquad with b2 = a2 = 0: drop the trailing
+        // zeros so it is realized with one state, not two.
+        let trim = |c: [f64; 3]| {
+            let mut v = c.to_vec();
+            while v.len() > 1 && v.last() == Some(&0.0) {
+                v.pop();
+            }
+            v
+        };
+        let tf = DiscreteTf::new(trim(s.b()), trim(s.a()), TS).map_err(|e| e.to_string())?;
+        ss = ss
+            .series(&DiscreteSs::from_tf(&tf))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(ss)
+}
+
+/// The base loop `L_tp = L_lp + L_up` of Section III.
+#[derive(Clone, Debug)]
+pub struct BaseLoop {
+    /// `L_lp = P_dlp · C_mlp · N_lp`
+    pub lower: Branch,
+    /// `L_up = P_dup · C_mup · N_up`
+    pub upper: Branch,
+}
+
+impl FrequencyResponse<f64> for BaseLoop {
+    fn freq_response(&self, omega_t: f64) -> Complex<f64> {
+        self.lower.freq_response(omega_t) + self.upper.freq_response(omega_t)
+    }
+}
+
+impl BaseLoop {
+    /// Builds the loop with our readings of the paper (see the module docs).
+    pub fn new() -> Result<Self, String> {
+        let e = |e: PlantError| e.to_string();
+        let lower = Branch {
+            plant: preset::lower_piezo().c2d_zoh(TS).map_err(e)?,
+            plant_modes: preset::lower_piezo().c2d_zoh_modes(TS).map_err(e)?,
+            controller: DiscreteTf::new(C_MLP_NUM.to_vec(), C_MLP_DEN.to_vec(), TS).map_err(e)?,
+            controller_ss: minimal_realization(&C_MLP_NUM, &C_MLP_DEN)?,
+            notches: notch_sections("N_lp").map_err(e)?,
+        };
+        let upper = Branch {
+            plant: preset::upper_piezo().c2d_zoh(TS).map_err(e)?,
+            plant_modes: preset::upper_piezo().c2d_zoh_modes(TS).map_err(e)?,
+            controller: DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN.to_vec(), TS).map_err(e)?,
+            controller_ss: minimal_realization(&C_MUP_NUM, &C_MUP_DEN)?,
+            notches: notch_sections("N_up").map_err(e)?,
+        };
+        Ok(Self { lower, upper })
+    }
+
+    /// `L_tp` as one state space (the two branches in parallel).
+    pub fn to_state_space(&self) -> Result<DiscreteSs, PlantError> {
+        self.lower
+            .to_state_space()?
+            .parallel(&self.upper.to_state_space()?)
+    }
+
+    /// The closed loop `L_tp/(1 + L_tp)` (unity negative feedback) as a state space.
+    pub fn closed_loop(&self) -> Result<DiscreteSs, PlantError> {
+        self.to_state_space()?.unity_feedback()
+    }
+}
+
+/// Runs the reproduction.
+pub fn reproduce() -> Result<AfcDisoReport, String> {
+    let notches = notch_comparisons().map_err(|e| e.to_string())?;
+    let l = BaseLoop::new()?;
+    let m = margins(&l, FS_HZ);
+    let (s_db, s_hz) = sensitivity_peak(&l, FS_HZ, 100.0, 500.0);
+    let cl = l.closed_loop().map_err(|e| e.to_string())?;
+    Ok(AfcDisoReport {
+        gain_margin_db: m.gain_margin_db,
+        gain_crossover_hz: m.gain_crossover_hz,
+        phase_margin_deg: m.phase_margin_deg,
+        phase_crossover_hz: m.phase_crossover_hz,
+        max_sensitivity_db_100_500hz: s_db,
+        closed_loop_max_pole_magnitude: cl.max_pole_magnitude(),
+        max_sensitivity_at_hz: s_hz,
+        closed_loop_order: cl.order(),
+        gain_crossovers: m.gain_crossovers.iter().map(Into::into).collect(),
+        phase_crossovers: m.phase_crossovers.iter().map(Into::into).collect(),
+        notches,
+        paper: PAPER,
+        decisions: DECISIONS.to_vec(),
+    })
+}
+
+/// `|value − paper|` when the paper prints a value.
+fn diff(ours: f64, paper: Option<f64>) -> String {
+    paper.map_or_else(|| "-".to_string(), |p| num(ours - p, 2))
+}
+
+/// The human-readable report.
+pub fn render(r: &AfcDisoReport) -> String {
+    let mut out = String::new();
+    let mut t = Table::new(["notch", "coef", "paper", "ours", "ours-paper", "note"]).title(
+        "AFC-DISO Tables 3b/4b: matched-z notches at Ts = 0.5 ms (DC gain 1), \
+         H = (n_a + n_b z^-1 + n_c z^-2)/(1 + n_d z^-1 + n_e z^-2)",
+    );
+    for n in &r.notches {
+        let coefs = [
+            ("n_a", n.paper.b[0], n.ours.b[0]),
+            ("n_b", n.paper.b[1], n.ours.b[1]),
+            ("n_c", n.paper.b[2], n.ours.b[2]),
+            ("n_d", n.paper.a[1], n.ours.a[1]),
+            ("n_e", n.paper.a[2], n.ours.a[2]),
+        ];
+        for (i, (c, p, o)) in coefs.iter().enumerate() {
+            let d = o - p;
+            let off = d.abs() > printed_unit(*p);
+            let note = if off && n.known_paper_typo.is_some() {
+                "known paper typo"
+            } else if off {
+                "MISMATCH (beyond the printed digit)"
+            } else {
+                ""
+            };
+            let name = if i == 0 { n.name.as_str() } else { "" };
+            t.row([
+                name.to_string(),
+                c.to_string(),
+                num(*p, 3),
+                num(*o, 4),
+                num(d, 4),
+                note.to_string(),
+            ]);
+        }
+    }
+    out.push_str(&t.align(5, crate::report::Align::Left).render());
+    out.push('\n');
+
+    let p = &r.paper;
+    let mut t = Table::new(["quantity", "paper", "ours", "ours-paper"]).title(
+        "AFC-DISO Section III: base loop L_tp = P_dlp C_mlp N_lp + P_dup C_mup N_up \
+         (negative feedback, Ts = 0.5 ms)",
+    );
+    t.row([
+        "gain margin [dB]".to_string(),
+        opt_num(p.gain_margin_db, 2),
+        num(r.gain_margin_db, 2),
+        diff(r.gain_margin_db, p.gain_margin_db),
+    ]);
+    t.row([
+        "phase crossover [Hz]".to_string(),
+        opt_num(p.phase_crossover_hz, 1),
+        opt_num(r.phase_crossover_hz, 1),
+        "-".to_string(),
+    ]);
+    t.row([
+        "phase margin [deg]".to_string(),
+        opt_num(p.phase_margin_deg, 2),
+        num(r.phase_margin_deg, 2),
+        diff(r.phase_margin_deg, p.phase_margin_deg),
+    ]);
+    t.row([
+        "gain crossover [Hz]".to_string(),
+        opt_num(p.gain_crossover_hz, 1),
+        opt_num(r.gain_crossover_hz, 1),
+        "-".to_string(),
+    ]);
+    t.row([
+        "max |S| 100-500 Hz [dB]".to_string(),
+        p.max_sensitivity_db_100_500hz
+            .map_or_else(|| "-".to_string(), |v| format!("< {}", num(v, 1))),
+        format!(
+            "{} at {} Hz",
+            num(r.max_sensitivity_db_100_500hz, 2),
+            num(r.max_sensitivity_at_hz, 1)
+        ),
+        "-".to_string(),
+    ]);
+    t.row([
+        "closed-loop max |pole|".to_string(),
+        "< 1 (stable)".to_string(),
+        format!(
+            "{} ({} states)",
+            num(r.closed_loop_max_pole_magnitude, 5),
+            r.closed_loop_order
+        ),
+        "-".to_string(),
+    ]);
+    out.push_str(&t.render());
+    let list = |cs: &[CrossingReport], unit: &str| {
+        cs.iter()
+            .map(|c| format!("{:.1} Hz ({:.2} {unit})", c.freq_hz, c.margin))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    out.push_str(&format!(
+        "all phase crossovers: {}\nall gain crossovers: {}\n",
+        list(&r.phase_crossovers, "dB"),
+        list(&r.gain_crossovers, "deg")
+    ));
+    out.push_str("decisions:\n");
+    for d in &r.decisions {
+        out.push_str(&format!("  - {d}\n"));
+    }
+    out
+}
+
+/// Registry entry point: the report as JSON and as text.
+pub fn run() -> Result<ReproductionOutput, String> {
+    let r = reproduce()?;
+    let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
+    Ok(ReproductionOutput {
+        json,
+        text: render(&r),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Eq. (6) read literally has an unstable pole pair at 1.05 ± 0.13j.
+    #[test]
+    fn eq6_as_printed_is_unstable() {
+        let c = DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN_AS_PRINTED.to_vec(), TS).unwrap();
+        let poles = c.poles();
+        let max = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        assert!(max > 1.05, "{poles:?}");
+        assert!(poles
+            .iter()
+            .any(|p| (p.re - 1.05).abs() < 0.005 && (p.im.abs() - 0.13).abs() < 0.005));
+        // our reading is stable
+        let c = DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN.to_vec(), TS).unwrap();
+        assert!(c.poles().iter().all(|p| p.norm() < 1.0));
+    }
+}

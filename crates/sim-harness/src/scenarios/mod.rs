@@ -1,0 +1,39 @@
+//! Paper reproductions, one module per paper, and the registry that `reproduce all` runs.
+//!
+//! To add a reproduction: write `scenarios/<paper>.rs` with a function returning a plain
+//! `Serialize` struct and a table renderer, and add one [`Reproduction`] to [`REGISTRY`].
+
+pub mod afc_diso;
+
+/// What a reproduction prints: its JSON object and its human-readable table(s).
+#[derive(Clone, Debug)]
+pub struct ReproductionOutput {
+    /// The reproduction's JSON object (`reproduce NAME --json`, and the value under `NAME` in
+    /// `reproduce all --json`).
+    pub json: serde_json::Value,
+    /// The human-readable report.
+    pub text: String,
+}
+
+/// One registered reproduction.
+#[derive(Clone, Copy, Debug)]
+pub struct Reproduction {
+    /// Name on the command line and key in `reproduce all --json`.
+    pub name: &'static str,
+    /// What it reproduces (paper, sections, tables).
+    pub title: &'static str,
+    /// Runs it.
+    pub run: fn() -> Result<ReproductionOutput, String>,
+}
+
+/// Every reproduction, in the order `reproduce all` runs them.
+pub const REGISTRY: &[Reproduction] = &[Reproduction {
+    name: "afc-diso",
+    title: "AFC-DISO paper, Sections II-III: notches (Tables 3-4), base loop margins and |S|",
+    run: afc_diso::run,
+}];
+
+/// The reproduction called `name`, if registered.
+pub fn find(name: &str) -> Option<&'static Reproduction> {
+    REGISTRY.iter().find(|r| r.name == name)
+}

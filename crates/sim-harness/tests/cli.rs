@@ -1,0 +1,251 @@
+//! The `nanoservo` binary, run as a process.
+
+use diso_plant::ContinuousResponse;
+use std::process::{Command, Output};
+
+fn nanoservo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args(args)
+        .output()
+        .expect("the nanoservo binary runs")
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "exit {:?}, stderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("an array")
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
+
+/// Table 3b row 1 (N_lp1): 0.878 -1.64 0.866 / 1 -1.65 0.755, to the printed rounding (0.005).
+#[test]
+fn design_notch_json_matches_table3b_row1() {
+    let out = nanoservo(&[
+        "design",
+        "notch",
+        "--fs",
+        "2000",
+        "--f0",
+        "112",
+        "--zeta-num",
+        "0.02",
+        "--zeta-den",
+        "0.4",
+        "--json",
+    ]);
+    let j = stdout_json(&out);
+    let obj = j.as_object().unwrap();
+    assert_eq!(obj.len(), 2, "exactly {{b, a}}: {j}");
+    let (b, a) = (f64s(&j["b"]), f64s(&j["a"]));
+    assert_eq!(a[0], 1.0);
+    for (x, y) in b
+        .iter()
+        .chain(&a)
+        .zip([0.878, -1.64, 0.866, 1.0, -1.65, 0.755])
+    {
+        assert!((x - y).abs() < 0.005, "{j}");
+    }
+}
+
+#[test]
+fn design_notch_table_output_is_human_readable() {
+    let out = nanoservo(&[
+        "design",
+        "notch",
+        "--fs=2000",
+        "--f0=112",
+        "--zeta-num=0.02",
+        "--zeta-den=0.4",
+    ]);
+    assert!(out.status.success());
+    let s = String::from_utf8(out.stdout).unwrap();
+    assert!(s.contains("b0") && s.contains("a2"), "{s}");
+}
+
+/// `--modal=-1e5:…` and `--modal -1e5:…` are the same (a value after a value-taking option is
+/// its value even if it starts with '-'), for every method.
+#[test]
+fn analyze_c2d_accepts_negative_residues_in_both_forms() {
+    for method in ["zoh", "matched", "tustin"] {
+        let base = [
+            "analyze",
+            "c2d",
+            "--fs",
+            "2000",
+            "--method",
+            method,
+            "--freqs",
+            "10,100,300",
+            "--json",
+        ];
+        let mut a: Vec<&str> = base.to_vec();
+        a.push("--modal=-1e5:0.02:395,1500:0.015:112");
+        let mut b: Vec<&str> = base.to_vec();
+        b.extend(["--modal", "-1e5:0.02:395,1500:0.015:112"]);
+        let (ja, jb) = (stdout_json(&nanoservo(&a)), stdout_json(&nanoservo(&b)));
+        assert_eq!(ja, jb, "{method}");
+        let n = f64s(&ja["freq_hz"]).len();
+        assert_eq!(n, 3);
+        assert_eq!(f64s(&ja["mag_db"]).len(), n);
+        assert_eq!(f64s(&ja["phase_deg"]).len(), n);
+    }
+}
+
+/// At 10 Hz (ω T = 0.031 rad) the ZOH equivalent is G(jω)·e^{-jωT/2} up to O((ωT)²) terms
+/// and aliasing of modes at 112–467 Hz, both far below 0.1 dB / 0.1°: so the ZOH magnitude
+/// agrees with the continuous one within 0.05 dB, and its phase lags by the half-sample
+/// delay, 360°·10 Hz·T/2 = 0.9°, within 0.1°.
+#[test]
+fn zoh_response_agrees_with_continuous_at_10hz() {
+    let modal = "1500:0.015:112,240000:0.025:387,-100000:0.05:425,150000:0.02:467";
+    let j = stdout_json(&nanoservo(&[
+        "analyze", "c2d", "--fs", "2000", "--method", "zoh", "--modal", modal, "--freqs", "10",
+        "--json",
+    ]));
+    let g = diso_plant::presets::afc_diso::lower_piezo().response_hz(10.0);
+    let mag_c = 20.0 * g.norm().log10();
+    let ph_c = g.arg().to_degrees();
+    let (mag, ph) = (f64s(&j["mag_db"])[0], f64s(&j["phase_deg"])[0]);
+    assert!((mag - mag_c).abs() < 0.05, "{mag} vs {mag_c}");
+    let half_sample_deg = 360.0 * 10.0 * 0.0005 / 2.0;
+    assert!(
+        (ph - (ph_c - half_sample_deg)).abs() < 0.1,
+        "{ph} vs {ph_c}"
+    );
+}
+
+/// Bad arguments: exit code 2, exactly one line on stderr, nothing that looks like a panic.
+#[test]
+fn bad_arguments_exit_2_with_one_line() {
+    let cases: &[&[&str]] = &[
+        &[],
+        &["frobnicate"],
+        &["design", "notch", "--fs", "2000"],
+        &[
+            "design",
+            "notch",
+            "--fs",
+            "x",
+            "--f0",
+            "1",
+            "--zeta-num",
+            "0",
+            "--zeta-den",
+            "1",
+        ],
+        &[
+            "design",
+            "notch",
+            "--fs",
+            "2000",
+            "--f0",
+            "1200",
+            "--zeta-num",
+            "0.1",
+            "--zeta-den",
+            "0.5",
+        ],
+        &[
+            "design",
+            "notch",
+            "--fs",
+            "2000",
+            "--f0",
+            "100",
+            "--zeta-num",
+            "0",
+            "--zeta-den",
+            "0.5",
+        ],
+        &[
+            "analyze", "c2d", "--fs", "2000", "--method", "foh", "--modal", "1:0.1:10", "--freqs",
+            "1",
+        ],
+        &[
+            "analyze", "c2d", "--fs", "2000", "--method", "zoh", "--modal", "1:0.1", "--freqs", "1",
+        ],
+        &[
+            "analyze", "c2d", "--fs", "2000", "--method", "zoh", "--modal", "1:0:10", "--freqs",
+            "1",
+        ],
+        &[
+            "analyze",
+            "c2d",
+            "--fs",
+            "2000",
+            "--method",
+            "matched",
+            "--modal",
+            "1:0.1:1500",
+            "--freqs",
+            "1",
+        ],
+        &[
+            "analyze", "c2d", "--fs", "2000", "--method", "zoh", "--modal",
+        ],
+        &["reproduce"],
+        &["reproduce", "nonexistent-paper"],
+        &["reproduce", "all", "--frob"],
+    ];
+    for args in cases {
+        let out = nanoservo(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("nanoservo: error: "), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
+
+#[test]
+fn help_exits_0() {
+    let out = nanoservo(&["--help"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("reproduce"));
+}
+
+/// `reproduce all --json` is one object keyed by reproduction name; afc-diso carries the
+/// six contract keys as numbers and the paper values apart.
+#[test]
+fn reproduce_all_json_has_afc_diso_contract_keys() {
+    let j = stdout_json(&nanoservo(&["reproduce", "all", "--json"]));
+    let a = &j["afc-diso"];
+    for k in [
+        "gain_margin_db",
+        "gain_crossover_hz",
+        "phase_margin_deg",
+        "phase_crossover_hz",
+        "max_sensitivity_db_100_500hz",
+        "closed_loop_max_pole_magnitude",
+    ] {
+        assert!(a[k].is_number(), "{k}: {a}");
+    }
+    assert!(a["paper"].is_object());
+    assert_eq!(a["notches"].as_array().map(Vec::len), Some(8));
+    // `reproduce afc-diso --json` prints the same object directly
+    let single = stdout_json(&nanoservo(&["reproduce", "afc-diso", "--json"]));
+    assert_eq!(&single, a);
+}
+
+#[test]
+fn reproduce_all_table_names_paper_and_ours() {
+    let out = nanoservo(&["reproduce", "all"]);
+    assert!(out.status.success());
+    let s = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        s.contains("gain margin") && s.contains("17.39") && s.contains("known paper typo"),
+        "{s}"
+    );
+}
