@@ -2,7 +2,7 @@
 //!
 //! | method | function | rule |
 //! |---|---|---|
-//! | ZOH (step invariant), exact | [`zoh`], [`zoh_modal`], [`zoh_mode_tf`] | `[[A_d, B_d], [0, I]] = exp([[A, B], [0, 0]]·T)`, `C_d = C`, `D_d = D` |
+//! | ZOH (step invariant), exact | [`zoh`], [`zoh_modal`], [`zoh_mode_tf`], [`ModalZohPlant::new`](crate::ModalZohPlant::new) | `[[A_d, B_d], [0, I]] = exp([[A, B], [0, 0]]·T)`, `C_d = C`, `D_d = D` |
 //! | matched pole-zero | [`matched`] | `z = e^{sT}` for every finite pole/zero; zeros at `s = ∞` → `z = −1`; low-frequency gain matched |
 //! | Tustin (bilinear) | [`tustin`], [`tustin_tf`] | `s = K (1 − z^-1)/(1 + z^-1)`, `K = 2/T` or `ω_p / tan(ω_p T/2)` (pre-warped at `ω_p`) |
 //!
@@ -90,7 +90,7 @@ pub fn zoh_modal(g: &ModalSum, ts: f64) -> Result<DiscreteSs, PlantError> {
     DiscreteSs::new(a, b, c, DMatrix::zeros(1, 1), ts)
 }
 
-fn zoh_block(m: &Mode, ts: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+pub(crate) fn zoh_block(m: &Mode, ts: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let (ma, mb, mc) = m.block();
     let a = DMatrix::from_row_slice(2, 2, &[ma[0][0], ma[0][1], ma[1][0], ma[1][1]]);
     let b = DMatrix::from_column_slice(2, 1, &mb);

@@ -7,9 +7,17 @@ use crate::error::{finite, sample_time, PlantError};
 use crate::poly;
 use crate::ss::{check_dims, companion_realization, eigenvalues, resolvent_response};
 use afc_core::frequency::poly_z_inv;
-use afc_core::{Biquad, FrequencyResponse};
+use afc_core::{Biquad, FilterError, FrequencyResponse, Iir};
 use nalgebra::DMatrix;
 use num_complex::Complex;
+
+/// The highest order [`DiscreteTf::minreal`] accepts (the capacity of the `afc_core::Iir`
+/// it reduces through).
+///
+/// ```
+/// assert_eq!(diso_plant::MINREAL_MAX_ORDER, 32);
+/// ```
+pub const MINREAL_MAX_ORDER: usize = 32;
 
 /// `H(z) = (n0 + n1 z^-1 + … ) / (1 + d1 z^-1 + … )`, coefficients in **ascending** powers
 /// of `z^-1` (the papers' convention), sample time `ts` in s.
@@ -124,76 +132,56 @@ impl DiscreteTf {
         check_poles_stable(&self.poles())
     }
 
-    /// Cancels pole/zero pairs closer than `tol` (in the z plane) and returns the reduced
-    /// transfer function (same response wherever both are defined, up to the root-finding
-    /// accuracy: roots within `tol` of the real axis are made real first, and multiple roots
-    /// are only accurate to about `√ε·|root|`).
+    /// The minimal (coprime) form: common pole/zero factors removed **exactly**, the same
+    /// response wherever both are defined.
+    ///
+    /// This is `afc_core::Iir`'s cancellation — the one cancellation algorithm of nanoservo,
+    /// used through its public API: [`afc_core::Iir::<f64, 32>::new`](afc_core::Iir::new)
+    /// finds the roots by Aberth–Ehrlich with multiplicity-aware Newton polishing, declares a
+    /// zero and a pole common when they are closer than a multiplicity-dependent tolerance
+    /// (`clamp(64·ε^(1/m), 1e-9, 1e-4)·max(1, |p|)`), divides both polynomials exactly by the
+    /// better-known root (synthetic division) and repeats; real poles within `64ε` of `±1`
+    /// become exactly `±1`. The result is rebuilt as `gain · Π b_i / Π a_i` over its
+    /// second-order sections (trailing zero coefficients dropped), so the reduced polynomials
+    /// carry only the rounding of the section products.
     ///
     /// Needed e.g. for the AFC-DISO C_mlp, eq. (4), whose printed coefficients contain an exact
     /// cancellation at `z = 1`: a non-minimal realization keeps a hidden mode at `|z| = 1`.
+    ///
+    /// Errors: [`PlantError::OrderTooHigh`] above order [`MINREAL_MAX_ORDER`] (= 32);
+    /// [`PlantError::Filter`] if the roots do not converge.
     ///
     /// ```
     /// use diso_plant::DiscreteTf;
     /// // (1 − 0.5 z^-1) / ((1 − 0.5 z^-1)(1 − 0.9 z^-1)) → 1 / (1 − 0.9 z^-1)
     /// let h = DiscreteTf::new(vec![1.0, -0.5], vec![1.0, -1.4, 0.45], 0.001)?;
-    /// let r = h.minreal(1e-8);
-    /// assert_eq!(r.den().len(), 2);
+    /// let r = h.minreal()?;
+    /// assert_eq!((r.num().len(), r.den().len()), (1, 2));
     /// assert!((r.den()[1] + 0.9).abs() < 1e-12 && (r.num()[0] - 1.0).abs() < 1e-12);
     /// # Ok::<(), diso_plant::PlantError>(())
     /// ```
-    pub fn minreal(&self, tol: f64) -> Self {
-        let first = self
-            .num
-            .iter()
-            .position(|&c| c != 0.0)
-            .unwrap_or(self.num.len());
-        let Some(&lead) = self.num.get(first) else {
-            return self.clone(); // zero numerator
-        };
-        // roots within `tol` of the real axis are treated as real (a double root computed from
-        // the companion matrix splits into a complex pair of size ~√ε)
-        let snap = |v: Vec<Complex<f64>>| -> Vec<Complex<f64>> {
-            v.into_iter()
-                .map(|r| {
-                    if r.im.abs() < tol {
-                        Complex::new(r.re, 0.0)
-                    } else {
-                        r
-                    }
-                })
-                .collect()
-        };
-        let mut zeros = snap(self.zeros());
-        let mut poles = snap(self.poles());
-        let mut i = 0;
-        while i < zeros.len() {
-            let zi = zeros.get(i).copied().unwrap_or_default();
-            let hit = poles
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| (**p - zi).norm() < tol)
-                .min_by(|a, b| (*a.1 - zi).norm().total_cmp(&(*b.1 - zi).norm()))
-                .map(|(j, _)| j);
-            match hit {
-                Some(j) => {
-                    poles.remove(j);
-                    zeros.remove(i);
-                }
-                None => i += 1,
-            }
+    pub fn minreal(&self) -> Result<Self, PlantError> {
+        let iir =
+            Iir::<f64, MINREAL_MAX_ORDER>::new(&self.num, &self.den).map_err(|e| match e {
+                FilterError::OrderTooHigh { order, capacity } => PlantError::OrderTooHigh {
+                    order,
+                    max: capacity,
+                },
+                e => PlantError::Filter(e),
+            })?;
+        let mut num = vec![iir.gain()];
+        let mut den = vec![1.0];
+        for sec in iir.sections() {
+            num = poly::mul(&num, &sec.b());
+            den = poly::mul(&den, &sec.a());
         }
-        let expand = |roots: &[Complex<f64>]| -> Vec<f64> {
-            // Π (1 − r z^-1), ascending powers of z^-1 (= monic descending in z)
-            poly::from_roots(roots).iter().map(|c| c.re).collect()
+        let trim = |p: &mut Vec<f64>| {
+            let len = p.iter().rposition(|&c| c != 0.0).map_or(1, |i| i + 1);
+            p.truncate(len);
         };
-        let mut num = vec![0.0; first];
-        num.extend(expand(&zeros).iter().map(|c| lead * c));
-        let den = expand(&poles);
-        Self {
-            num,
-            den,
-            ts: self.ts,
-        }
+        trim(&mut num);
+        trim(&mut den);
+        Self::new(num, den, self.ts)
     }
 
     /// Series connection `self · other` (polynomial products). Sample times must agree.
@@ -655,26 +643,59 @@ mod tests {
         assert_eq!(h.to_biquad().unwrap().a(), [1.0, -0.5, 0.0]);
     }
 
+    /// Eq. (4) C_mlp = (1+z^-1)(1.86-1.14z^-1)(1-z^-1) / [(1-z^-1)^2 (1-0.52z^-1)]: minreal
+    /// gives exactly order 2 with poles exactly 1 and 0.52, and the response equals the
+    /// original to 1e-9 relative away from z = 1.
     #[test]
-    fn minreal_removes_the_exact_cancellation_at_z_1_of_eq4_c_mlp() {
-        // eq. (4): (1+z^-1)(1.86-1.14z^-1)(1-z^-1) / [(1-z^-1)^2 (1-0.52z^-1)]
+    fn eq4_c_mlp_minreal_is_exactly_order_2_with_the_same_response() {
         let c = DiscreteTf::new(
             vec![1.86, -1.14, -1.86, 1.14],
             vec![1.0, -2.52, 2.04, -0.52],
             0.0005,
         )
         .unwrap();
-        let r = c.minreal(1e-6);
-        assert_eq!(r.den().len(), 3);
-        assert_eq!(r.num().len(), 3);
-        let mut poles: Vec<f64> = r.poles().iter().map(|p| p.re).collect();
-        poles.sort_by(f64::total_cmp);
-        assert!((poles[0] - 0.52).abs() < 1e-9 && (poles[1] - 1.0).abs() < 1e-6);
-        for wt in [0.01, 0.5, 2.0] {
+        let r = c.minreal().unwrap();
+        assert_eq!((r.num().len(), r.den().len()), (3, 3));
+        // (1 − z^-1)(1 − 0.52 z^-1) = 1 − 1.52 z^-1 + 0.52 z^-2, the integrator exact
+        assert!((r.den()[1] + 1.52).abs() < 1e-15 && (r.den()[2] - 0.52).abs() < 1e-15);
+        assert!(r.den().iter().sum::<f64>().abs() < 1e-15);
+        let mut worst = 0.0_f64;
+        for i in 1..=1000 {
+            let wt = core::f64::consts::PI * i as f64 / 1000.0;
             let (a, b) = (c.freq_response(wt), r.freq_response(wt));
-            // the double pole at z = 1 is found to ±3e-8 (√ε), hence 1e-5
-            assert!((a - b).norm() < 1e-5 * a.norm(), "{wt}: {a} vs {b}");
+            worst = worst.max((a - b).norm() / a.norm());
         }
+        println!("C_mlp minreal: max relative response error {worst:e}");
+        assert!(worst <= 1e-9, "{worst}");
+    }
+
+    #[test]
+    fn minreal_keeps_delays_and_coprime_models_and_rejects_high_order() {
+        // z^-2 (1 + 0.5 z^-1) / (1 − 0.9 z^-1): nothing to cancel, delays kept
+        let h = DiscreteTf::new(vec![0.0, 0.0, 2.0, 1.0], vec![1.0, -0.9], 0.001).unwrap();
+        let r = h.minreal().unwrap();
+        assert_eq!(r.num().len(), 4);
+        assert_eq!((r.num()[0], r.num()[1]), (0.0, 0.0));
+        for wt in [0.1, 1.0, 3.0] {
+            let (a, b) = (h.freq_response(wt), r.freq_response(wt));
+            assert!((a - b).norm() <= 1e-12 * a.norm());
+        }
+        // a cancelled complex pair on the unit circle
+        let pair = [1.0, -2.0 * 0.8_f64.cos(), 1.0];
+        let num = poly::mul(&pair, &[1.0, -0.5]);
+        let den = poly::mul(&pair, &[1.0, -1.2, 0.5]);
+        let r = DiscreteTf::new(num, den, 0.001).unwrap().minreal().unwrap();
+        assert_eq!((r.num().len(), r.den().len()), (2, 3));
+        // zero numerator
+        let z = DiscreteTf::new(vec![0.0], vec![1.0, -0.5], 0.001).unwrap();
+        assert_eq!(z.minreal().unwrap().num(), &[0.0]);
+        let mut den = vec![0.0; 34];
+        den[0] = 1.0;
+        den[33] = 0.1;
+        assert_eq!(
+            DiscreteTf::new(vec![1.0], den, 0.001).unwrap().minreal(),
+            Err(PlantError::OrderTooHigh { order: 33, max: 32 })
+        );
     }
 
     #[test]

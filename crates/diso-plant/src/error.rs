@@ -108,6 +108,11 @@ pub enum PlantError {
         /// the maximum supported order
         max: usize,
     },
+    /// An added-mass ratio `μ` (dimensionless, added mass / modal mass) is negative.
+    NegativeMassRatio {
+        /// the offending μ
+        mu: f64,
+    },
     /// An `afc_core` block rejected the computed coefficients.
     Filter(afc_core::FilterError),
 }
@@ -178,6 +183,9 @@ impl fmt::Display for PlantError {
             Self::SingularMatrix { what } => write!(f, "{what} is singular (must be invertible)"),
             Self::OrderTooHigh { order, max } => {
                 write!(f, "order {order} is too high (at most {max})")
+            }
+            Self::NegativeMassRatio { mu } => {
+                write!(f, "added-mass ratio mu = {mu} must be >= 0")
             }
             Self::Filter(e) => write!(f, "filter coefficients rejected: {e}"),
         }

@@ -6,6 +6,7 @@ use crate::error::{finite, PlantError};
 use crate::poly;
 use crate::ss::StateSpace;
 use crate::tf::Tf;
+use crate::zpk::Zpk;
 use nalgebra::DMatrix;
 use num_complex::Complex;
 
@@ -53,6 +54,18 @@ impl Mode {
     /// DC gain `α / ω²` (output/input).
     pub fn dc_gain(&self) -> f64 {
         self.alpha / (self.omega * self.omega)
+    }
+
+    /// The two poles of the mode in closed form (rad/s): `−ζω ± jω√(1 − ζ²)` for ζ < 1, the
+    /// real pair `−ζω ± ω√(ζ² − 1)` for ζ ≥ 1.
+    ///
+    /// ```
+    /// use diso_plant::Mode;
+    /// let [p, q] = Mode::new(1.0, 0.6, 10.0).poles();
+    /// assert_eq!((p.re, p.im, q.im), (-6.0, 8.0, -8.0));
+    /// ```
+    pub fn poles(&self) -> [Complex<f64>; 2] {
+        poly::quadratic_roots(self.zeta, self.omega)
     }
 
     /// Denominator `[1, 2ζω, ω²]` (descending powers of s).
@@ -138,6 +151,47 @@ impl ModalSum {
         self.modes.iter().map(Mode::dc_gain).sum()
     }
 
+    /// The mass-loaded plant for an added-mass ratio `mu` = μ ≥ 0 (dimensionless): every
+    /// mode's frequency scaled by `1/√(1+μ)` and its DC gain `α/ω²` preserved, i.e.
+    /// `ω' = ω/√(1+μ)`, `α' = α/(1+μ)`, `ζ' = ζ` (issue 3, item 1: robustness to payload).
+    ///
+    /// Model: a mode is a spring–mass `k/(m s² + c s + k)` with modal mass `m`; a payload
+    /// `μ·m` gives `ω' = √(k/(m(1+μ)))` and leaves the static compliance `1/k` (the DC gain)
+    /// unchanged. Physically `ζ = c/(2√(k m))` would also scale by `1/√(1+μ)`; we keep ζ
+    /// **unchanged**, as the issue specifies only the frequency scaling (the less damped
+    /// physical reading would make the loaded plant slightly harder to control). μ is a modal
+    /// mass ratio: the AFC-DISO paper adds 0, 200, 350 and 400 g but does not give the stage's
+    /// moving mass, so the μ of a given gram weight is unknown — sweep μ instead.
+    ///
+    /// Rejects a negative μ ([`PlantError::NegativeMassRatio`]) and a non-finite one
+    /// ([`PlantError::NonFinite`]).
+    ///
+    /// ```
+    /// use diso_plant::{presets::afc_diso, PlantError};
+    /// let p = afc_diso::upper_piezo();
+    /// let q = p.mass_loaded(3.0)?; // ω halves
+    /// assert!((q.modes()[1].omega - 0.5 * p.modes()[1].omega).abs() < 1e-12);
+    /// assert!((q.dc_gain() - p.dc_gain()).abs() < 1e-15);
+    /// assert_eq!(p.mass_loaded(-0.1), Err(PlantError::NegativeMassRatio { mu: -0.1 }));
+    /// # Ok::<(), PlantError>(())
+    /// ```
+    pub fn mass_loaded(&self, mu: f64) -> Result<ModalSum, PlantError> {
+        finite("mu", mu)?;
+        if mu < 0.0 {
+            return Err(PlantError::NegativeMassRatio { mu });
+        }
+        let modes = self
+            .modes
+            .iter()
+            .map(|m| Mode {
+                alpha: m.alpha / (1.0 + mu),
+                zeta: m.zeta,
+                omega: m.omega / (1.0 + mu).sqrt(),
+            })
+            .collect();
+        ModalSum::new(modes)
+    }
+
     /// Exact block-diagonal realization: one scaled 2×2 block per mode (see the crate docs),
     /// 2·(number of modes) states, `D = 0`.
     ///
@@ -192,6 +246,26 @@ impl ModalSum {
             num = poly::add_desc(&num, &term);
         }
         Tf::new(num, den)
+    }
+
+    /// Zero-pole-gain form: the poles exactly, mode by mode ([`Mode::poles`]), the zeros as the
+    /// roots of the summed numerator of [`to_tf`](Self::to_tf) (the crate's one root finder,
+    /// see [`Tf::to_zpk`]), the gain its leading coefficient (the denominator is monic).
+    ///
+    /// ```
+    /// use diso_plant::{presets::afc_diso, ContinuousResponse};
+    /// let g = afc_diso::lower_piezo();
+    /// let zpk = g.to_zpk()?;
+    /// assert_eq!((zpk.poles().len(), zpk.zeros().len()), (8, 6));
+    /// let (a, b) = (g.response_hz(300.0), zpk.response_hz(300.0));
+    /// assert!((a - b).norm() <= 1e-9 * a.norm());
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn to_zpk(&self) -> Result<Zpk, PlantError> {
+        let tf = self.to_tf()?;
+        let poles = self.modes.iter().flat_map(Mode::poles).collect();
+        let k = tf.num().first().copied().unwrap_or(0.0);
+        Zpk::new(poly::roots_desc(tf.num()), poles, k)
     }
 
     /// Exact ZOH discretization, mode by mode (block-diagonal `DiscreteSs`); see
@@ -270,5 +344,63 @@ mod tests {
             assert!((tf.response_hz(f) - h).norm() <= 1e-8 * h.norm());
             assert!((ss.response_hz(f) - h).norm() <= 1e-12 * h.norm());
         }
+    }
+
+    /// The ZPK form of the Table 1 and Table 2 plants (exact modal poles, zeros from the
+    /// summed numerator) reproduces the continuous modal-sum response to 1e-8 relative.
+    #[test]
+    fn to_zpk_reproduces_the_continuous_response() {
+        use crate::presets::afc_diso;
+        for (g, n_zeros) in [(afc_diso::lower_piezo(), 6), (afc_diso::upper_piezo(), 8)] {
+            let zpk = g.to_zpk().unwrap();
+            assert_eq!(
+                (zpk.poles().len(), zpk.zeros().len()),
+                (2 * g.modes().len(), n_zeros)
+            );
+            let mut worst = 0.0_f64;
+            for f in [
+                0.0, 10.0, 55.0, 112.0, 225.0, 300.0, 395.0, 430.0, 470.0, 1000.0,
+            ] {
+                let (a, b) = (g.response_hz(f), zpk.response_hz(f));
+                worst = worst.max((a - b).norm() / a.norm());
+            }
+            println!(
+                "{} modes: max relative ZPK error {worst:e}",
+                g.modes().len()
+            );
+            assert!(worst <= 1e-8, "{worst}");
+            // the poles are the modes' closed-form roots, and Tf::to_zpk agrees on the zeros
+            let tf_zpk = g.to_tf().unwrap().to_zpk().unwrap();
+            assert_eq!(tf_zpk.zeros(), zpk.zeros());
+            for (m, p) in g.modes().iter().zip(zpk.poles().chunks(2)) {
+                assert_eq!(p, m.poles());
+            }
+        }
+    }
+
+    #[test]
+    fn mass_loading_scales_frequencies_and_keeps_dc_gain_and_damping() {
+        let g = crate::presets::afc_diso::upper_piezo();
+        let mu = 0.44; // √(1 + μ) = 1.2
+        let h = g.mass_loaded(mu).unwrap();
+        for (a, b) in g.modes().iter().zip(h.modes()) {
+            assert!((b.omega * 1.2 - a.omega).abs() <= 1e-12 * a.omega);
+            assert!((b.dc_gain() - a.dc_gain()).abs() <= 1e-14 * a.dc_gain().abs());
+            assert_eq!(b.zeta, a.zeta);
+        }
+        // the response is G(j ω √(1+μ)) of the unloaded plant: a pure frequency scaling
+        for f in [10.0, 187.5, 400.0] {
+            let (a, b) = (g.response_hz(1.2 * f), h.response_hz(f));
+            assert!((a - b).norm() <= 1e-12 * a.norm());
+        }
+        assert_eq!(g.mass_loaded(0.0).unwrap(), g);
+        assert_eq!(
+            g.mass_loaded(-0.5),
+            Err(PlantError::NegativeMassRatio { mu: -0.5 })
+        );
+        assert!(matches!(
+            g.mass_loaded(f64::NAN),
+            Err(PlantError::NonFinite { what: "mu", .. })
+        ));
     }
 }

@@ -7,9 +7,9 @@
 use crate::c2d;
 use crate::discrete::check_poles_stable;
 use crate::error::{finite, sample_time, PlantError};
+use crate::poly;
 use crate::zpk::Zpk;
 use afc_core::Biquad;
-use num_complex::Complex;
 
 /// Matched-z notch biquad at sample rate `fs_hz` (Hz), centre `f0_hz` (Hz), numerator damping
 /// `zeta_num` (depth/width of the notch) and denominator damping `zeta_den`.
@@ -67,25 +67,14 @@ pub fn matched_notch(
         }
     }
     let w = core::f64::consts::TAU * f0_hz;
-    let g = Zpk::new(quad_roots(zeta_num, w), quad_roots(zeta_den, w), 1.0)?;
+    let g = Zpk::new(
+        poly::quadratic_roots(zeta_num, w).to_vec(),
+        poly::quadratic_roots(zeta_den, w).to_vec(),
+        1.0,
+    )?;
     let h = c2d::matched(&g, ts)?;
     check_poles_stable(&h.poles())?;
     h.to_biquad()
-}
-
-/// Roots of `s² + 2ζω s + ω²` (a conjugate pair for ζ < 1, two real roots otherwise).
-fn quad_roots(zeta: f64, w: f64) -> Vec<Complex<f64>> {
-    let disc = zeta * zeta - 1.0;
-    if disc < 0.0 {
-        let im = w * (-disc).sqrt();
-        vec![Complex::new(-zeta * w, im), Complex::new(-zeta * w, -im)]
-    } else {
-        let sq = w * disc.sqrt();
-        vec![
-            Complex::new(-zeta * w + sq, 0.0),
-            Complex::new(-zeta * w - sq, 0.0),
-        ]
-    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,8 @@
 /// paper does not state the units of `α` explicitly — we read them as V → µm (the strokes are
 /// given in µm), so `α` is in µm/V·(rad/s)² and `α/ω²` is the DC gain in µm/V.
 pub mod afc_diso {
+    use crate::discrete::DiscreteSs;
+    use crate::error::PlantError;
     use crate::modal::{ModalSum, Mode};
 
     /// Sample time `T_s` of the DSP, s (Section III: `T_s = 0.0005`, i.e. 2 kHz).
@@ -66,6 +68,71 @@ pub mod afc_diso {
     /// ```
     pub fn upper_piezo() -> ModalSum {
         build(&UPPER_PIEZO_TABLE2)
+    }
+
+    /// `P_lp` discretized by exact ZOH at [`TS`] = 0.5 ms, mode by mode
+    /// ([`ModalSum::c2d_zoh`]): 8 states, `D = 0`. For fast simulation use
+    /// [`ModalZohPlant::new`](crate::ModalZohPlant::new)`(&lower_piezo(), TS)` (the same model
+    /// as 2×2 blocks), for per-mode biquads [`ModalSum::c2d_zoh_modes`].
+    ///
+    /// ```
+    /// use afc_core::FrequencyResponse;
+    /// use diso_plant::presets::afc_diso;
+    /// let p = afc_diso::lower_piezo_zoh();
+    /// assert_eq!((p.order(), p.ts()), (8, 0.0005));
+    /// let dc = afc_diso::lower_piezo().dc_gain();
+    /// assert!((p.freq_response(0.0).re - dc).abs() < 1e-12 * dc);
+    /// ```
+    pub fn lower_piezo_zoh() -> DiscreteSs {
+        zoh(&lower_piezo())
+    }
+
+    /// `P_up` discretized by exact ZOH at [`TS`] = 0.5 ms, mode by mode: 10 states, `D = 0`
+    /// (see [`lower_piezo_zoh`]).
+    ///
+    /// ```
+    /// let p = diso_plant::presets::afc_diso::upper_piezo_zoh();
+    /// assert_eq!(p.order(), 10);
+    /// assert!(p.max_pole_magnitude() < 1.0);
+    /// ```
+    pub fn upper_piezo_zoh() -> DiscreteSs {
+        zoh(&upper_piezo())
+    }
+
+    /// The mass-loaded upper piezo `upper_piezo().mass_loaded(mu)` (modal frequencies scaled by
+    /// `1/√(1+μ)`, DC gain and ζ unchanged; see [`ModalSum::mass_loaded`]) discretized by exact
+    /// ZOH at [`TS`] = 0.5 ms. `mu_ratio` = μ is dimensionless (added mass / modal mass).
+    ///
+    /// The paper's robustness test (Section IV, Fig. 13/14, Table 8) adds
+    /// [`ADDED_MASSES_G`] = 0, 200, 350 and 400 g to the upper piezo, but it does not give the
+    /// stage's moving mass, so the μ of a given weight is **unknown**; a scenario sweeps μ
+    /// (e.g. by the drop of the 225 Hz resonance it wants to reproduce). Rejects μ < 0
+    /// ([`PlantError::NegativeMassRatio`]) and non-finite μ.
+    ///
+    /// ```
+    /// use diso_plant::presets::afc_diso;
+    /// assert_eq!(afc_diso::upper_piezo_loaded(0.0)?, afc_diso::upper_piezo_zoh());
+    /// assert!(afc_diso::upper_piezo_loaded(-1.0).is_err());
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn upper_piezo_loaded(mu_ratio: f64) -> Result<DiscreteSs, PlantError> {
+        upper_piezo().mass_loaded(mu_ratio)?.c2d_zoh(TS)
+    }
+
+    /// The weights added to the upper piezo in the paper's robustness test, g (Section IV:
+    /// "weights of 0, 200, 350, and 400g"; previous scheme unstable at 400 g). The paper does
+    /// not give the moving mass, so these do not map to a known μ (see
+    /// [`upper_piezo_loaded`]).
+    ///
+    /// ```
+    /// assert_eq!(diso_plant::presets::afc_diso::ADDED_MASSES_G, [0.0, 200.0, 350.0, 400.0]);
+    /// ```
+    pub const ADDED_MASSES_G: [f64; 4] = [0.0, 200.0, 350.0, 400.0];
+
+    fn zoh(g: &ModalSum) -> DiscreteSs {
+        // TS > 0 is finite and every mode is valid: the ZOH cannot fail.
+        g.c2d_zoh(TS)
+            .unwrap_or_else(|_| unreachable!("ZOH of a valid modal sum at TS"))
     }
 
     /// Table 3a `(f0 [Hz], ζ_n, ζ_d)` of the lower-piezo notches `N_lps,i` (ω_n = ω_d = 2π f0).

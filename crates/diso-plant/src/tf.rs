@@ -5,6 +5,7 @@ use crate::continuous::ContinuousResponse;
 use crate::error::{finite, PlantError};
 use crate::poly;
 use crate::ss::StateSpace;
+use crate::zpk::Zpk;
 use num_complex::Complex;
 
 /// A proper continuous transfer function `G(s) = (b0 s^m + … + bm) / (a0 s^n + … + an)`,
@@ -69,6 +70,31 @@ impl Tf {
     /// Denominator degree `n` (the order of a minimal-size canonical realization).
     pub fn order(&self) -> usize {
         self.den.len() - 1
+    }
+
+    /// Zero-pole-gain form: zeros and poles are the roots of `num` and `den` (the crate's one
+    /// polynomial root finder: companion-matrix eigenvalues after an exact power-of-two
+    /// scaling of `s`, so s-domain coefficients spanning many decades are fine), `k =
+    /// num[0]/den[0]`. Multiple roots are only accurate to about `ε^(1/m)` (a double root to
+    /// ~1e-8 relative). A zero numerator gives no zeros and `k = 0`.
+    ///
+    /// ```
+    /// use diso_plant::{ContinuousResponse, Tf};
+    /// // 2(s + 1) / ((s + 2)(s + 3))
+    /// let g = Tf::new(vec![2.0, 2.0], vec![1.0, 5.0, 6.0])?;
+    /// let zpk = g.to_zpk()?;
+    /// assert_eq!(zpk.gain(), 2.0);
+    /// assert!((zpk.zeros()[0].re + 1.0).abs() < 1e-15);
+    /// assert!((zpk.response_jw(1.7) - g.response_jw(1.7)).norm() < 1e-14);
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn to_zpk(&self) -> Result<Zpk, PlantError> {
+        let lead = |p: &[f64]| p.first().copied().unwrap_or(0.0);
+        Zpk::new(
+            poly::roots_desc(&self.num),
+            poly::roots_desc(&self.den),
+            lead(&self.num) / lead(&self.den),
+        )
     }
 
     /// Controllable canonical realization (as MATLAB `tf2ss`): `A` companion with first row

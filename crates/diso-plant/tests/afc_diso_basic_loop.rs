@@ -29,7 +29,8 @@ fn basic_loop_with_zoh_plants_is_closed_loop_stable() {
         TS,
     )
     .unwrap()
-    .minreal(1e-6);
+    .minreal()
+    .unwrap();
     let c_mup = DiscreteTf::new(
         vec![74.85, -59.07, -74.85, 59.07],
         vec![1.0, -2.10, 1.45, -0.33],

@@ -4,10 +4,9 @@
 use crate::cli::{self, C2dMethod, Command, Invocation, ModeSpec, UsageError};
 use crate::report::{num, Table};
 use crate::scenarios;
-use afc_core::Complex;
 use core::fmt;
 use diso_plant::analysis::bode;
-use diso_plant::{DiscreteTf, ModalSum, Mode, PlantError, Zpk};
+use diso_plant::{ModalSum, Mode, PlantError};
 use serde::Serialize;
 
 /// Why a command failed. [`RunError::exit_code`] is the process exit code.
@@ -118,8 +117,8 @@ pub fn modal_sum(modes: &[ModeSpec]) -> Result<ModalSum, PlantError> {
 /// [`diso_plant::analysis::bode`]).
 ///
 /// - `zoh`: exact, mode by mode ([`ModalSum::c2d_zoh`]);
-/// - `matched`: the modal sum over a common denominator, converted to ZPK (roots of the summed
-///   numerator), then matched pole-zero with the DC gain matched;
+/// - `matched`: the modal sum in ZPK form ([`ModalSum::to_zpk`]: exact modal poles, roots of
+///   the summed numerator), then matched pole-zero with the DC gain matched;
 /// - `tustin`: bilinear transform of the common-denominator transfer function, no pre-warping.
 pub fn analyze_c2d(
     fs_hz: f64,
@@ -132,7 +131,7 @@ pub fn analyze_c2d(
     let b = match method {
         C2dMethod::Zoh => bode(&g.c2d_zoh(ts)?, fs_hz, freqs_hz),
         C2dMethod::Matched => {
-            let zpk = modal_to_zpk(&g)?;
+            let zpk = g.to_zpk()?;
             bode(&diso_plant::c2d::matched(&zpk, ts)?, fs_hz, freqs_hz)
         }
         C2dMethod::Tustin => bode(
@@ -146,51 +145,6 @@ pub fn analyze_c2d(
         mag_db: b.mag_db,
         phase_deg: b.phase_deg,
     })
-}
-
-/// ZPK form of a modal sum: the poles exactly, mode by mode
-/// (`s = −ζω ± jω√(1−ζ²)`, or the real pair `−ζω ± ω√(ζ²−1)` for ζ ≥ 1), the zeros as the
-/// roots of the summed numerator over the common denominator.
-///
-/// diso-plant has no public `Tf → Zpk` conversion yet, so the numerator roots are found with
-/// its polynomial root finder through [`DiscreteTf::zeros`](diso_plant::DiscreteTf::zeros)
-/// (the roots of `n0 x^m + n1 x^(m−1) + …`, which is exactly a descending polynomial), after
-/// scaling `s = w σ` with `w` the largest mode frequency so that the coefficients are O(1).
-pub fn modal_to_zpk(g: &ModalSum) -> Result<Zpk, PlantError> {
-    let mut poles = Vec::new();
-    for m in g.modes() {
-        let (w, z) = (m.omega, m.zeta);
-        if z < 1.0 {
-            let wd = w * (1.0 - z * z).sqrt();
-            poles.push(Complex::new(-z * w, wd));
-            poles.push(Complex::new(-z * w, -wd));
-        } else {
-            let r = w * (z * z - 1.0).sqrt();
-            poles.push(Complex::new(-z * w + r, 0.0));
-            poles.push(Complex::new(-z * w - r, 0.0));
-        }
-    }
-    let tf = g.to_tf()?;
-    let num = tf.num();
-    let lead_den = tf.den().first().copied().unwrap_or(1.0);
-    let lead_num = num.first().copied().unwrap_or(0.0);
-    let deg = num.len().saturating_sub(1);
-    let w = g.modes().iter().map(|m| m.omega).fold(1.0, f64::max);
-    let scaled: Vec<f64> = num
-        .iter()
-        .enumerate()
-        .map(|(i, &c)| c / lead_num * w.powi(i as i32).recip())
-        .collect();
-    let zeros: Vec<Complex<f64>> = if deg == 0 {
-        Vec::new()
-    } else {
-        DiscreteTf::new(scaled, vec![1.0], 1.0)?
-            .zeros()
-            .into_iter()
-            .map(|sigma| sigma * w)
-            .collect()
-    };
-    Zpk::new(zeros, poles, lead_num / lead_den)
 }
 
 fn to_json<T: Serialize>(v: &T) -> Result<String, RunError> {
@@ -317,18 +271,6 @@ where
 mod tests {
     use super::*;
     use diso_plant::ContinuousResponse;
-
-    /// The ZPK form of the lower-piezo modal sum (Table 1) has the same response as the sum.
-    #[test]
-    fn modal_to_zpk_preserves_the_response() {
-        let g = diso_plant::presets::afc_diso::lower_piezo();
-        let zpk = modal_to_zpk(&g).unwrap();
-        assert_eq!((zpk.poles().len(), zpk.zeros().len()), (8, 6));
-        for f in [0.0, 10.0, 112.0, 300.0, 430.0, 1000.0] {
-            let (a, b) = (g.response_hz(f), zpk.response_hz(f));
-            assert!((a - b).norm() <= 1e-8 * a.norm(), "{f} Hz: {a} vs {b}");
-        }
-    }
 
     /// Well below Nyquist all three methods approximate the continuous response: at 10 Hz
     /// (ωT = 0.031) within 0.05 dB for the modal sum of Table 1 (a DC-dominated plant).
