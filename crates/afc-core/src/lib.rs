@@ -10,6 +10,7 @@
 
 pub mod afc;
 pub mod biquad;
+pub mod diso;
 pub mod error;
 pub mod fir;
 pub mod frequency;
@@ -25,6 +26,10 @@ mod testing;
 
 pub use afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState, AfcError};
 pub use biquad::{Biquad, Df2tState};
+pub use diso::{
+    ActuatorChain, AfcArrangement, BankId, DisoBanks, DisoController, DisoError, DisoOutput,
+    DisoState, Injection,
+};
 pub use error::FilterError;
 pub use fir::{Fir, FirState};
 pub use frequency::FrequencyResponse;

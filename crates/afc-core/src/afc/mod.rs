@@ -39,6 +39,7 @@
 
 mod bank;
 mod channel;
+pub mod design;
 mod oscillator;
 
 pub use bank::{AfcBank, AfcBankState};
