@@ -19,8 +19,9 @@ USAGE:
       [--json]
       discretize the modal sum  sum A/(s^2+2 Z w0 s+w0^2), w0 = 2 pi F0, and print its
       frequency response (phase unwrapped from 0 Hz)
-  nanoservo reproduce all|<name> [--json]
-      paper reproductions, paper vs ours (names: see `nanoservo reproduce list`)
+  nanoservo reproduce all|<name> [--json] [--out DIR]
+      paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
+      --out DIR also writes figures (SVG) and traces (CSV) into DIR
   nanoservo reproduce list
   nanoservo --help
 
@@ -106,6 +107,8 @@ pub enum Command {
     Reproduce {
         /// `all` or a reproduction name
         name: String,
+        /// `--out DIR`: where to write figures and traces
+        out: Option<std::path::PathBuf>,
     },
     /// `reproduce list`.
     ReproduceList,
@@ -124,7 +127,7 @@ pub struct Invocation {
 
 /// Options that take a value.
 const VALUE_OPTIONS: &[&str] = &[
-    "fs", "f0", "zeta-num", "zeta-den", "method", "modal", "freqs",
+    "fs", "f0", "zeta-num", "zeta-den", "method", "modal", "freqs", "out",
 ];
 /// Options that take no value.
 const FLAGS: &[&str] = &["json", "help"];
@@ -338,9 +341,14 @@ where
             Command::ReproduceList
         }
         ["reproduce", name] => {
-            raw.check_allowed("reproduce", &[])?;
+            raw.check_allowed("reproduce", &["out"])?;
+            let out = match raw.value("out") {
+                Some("") => return err("--out needs a directory"),
+                v => v.map(std::path::PathBuf::from),
+            };
             Command::Reproduce {
                 name: (*name).to_string(),
+                out,
             }
         }
         ["reproduce"] => return err("`reproduce` needs a name: all, or see `reproduce list`"),

@@ -214,7 +214,7 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             }
             Ok(t.render())
         }
-        Command::Reproduce { name } => {
+        Command::Reproduce { name, out } => {
             let all = name == "all";
             let selected: Vec<&scenarios::Reproduction> = if all {
                 scenarios::REGISTRY.iter().collect()
@@ -234,7 +234,8 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             let mut json = serde_json::Map::new();
             let mut text = String::new();
             for r in selected {
-                let out = (r.run)().map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
+                let out = (r.run)(out.as_deref())
+                    .map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
                 if inv.json && !all {
                     // `reproduce NAME --json` prints that reproduction's object itself.
                     return to_json(&out.json);

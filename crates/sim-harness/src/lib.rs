@@ -4,5 +4,8 @@
 
 pub mod cli;
 pub mod commands;
+pub mod metrics;
 pub mod report;
 pub mod scenarios;
+pub mod sim;
+pub mod svg;

@@ -65,7 +65,7 @@ fn table4b_n_up2_scale_factor_is_the_known_typo() {
 /// eigenvalue sits at exactly z = 1 (the non-minimal realization would leave one there).
 #[test]
 fn section3_base_loop_is_closed_loop_stable() {
-    let r = afc_diso::reproduce().unwrap();
+    let r = afc_diso::reproduce_base().unwrap();
     assert!(r.closed_loop_max_pole_magnitude < 1.0 - 1e-6, "{r:?}");
     let cl = BaseLoop::new().unwrap().closed_loop().unwrap();
     assert!(cl
@@ -80,7 +80,7 @@ fn section3_base_loop_is_closed_loop_stable() {
 /// (e.g. the notch sum, which is unstable, or a missing controller).
 #[test]
 fn section3_gain_margin_is_within_2db_of_paper() {
-    let r = afc_diso::reproduce().unwrap();
+    let r = afc_diso::reproduce_base().unwrap();
     assert!((r.gain_margin_db - 17.39).abs() < 2.0, "{r:?}");
     assert!(r.phase_crossover_hz.is_some() && r.gain_crossover_hz.is_some());
     // a positive phase margin at the (single) gain crossover
@@ -90,7 +90,7 @@ fn section3_gain_margin_is_within_2db_of_paper() {
 /// Paper: "the maximum gain of S_tp is less than 3 dB" over 100–500 Hz (the design spec).
 #[test]
 fn section3_sensitivity_peak_100_500hz_is_below_3db() {
-    let r = afc_diso::reproduce().unwrap();
+    let r = afc_diso::reproduce_base().unwrap();
     assert!(r.max_sensitivity_db_100_500hz < 3.0, "{r:?}");
     assert!((100.0..=500.0).contains(&r.max_sensitivity_at_hz));
 }
@@ -143,7 +143,7 @@ fn notches_as_printed_sum_make_the_loop_unstable() {
 /// The JSON object keeps the contract keys as direct keys and the paper values apart.
 #[test]
 fn report_json_has_contract_keys_and_paper_object() {
-    let out = (sim_harness::scenarios::find("afc-diso").unwrap().run)().unwrap();
+    let out = (sim_harness::scenarios::find("afc-diso").unwrap().run)(None).unwrap();
     let j = out.json;
     for k in [
         "gain_margin_db",

@@ -34,6 +34,9 @@
 //!   coefficients (two decimals on a pole pair near `z = 1`). We report what we compute and do
 //!   not tune anything.
 
+pub mod closed_loop;
+pub mod output;
+
 use crate::commands::SectionCoefficients;
 use crate::report::{num, opt_num, Table};
 use crate::scenarios::ReproductionOutput;
@@ -43,6 +46,7 @@ use diso_plant::notch::matched_notch;
 use diso_plant::presets::afc_diso as preset;
 use diso_plant::{DiscreteSs, DiscreteTf, PlantError};
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// Sample time `T_s`, s (Section III).
 pub const TS: f64 = preset::TS;
@@ -255,6 +259,107 @@ pub struct AfcDisoReport {
     pub paper: PaperLoopValues,
     /// the decisions taken where the paper is ambiguous
     pub decisions: Vec<&'static str>,
+    /// GM of `L_tpa = (1 + ΣF_ai) L_tp` (previous AFC, Table 5), dB; paper 15.92
+    pub gain_margin_previous_afc_db: f64,
+    /// rms of eq. (15) θ (continuous plant, no ZOH delay) − Table 5, deg
+    pub theta_table5_rms_error_deg: f64,
+    /// rms of eqs. (20)/(21) θ as printed (continuous plant) − Table 6, deg
+    pub theta_table6_rms_error_deg: f64,
+    /// largest error harmonic 10–210 Hz over the last 1 s, µm, per scheme
+    pub max_residual_harmonic_um: BTreeMap<&'static str, f64>,
+    /// σ of y_lp, y_up, y_tp over the last 5 s, µm, per AFC scheme
+    pub sigma_um: BTreeMap<&'static str, closed_loop::Sigma>,
+    /// time after which every harmonic stays below 0.3 µm, s (`null`: not within 60 s)
+    pub convergence_time_s: BTreeMap<&'static str, Option<f64>>,
+    /// first added-mass ratio μ ∈ [0, 1.5] with an unstable closed loop (`null`: stable)
+    pub instability_mass_ratio: BTreeMap<&'static str, Option<f64>>,
+    /// Sections IV–V details (per scheme, θ designs, sine sweep)
+    pub closed_loop: ClosedLoopDetails,
+    /// the paper's Section IV–V values
+    pub paper_closed_loop: PaperClosedLoop,
+}
+
+/// Details of Sections IV–V in the JSON (`closed_loop`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ClosedLoopDetails {
+    /// per-scheme results
+    pub schemes: Vec<closed_loop::SchemeResult>,
+    /// harmonic frequencies of `harmonics_um`, Hz
+    pub harmonics_hz: Vec<f64>,
+    /// eq. (15) θ, continuous plant, deg (Table 5 order)
+    pub theta_eq15_deg: Vec<f64>,
+    /// eq. (15) θ with the ZOH plant, deg
+    pub theta_eq15_zoh_deg: Vec<f64>,
+    /// rms vs Table 5 with the ZOH plant, deg
+    pub theta_table5_rms_error_zoh_deg: f64,
+    /// eqs. (20)/(21) θ, deg (Table 6 order: lower then upper)
+    pub theta_eq20_21_deg: Vec<f64>,
+    /// θ of the redesign (∠ of the before-notch path, ZOH), deg
+    pub theta_redesign_deg: Vec<f64>,
+    /// rms of the redesign θ − Table 6, deg
+    pub theta_redesign_vs_table6_rms_deg: f64,
+    /// Table 6 injected at the controller inputs: harmonics with unstable eigenvalues, Hz
+    pub controller_input_injection_unstable_hz: Vec<f64>,
+    /// that loop's largest pole magnitude
+    pub controller_input_injection_max_pole: f64,
+    /// stepped-sine |S| (no AFC): `[f_hz, estimate_db, analytic_db]`
+    pub sensitivity_sweep: Vec<[f64; 3]>,
+    /// max |estimate − analytic| over 20–500 Hz, dB
+    pub sensitivity_sweep_max_error_db: f64,
+}
+
+/// Table 8 row: `(grams, w/o AFC, previous, proposed)`, dB, `None` = unstable.
+pub type Table8Row = (f64, Option<f64>, Option<f64>, Option<f64>);
+
+/// The paper's Section IV–V values.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PaperClosedLoop {
+    /// 15.92 dB
+    pub gain_margin_previous_afc_db: f64,
+    /// 74.29 deg
+    pub phase_margin_previous_afc_deg: f64,
+    /// Table 7
+    pub sigma_um: BTreeMap<&'static str, closed_loop::Sigma>,
+    /// "about 30 s"
+    pub convergence_time_s: f64,
+    /// Table 8: `[grams, w/o AFC, previous, proposed]` dB (`null` = unstable)
+    pub max_sensitivity_db_table8: Vec<Table8Row>,
+    /// the criterion, µm
+    pub criterion_um: f64,
+}
+
+/// Table 7 and 8 and the Section IV/V values.
+pub fn paper_closed_loop() -> PaperClosedLoop {
+    let mut sigma = BTreeMap::new();
+    sigma.insert(
+        "previous",
+        closed_loop::Sigma {
+            lp: 9.09,
+            up: 5.47,
+            tp: 4.91,
+        },
+    );
+    sigma.insert(
+        "proposed",
+        closed_loop::Sigma {
+            lp: 7.80,
+            up: 2.98,
+            tp: 4.93,
+        },
+    );
+    PaperClosedLoop {
+        gain_margin_previous_afc_db: 15.92,
+        phase_margin_previous_afc_deg: 74.29,
+        sigma_um: sigma,
+        convergence_time_s: 30.0,
+        max_sensitivity_db_table8: vec![
+            (0.0, Some(5.40), Some(5.45), Some(5.42)),
+            (200.0, Some(5.68), Some(5.58), Some(5.54)),
+            (350.0, Some(9.01), Some(13.06), Some(9.36)),
+            (400.0, Some(15.02), None, Some(21.55)),
+        ],
+        criterion_um: closed_loop::CRITERION_UM,
+    }
 }
 
 /// The decisions, as printed in the report (see the module docs).
@@ -441,8 +546,58 @@ impl BaseLoop {
     }
 }
 
-/// Runs the reproduction.
+/// Runs the whole reproduction (Sections II–V).
 pub fn reproduce() -> Result<AfcDisoReport, String> {
+    Ok(reproduce_with_traces()?.0)
+}
+
+/// The whole reproduction and the closed-loop results (traces for `--out`).
+pub fn reproduce_with_traces() -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), String> {
+    let mut r = reproduce_base()?;
+    let c = closed_loop::reproduce_closed_loop()?;
+    let t5: Vec<f64> = closed_loop::TABLE5.iter().map(|x| x.1).collect();
+    let t6: Vec<f64> = closed_loop::TABLE6_LOWER
+        .iter()
+        .chain(&closed_loop::TABLE6_UPPER)
+        .map(|x| x.1)
+        .collect();
+    r.gain_margin_previous_afc_db = c.gain_margin_previous_afc_db;
+    r.theta_table5_rms_error_deg = closed_loop::rms_deg(&c.theta_eq15_deg, &t5);
+    r.theta_table6_rms_error_deg = closed_loop::rms_deg(&c.theta_eq20_21_deg, &t6);
+    for s in &c.schemes {
+        r.max_residual_harmonic_um
+            .insert(s.name, s.max_residual_harmonic_um);
+        r.instability_mass_ratio
+            .insert(s.name, s.instability_mass_ratio);
+        if s.name != "none" {
+            r.sigma_um.insert(s.name, s.sigma_um);
+            r.convergence_time_s.insert(s.name, s.convergence_time_s);
+        }
+    }
+    let band: Vec<&(f64, f64, f64)> = c
+        .sweep
+        .iter()
+        .filter(|x| (20.0..=500.0).contains(&x.0))
+        .collect();
+    r.closed_loop = ClosedLoopDetails {
+        schemes: c.schemes.clone(),
+        harmonics_hz: closed_loop::HARMONICS_HZ.to_vec(),
+        theta_eq15_deg: c.theta_eq15_deg.clone(),
+        theta_eq15_zoh_deg: c.theta_eq15_zoh_deg.clone(),
+        theta_table5_rms_error_zoh_deg: closed_loop::rms_deg(&c.theta_eq15_zoh_deg, &t5),
+        theta_eq20_21_deg: c.theta_eq20_21_deg.clone(),
+        theta_redesign_deg: c.theta_redesign_deg.clone(),
+        theta_redesign_vs_table6_rms_deg: closed_loop::rms_deg(&c.theta_redesign_deg, &t6),
+        controller_input_injection_unstable_hz: c.controller_input_unstable_hz.clone(),
+        controller_input_injection_max_pole: c.controller_input_max_pole,
+        sensitivity_sweep: c.sweep.iter().map(|x| [x.0, x.1, x.2]).collect(),
+        sensitivity_sweep_max_error_db: band.iter().map(|x| (x.1 - x.2).abs()).fold(0.0, f64::max),
+    };
+    Ok((r, c))
+}
+
+/// Sections II–III only (notches, base loop); the closed-loop fields are empty/NaN.
+pub fn reproduce_base() -> Result<AfcDisoReport, String> {
     let notches = notch_comparisons().map_err(|e| e.to_string())?;
     let l = BaseLoop::new()?;
     let m = margins(&l, FS_HZ);
@@ -462,6 +617,28 @@ pub fn reproduce() -> Result<AfcDisoReport, String> {
         notches,
         paper: PAPER,
         decisions: DECISIONS.to_vec(),
+        gain_margin_previous_afc_db: f64::NAN,
+        theta_table5_rms_error_deg: f64::NAN,
+        theta_table6_rms_error_deg: f64::NAN,
+        max_residual_harmonic_um: BTreeMap::new(),
+        sigma_um: BTreeMap::new(),
+        convergence_time_s: BTreeMap::new(),
+        instability_mass_ratio: BTreeMap::new(),
+        closed_loop: ClosedLoopDetails {
+            schemes: Vec::new(),
+            harmonics_hz: Vec::new(),
+            theta_eq15_deg: Vec::new(),
+            theta_eq15_zoh_deg: Vec::new(),
+            theta_table5_rms_error_zoh_deg: f64::NAN,
+            theta_eq20_21_deg: Vec::new(),
+            theta_redesign_deg: Vec::new(),
+            theta_redesign_vs_table6_rms_deg: f64::NAN,
+            controller_input_injection_unstable_hz: Vec::new(),
+            controller_input_injection_max_pole: f64::NAN,
+            sensitivity_sweep: Vec::new(),
+            sensitivity_sweep_max_error_db: f64::NAN,
+        },
+        paper_closed_loop: paper_closed_loop(),
     })
 }
 
@@ -578,14 +755,196 @@ pub fn render(r: &AfcDisoReport) -> String {
     out
 }
 
-/// Registry entry point: the report as JSON and as text.
-pub fn run() -> Result<ReproductionOutput, String> {
-    let r = reproduce()?;
+/// The Sections IV–V table (paper beside ours).
+pub fn render_closed_loop(r: &AfcDisoReport) -> String {
+    let c = &r.closed_loop;
+    let p = &r.paper_closed_loop;
+    let get = |name: &str| c.schemes.iter().find(|s| s.name == name);
+    let mut t = Table::new(["quantity", "paper", "ours", "note"]).title(
+        "AFC-DISO Sections IV-V: closed loop at 2 kHz, 10 Hz square wave +-5 um, 60 s \
+         (proposed = Table 6 injected before the notch cascades)",
+    );
+    let o = |x: Option<f64>, prec: usize| opt_num(x, prec);
+    t.row([
+        "GM with previous AFC, L_tpa [dB]".to_string(),
+        num(p.gain_margin_previous_afc_db, 2),
+        num(r.gain_margin_previous_afc_db, 2),
+        String::new(),
+    ]);
+    t.row([
+        "PM with previous AFC [deg]".to_string(),
+        num(p.phase_margin_previous_afc_deg, 2),
+        o(get("previous").map(|s| s.phase_margin_deg), 2),
+        get("previous")
+            .and_then(|s| {
+                Some((
+                    s.phase_margin_main_crossover_deg?,
+                    s.main_gain_crossover_hz?,
+                ))
+            })
+            .map_or(String::new(), |(pm, f)| {
+                format!("worst of all crossings; at the main crossover ({f:.1} Hz): {pm:.2}")
+            }),
+    ]);
+    t.row([
+        "theta eq. (15) vs Table 5, rms [deg]".to_string(),
+        "-".to_string(),
+        num(r.theta_table5_rms_error_deg, 2),
+        format!(
+            "continuous plant (no ZOH delay); with ZOH {}",
+            num(c.theta_table5_rms_error_zoh_deg, 2)
+        ),
+    ]);
+    t.row([
+        "theta eqs. (20)/(21) vs Table 6, rms [deg]".to_string(),
+        "-".to_string(),
+        num(r.theta_table6_rms_error_deg, 2),
+        format!(
+            "as printed (P/(1+L_own)); angle of the before-notch path P N/(1+L_tp): {}",
+            num(c.theta_redesign_vs_table6_rms_deg, 2)
+        ),
+    ]);
+    t.row([
+        "Table 6 at controller inputs".to_string(),
+        "-".to_string(),
+        format!(
+            "unstable at {:?} Hz (max |pole| {})",
+            c.controller_input_injection_unstable_hz,
+            num(c.controller_input_injection_max_pole, 6)
+        ),
+        "why we inject before the notches".to_string(),
+    ]);
+    for s in &c.schemes {
+        t.row([
+            format!("max residual harmonic, {} [um]", s.name),
+            if s.name == "none" { "> 0.3" } else { "< 0.3" }.to_string(),
+            num(s.max_residual_harmonic_um, 3),
+            format!(
+                "10 Hz: {}, 110 Hz: {}",
+                num(s.harmonics_um[0], 3),
+                num(s.harmonics_um[10], 3)
+            ),
+        ]);
+    }
+    for s in c.schemes.iter().filter(|s| s.name != "none") {
+        let ps = p.sigma_um.get(s.name);
+        for (which, ours, paper) in [
+            ("lp", s.sigma_um.lp, ps.map(|x| x.lp)),
+            ("up", s.sigma_um.up, ps.map(|x| x.up)),
+            ("tp", s.sigma_um.tp, ps.map(|x| x.tp)),
+        ] {
+            t.row([
+                format!("sigma y_{which}, {} [um]", s.name),
+                o(paper, 2),
+                num(ours, 3),
+                String::new(),
+            ]);
+        }
+    }
+    if let Some(prev) = get("previous") {
+        for s in c.schemes.iter().filter(|s| s.name.starts_with("proposed")) {
+            let d = |a: f64, b: f64| format!("{:+.0}%", 100.0 * (a / b - 1.0));
+            t.row([
+                format!("sigma change lp/up/tp, {} vs previous", s.name),
+                "-14% / -45% / 0%".to_string(),
+                format!(
+                    "{} / {} / {}",
+                    d(s.sigma_um.lp, prev.sigma_um.lp),
+                    d(s.sigma_um.up, prev.sigma_um.up),
+                    d(s.sigma_um.tp, prev.sigma_um.tp)
+                ),
+                String::new(),
+            ]);
+        }
+    }
+    for s in c.schemes.iter().filter(|s| s.name != "none") {
+        t.row([
+            format!("convergence time, {} [s]", s.name),
+            format!("about {}", num(p.convergence_time_s, 0)),
+            s.convergence_time_s
+                .map_or_else(|| "not within 60 s".to_string(), |v| num(v, 1)),
+            "all harmonics < 0.3 um in every later 1-s window".to_string(),
+        ]);
+    }
+    for s in &c.schemes {
+        t.row([
+            format!("instability mass ratio mu, {}", s.name),
+            match s.name {
+                "previous" => "350-400 g",
+                "none" | "proposed" => "> 400 g",
+                _ => "-",
+            }
+            .to_string(),
+            s.instability_mass_ratio
+                .map_or_else(|| "stable to 1.5".to_string(), |v| num(v, 3)),
+            format!(
+                "max |pole| at mu=0: {}",
+                num(s.closed_loop_max_pole_magnitude, 6)
+            ),
+        ]);
+    }
+    for s in &c.schemes {
+        let row: Vec<String> = s
+            .max_sensitivity_db_vs_mu
+            .iter()
+            .map(|(mu, v)| format!("{mu}:{}", v.map_or("unst.".to_string(), |x| num(x, 2))))
+            .collect();
+        t.row([
+            format!("max |S| [dB] vs mu, {}", s.name),
+            match s.name {
+                "none" => "5.40/5.68/9.01/15.02 (0/200/350/400 g)",
+                "previous" => "5.45/5.58/13.06/unstable",
+                "proposed" => "5.42/5.54/9.36/21.55",
+                _ => "-",
+            }
+            .to_string(),
+            row.join(" "),
+            String::new(),
+        ]);
+    }
+    t.row([
+        "sine-sweep |S| vs analytic, 20-500 Hz [dB]".to_string(),
+        "-".to_string(),
+        format!("max |diff| {}", num(c.sensitivity_sweep_max_error_db, 4)),
+        "stepped sines, AFC off".to_string(),
+    ]);
+    for s in &c.schemes {
+        t.row([
+            format!("peak |u_lp|, |u_up|, {} [V]", s.name),
+            "-".to_string(),
+            format!(
+                "{} , {}",
+                num(s.peak_command_v[0], 0),
+                num(s.peak_command_v[1], 0)
+            ),
+            format!(
+                "limits +-{} / +-{} V, clipped ticks {}",
+                num(s.command_limit_v[0], 0),
+                num(s.command_limit_v[1], 0),
+                s.saturated_ticks
+            ),
+        ]);
+    }
+    t.align(3, crate::report::Align::Left).render()
+}
+
+/// Registry entry point: the report as JSON and as text; with `out`, also the CSV traces and
+/// SVG figures written there.
+pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
+    let (r, c) = reproduce_with_traces()?;
     let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
-    Ok(ReproductionOutput {
-        json,
-        text: render(&r),
-    })
+    let mut text = render(&r);
+    text.push('\n');
+    text.push_str(&render_closed_loop(&r));
+    if let Some(dir) = out {
+        let files = output::write(dir, &c)?;
+        text.push_str(&format!(
+            "wrote {} files to {}\n",
+            files.len(),
+            dir.display()
+        ));
+    }
+    Ok(ReproductionOutput { json, text })
 }
 
 #[cfg(test)]

@@ -22,14 +22,14 @@ pub struct Reproduction {
     pub name: &'static str,
     /// What it reproduces (paper, sections, tables).
     pub title: &'static str,
-    /// Runs it.
-    pub run: fn() -> Result<ReproductionOutput, String>,
+    /// Runs it; with `Some(dir)` it also writes its files (figures, traces) into `dir`.
+    pub run: fn(Option<&std::path::Path>) -> Result<ReproductionOutput, String>,
 }
 
 /// Every reproduction, in the order `reproduce all` runs them.
 pub const REGISTRY: &[Reproduction] = &[Reproduction {
     name: "afc-diso",
-    title: "AFC-DISO paper, Sections II-III: notches (Tables 3-4), base loop margins and |S|",
+    title: "AFC-DISO paper, Sections II-V: notches, base loop, AFC closed loop (Tables 3-8, Figs. 5-14)",
     run: afc_diso::run,
 }];
 

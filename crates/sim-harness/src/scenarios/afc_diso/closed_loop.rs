@@ -1,0 +1,774 @@
+//! AFC-DISO paper, Sections IV–V: the closed loop with AFC at 2 kHz (Tables 5–8, Figs. 6–14).
+//!
+//! # The loop
+//! - Plants: the exact ZOH discretizations of eqs. (1)–(2) (Tables 1–2) at `T_s = 0.5 ms`,
+//!   simulated mode by mode ([`diso_plant::ModalZohPlant`]); the upper piezo optionally
+//!   mass-loaded ([`diso_plant::ModalSum::mass_loaded`], ratio `μ`).
+//! - Controller: [`afc_core::diso::DisoController`], per actuator `C_m → notch cascade →
+//!   stroke limit`; `C_mlp` eq. (4), `C_mup` eq. (6) read with `−0.33 z^-3`, notches the
+//!   **cascade** of Tables 3a/4a (module [`super`]).
+//! - Reference: 10 Hz square wave, `r(k) = +5 µm` for `k mod 200 < 100`, else `−5 µm`, from
+//!   `k = 0`; `e = r − (y_lp + y_up)`; 60 s = 120 000 ticks, through [`crate::sim::simulate`].
+//! - Schemes: `none`; `previous` — one bank of Table 5 (θ, λ = 2.5e-3) added to the error at
+//!   the common controller input; `proposed` — Table 6 banks (lower θ_al, λ = 3.3e-3; upper
+//!   θ_au, λ = 2.4e-3), each injected **after its main controller, before its notch cascade**
+//!   (papers README: Table 6 at the controller inputs is unstable at 30, 50 and 210 Hz, which
+//!   [`instability_of_controller_input_injection`] checks and reports).
+//! - Stroke limits: coarse 120 µm, fine 20 µm as command limits `±(S/2)/|P(0)|`
+//!   ([`afc_core::diso::ActuatorChain::with_stroke`]); with `r = ±5 µm` they never bind here
+//!   (the report prints the peak commands beside the limits).
+//!
+//! # Eigenvalue stability (μ sweep)
+//! The closed loop as one [`DiscreteSs`]: plants (ZOH), `C_m` (minimal realizations), notch
+//! sections and every AFC channel as its LTI equivalent `F_ai` of eq. (14) (a biquad with poles
+//! on the unit circle at `e^{±jω_iT}`), placed where the scheme injects it, under unity negative
+//! feedback. Stable iff every eigenvalue has `|z| < 1`.
+
+use super::{minimal_realization, notch_sections, FS_HZ, TS};
+use crate::metrics;
+use crate::sim::{self, Controller, Diagonal, ModalPlant, Trace};
+use afc_core::afc::{design, AfcBank, AfcChannel};
+use afc_core::diso::{
+    ActuatorChain, AfcArrangement, BankId, DisoBanks, DisoController, DisoState, Injection,
+    LOWER_STROKE_UM, UPPER_STROKE_UM,
+};
+use afc_core::frequency::FnResponse;
+use afc_core::{Complex, FrequencyResponse, Iir, SosCascade};
+use diso_plant::presets::afc_diso as preset;
+use diso_plant::{ContinuousResponse, DiscreteSs, ModalSum, ModalZohPlant};
+
+/// Samples per period of the 10 Hz reference at 2 kHz.
+pub const PERIOD: usize = 200;
+/// Simulated time, s (Section V: "about 30 s" to converge; we run 60 s).
+pub const DURATION_S: f64 = 60.0;
+/// Ticks simulated.
+pub const N_TICKS: usize = 120_000;
+/// Square-wave amplitude, µm.
+pub const R_AMPLITUDE_UM: f64 = 5.0;
+/// The compensation criterion of Section IV: every harmonic of `e` below 0.3 µm.
+pub const CRITERION_UM: f64 = 0.3;
+/// The harmonics evaluated: 10, 20, …, 210 Hz (the AFCs cover the odd ones up to 210 Hz).
+pub const HARMONICS_HZ: [f64; 21] = {
+    let mut h = [0.0; 21];
+    let mut i = 0;
+    while i < 21 {
+        h[i] = 10.0 * (i + 1) as f64;
+        i += 1;
+    }
+    h
+};
+
+/// Table 5: `(harmonic of 10 Hz, θ_ai [deg])`, `λ_ai = 2.5e-3` (previous scheme).
+pub const TABLE5: [(u32, f64); 11] = [
+    (1, -11.23),
+    (3, -43.26),
+    (5, -50.04),
+    (7, -46.72),
+    (9, -55.16),
+    (11, -70.19),
+    (13, -94.56),
+    (15, -117.16),
+    (17, -119.38),
+    (19, -128.45),
+    (21, -150.40),
+];
+/// Table 5 step size.
+pub const LAMBDA_TABLE5: f64 = 2.5e-3;
+/// Table 6, lower piezo: `(harmonic, θ_ali [deg])`, `λ_ali = 3.3e-3`.
+pub const TABLE6_LOWER: [(u32, f64); 6] = [
+    (1, 48.27),
+    (3, 32.71),
+    (5, -3.80),
+    (7, -64.82),
+    (9, -96.23),
+    (21, -122.47),
+];
+/// Table 6 lower step size.
+pub const LAMBDA_TABLE6_LOWER: f64 = 3.3e-3;
+/// Table 6, upper piezo: `(harmonic, θ_aui [deg])`, `λ_aui = 2.4e-3`.
+pub const TABLE6_UPPER: [(u32, f64); 5] = [
+    (11, -69.90),
+    (13, -101.63),
+    (15, -115.36),
+    (17, -83.48),
+    (19, -84.61),
+];
+/// Table 6 upper step size.
+pub const LAMBDA_TABLE6_UPPER: f64 = 2.4e-3;
+
+/// The controller type used for every scheme: 11 shared, 6 lower, 5 upper channels.
+pub type Ctl = DisoController<f64, 11, 6, 5>;
+
+/// A control scheme of the comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scheme {
+    /// No AFC (Section III).
+    None,
+    /// Previous scheme, Table 5.
+    Previous,
+    /// Proposed scheme, Table 6, injected before the notch cascades.
+    Proposed,
+    /// Proposed scheme, Table 6, injected at each actuator's controller input (reported only).
+    ProposedControllerInput,
+    /// Proposed scheme before the notches with our redesign ([`redesigned_banks`]).
+    ProposedRedesigned,
+}
+
+impl Scheme {
+    /// Name in JSON, CSV file names and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Previous => "previous",
+            Self::Proposed => "proposed",
+            Self::ProposedControllerInput => "proposed_controller_input",
+            Self::ProposedRedesigned => "proposed_redesigned",
+        }
+    }
+
+    fn arrangement(self) -> AfcArrangement {
+        match self {
+            Self::None => AfcArrangement::None,
+            Self::Previous => AfcArrangement::Previous,
+            Self::Proposed | Self::ProposedRedesigned => {
+                AfcArrangement::Proposed(Injection::BeforeNotch)
+            }
+            Self::ProposedControllerInput => AfcArrangement::Proposed(Injection::ControllerInput),
+        }
+    }
+}
+
+fn bank<const N: usize>(table: &[(u32, f64); N], lambda: f64) -> Result<AfcBank<f64, N>, String> {
+    let mut chans = Vec::with_capacity(N);
+    for &(h, deg) in table {
+        chans.push(
+            AfcChannel::from_period(h, PERIOD as u32, lambda, deg.to_radians())
+                .map_err(|e| e.to_string())?,
+        );
+    }
+    let arr: [AfcChannel<f64>; N] = chans
+        .try_into()
+        .map_err(|_| "AFC table length mismatch".to_string())?;
+    Ok(AfcBank::new(arr))
+}
+
+/// The paper's banks: Table 5 (shared) and Table 6 (lower, upper).
+pub fn paper_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
+    Ok(DisoBanks {
+        shared: bank(&TABLE5, LAMBDA_TABLE5)?,
+        lower: bank(&TABLE6_LOWER, LAMBDA_TABLE6_LOWER)?,
+        upper: bank(&TABLE6_UPPER, LAMBDA_TABLE6_UPPER)?,
+    })
+}
+
+fn notch_cascade(prefix: &str) -> Result<SosCascade<f64, 4>, String> {
+    let s = notch_sections(prefix).map_err(|e| e.to_string())?;
+    let arr: [afc_core::Biquad<f64>; 4] = s
+        .try_into()
+        .map_err(|_| "expected four notch sections".to_string())?;
+    SosCascade::new(1.0, arr).map_err(|e| e.to_string())
+}
+
+/// The DISO controller of `scheme` with the paper's tables (or, for
+/// [`Scheme::ProposedRedesigned`], [`redesigned_banks`]).
+pub fn controller(scheme: Scheme) -> Result<Ctl, String> {
+    if scheme == Scheme::ProposedRedesigned {
+        return controller_with(scheme, redesigned_banks()?);
+    }
+    controller_with(scheme, paper_banks()?)
+}
+
+/// Our redesign of the proposed banks for injection before the notches (Table 6 is stable
+/// there but its channels see a path `G = P_x N_x/(1 + L_tp)` of gain 0.001–0.03 µm/V, so with
+/// Table 6's λ their time constants are 100–500 s): same channels (harmonics) as Table 6,
+/// `θ_i = ∠G(e^{jω_iT})` for the simulated (ZOH) plant
+/// ([`DisoController::optimal_thetas_lower`]/`_upper`), and `λ_i = λ_Table6 / |G(e^{jω_iT})|`, so
+/// each channel's learning rate `λ_i|G_i|/2` equals Table 6's `λ/2` with a unit-gain path (as a
+/// previous-scheme channel at low frequency, where `|T| ≈ 1`).
+pub fn redesigned_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
+    let paper = paper_banks()?;
+    let ctl = controller_with(Scheme::Proposed, paper)?;
+    let (pl, pu) = plant_responses(PlantModel::Zoh, 0.0)?;
+    let th_l = ctl.optimal_thetas_lower(FnResponse(&pl), FnResponse(&pu));
+    let th_u = ctl.optimal_thetas_upper(FnResponse(&pl), FnResponse(&pu));
+    let gl = ctl.afc_path(BankId::Lower, FnResponse(&pl), FnResponse(&pu));
+    let gu = ctl.afc_path(BankId::Upper, FnResponse(&pl), FnResponse(&pu));
+    let re = |table: &[(u32, f64)], lambda: f64, th: &[f64], g: &dyn FrequencyResponse<f64>| {
+        table
+            .iter()
+            .zip(th)
+            .map(|(&(h, _), &t)| {
+                let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
+                AfcChannel::from_period(h, PERIOD as u32, lambda / g.freq_response(w).norm(), t)
+                    .map_err(|e| e.to_string())
+            })
+            .collect::<Result<Vec<_>, String>>()
+    };
+    let lower: [AfcChannel<f64>; 6] = re(&TABLE6_LOWER, LAMBDA_TABLE6_LOWER, &th_l, &gl)?
+        .try_into()
+        .map_err(|_| "length".to_string())?;
+    let upper: [AfcChannel<f64>; 5] = re(&TABLE6_UPPER, LAMBDA_TABLE6_UPPER, &th_u, &gu)?
+        .try_into()
+        .map_err(|_| "length".to_string())?;
+    Ok(DisoBanks {
+        shared: paper.shared,
+        lower: AfcBank::new(lower),
+        upper: AfcBank::new(upper),
+    })
+}
+
+/// The DISO controller of `scheme` with the given banks (stroke limits from the nominal
+/// plants' DC gains).
+pub fn controller_with(scheme: Scheme, banks: DisoBanks<f64, 11, 6, 5>) -> Result<Ctl, String> {
+    let e = |x: afc_core::FilterError| x.to_string();
+    let c_lp = Iir::<f64, 4>::new(&super::C_MLP_NUM, &super::C_MLP_DEN).map_err(e)?;
+    let c_up = Iir::<f64, 4>::new(&super::C_MUP_NUM, &super::C_MUP_DEN).map_err(e)?;
+    let lower = ActuatorChain::with_stroke(
+        c_lp,
+        notch_cascade("N_lp")?,
+        LOWER_STROKE_UM,
+        preset::lower_piezo().dc_gain(),
+    )
+    .map_err(|x| x.to_string())?;
+    let upper = ActuatorChain::with_stroke(
+        c_up,
+        notch_cascade("N_up")?,
+        UPPER_STROKE_UM,
+        preset::upper_piezo().dc_gain(),
+    )
+    .map_err(|x| x.to_string())?;
+    DisoController::new(lower, upper, banks, scheme.arrangement()).map_err(|x| x.to_string())
+}
+
+/// The controller as a [`sim::Controller`]: `e = r − (y_lp + y_up)`, `u = [u_lp, u_up]`.
+pub struct DisoLoop {
+    ctl: Ctl,
+    state: DisoState<f64, 11, 6, 5>,
+    /// Ticks at which either command was clipped.
+    pub saturated_ticks: usize,
+}
+
+impl DisoLoop {
+    /// From a controller, fresh state.
+    pub fn new(ctl: Ctl) -> Self {
+        let state = ctl.new_state();
+        Self {
+            ctl,
+            state,
+            saturated_ticks: 0,
+        }
+    }
+}
+
+impl Controller for DisoLoop {
+    fn errors(&self) -> usize {
+        1
+    }
+    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        let err = r[0] - (y[0] + y[1]);
+        let out = self.ctl.tick(&mut self.state, err);
+        if out.saturated_lp || out.saturated_up {
+            self.saturated_ticks += 1;
+        }
+        e[0] = err;
+        u[0] = out.u_lp;
+        u[1] = out.u_up;
+    }
+}
+
+/// The square-wave reference of Section IV, µm.
+pub fn square_wave(k: usize) -> f64 {
+    if k % PERIOD < PERIOD / 2 {
+        R_AMPLITUDE_UM
+    } else {
+        -R_AMPLITUDE_UM
+    }
+}
+
+/// The two plants (upper mass-loaded by `mu`) as the simulated DISO stage.
+pub fn plant(mu: f64) -> Result<Diagonal<ModalPlant>, String> {
+    let e = |x: diso_plant::PlantError| x.to_string();
+    let lp = ModalZohPlant::new(&preset::lower_piezo(), TS).map_err(e)?;
+    let up =
+        ModalZohPlant::new(&preset::upper_piezo().mass_loaded(mu).map_err(e)?, TS).map_err(e)?;
+    Ok(Diagonal(vec![ModalPlant::new(lp), ModalPlant::new(up)]))
+}
+
+/// One closed-loop run: trace (`r[0]`, `e[0]`, `y = [y_lp, y_up]`, `u = [u_lp, u_up]`) and the
+/// number of ticks with a clipped command.
+pub fn run_with(
+    ctl: Ctl,
+    mu: f64,
+    n_ticks: usize,
+    reference: impl FnMut(usize, &mut [f64]),
+) -> Result<(Trace, usize), String> {
+    let mut p = plant(mu)?;
+    let mut c = DisoLoop::new(ctl);
+    let tr = sim::simulate(&mut p, &mut c, 1, reference, n_ticks, TS);
+    Ok((tr, c.saturated_ticks))
+}
+
+/// The 60 s square-wave run of `scheme` (nominal plant).
+pub fn run_square_wave(ctl: Ctl) -> Result<(Trace, usize), String> {
+    run_with(ctl, 0.0, N_TICKS, |k, r| r[0] = square_wave(k))
+}
+
+// ---------------------------------------------------------------------------------------------
+// LTI analysis
+
+/// Plant frequency responses used for analysis: ZOH (the simulated plant) and the continuous
+/// model evaluated at `s = jω` (no hold delay; the model Table 5 matches best, papers README).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantModel {
+    /// Exact ZOH discretization (what is simulated).
+    Zoh,
+    /// `P(jω)`, `ω = ωT/T`: no half-sample hold delay.
+    Continuous,
+}
+
+/// `P_lp`, `P_up(μ)` as frequency responses (rad/sample in), boxed for uniform handling.
+pub type Resp = Box<dyn Fn(f64) -> Complex<f64>>;
+
+/// Frequency responses of the two plants for `model`, upper mass-loaded by `mu`.
+pub fn plant_responses(model: PlantModel, mu: f64) -> Result<(Resp, Resp), String> {
+    let e = |x: diso_plant::PlantError| x.to_string();
+    let lp = preset::lower_piezo();
+    let up = preset::upper_piezo().mass_loaded(mu).map_err(e)?;
+    Ok(match model {
+        PlantModel::Zoh => {
+            let a = ModalZohPlant::<f64>::new(&lp, TS).map_err(e)?;
+            let b = ModalZohPlant::<f64>::new(&up, TS).map_err(e)?;
+            (
+                Box::new(move |w| a.freq_response(w)),
+                Box::new(move |w| b.freq_response(w)),
+            )
+        }
+        PlantModel::Continuous => (
+            Box::new(move |w| lp.response_jw(w / TS)),
+            Box::new(move |w| up.response_jw(w / TS)),
+        ),
+    })
+}
+
+/// The LTI-equivalent open loop `L(e^{jωT})` of `ctl` (its arrangement) with the plant
+/// `model`, upper mass-loaded by `mu`.
+pub fn open_loop(
+    ctl: &Ctl,
+    model: PlantModel,
+    mu: f64,
+) -> Result<impl FrequencyResponse<f64> + '_, String> {
+    let (pl, pu) = plant_responses(model, mu)?;
+    Ok(FnResponse(move |w: f64| {
+        ctl.open_loop(FnResponse(&pl), FnResponse(&pu))
+            .freq_response(w)
+    }))
+}
+
+fn bank_ss<const N: usize>(b: &AfcBank<f64, N>) -> Result<Option<DiscreteSs>, String> {
+    let mut acc: Option<DiscreteSs> = None;
+    for ch in b.channels() {
+        let f = DiscreteSs::from_biquad(&ch.lti_equivalent(), TS).map_err(|e| e.to_string())?;
+        acc = Some(match acc {
+            None => f,
+            Some(a) => a.parallel(&f).map_err(|e| e.to_string())?,
+        });
+    }
+    Ok(acc)
+}
+
+fn chain_ss(num: &[f64], den: &[f64], notch: &str) -> Result<(DiscreteSs, DiscreteSs), String> {
+    let c = minimal_realization(num, den)?;
+    let mut n = DiscreteSs::static_gain(1.0, TS).map_err(|e| e.to_string())?;
+    for s in notch_sections(notch).map_err(|e| e.to_string())? {
+        n = n
+            .series(&DiscreteSs::from_biquad(&s, TS).map_err(|e| e.to_string())?)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok((c, n))
+}
+
+/// The open loop `e → y_tp` of `ctl` as one state space, AFC channels as their eq. (14)
+/// biquads, upper piezo mass-loaded by `mu` (ZOH plants). Unity negative feedback of it is the
+/// closed loop.
+pub fn open_loop_ss(ctl: &Ctl, mu: f64) -> Result<DiscreteSs, String> {
+    let e = |x: diso_plant::PlantError| x.to_string();
+    let p_lp = preset::lower_piezo().c2d_zoh(TS).map_err(e)?;
+    let p_up = preset::upper_piezo()
+        .mass_loaded(mu)
+        .map_err(e)?
+        .c2d_zoh(TS)
+        .map_err(e)?;
+    let (c_lp, n_lp) = chain_ss(&super::C_MLP_NUM, &super::C_MLP_DEN, "N_lp")?;
+    let (c_up, n_up) = chain_ss(&super::C_MUP_NUM, &super::C_MUP_DEN, "N_up")?;
+    let one = DiscreteSs::static_gain(1.0, TS).map_err(e)?;
+    let with = |base: &DiscreteSs, f: Option<DiscreteSs>| -> Result<DiscreteSs, String> {
+        match f {
+            None => Ok(base.clone()),
+            Some(f) => base.parallel(&f).map_err(|x| x.to_string()),
+        }
+    };
+    let branch = |pre: &DiscreteSs, c: &DiscreteSs, n: &DiscreteSs, p: &DiscreteSs| {
+        pre.series(c)
+            .and_then(|x| x.series(n))
+            .and_then(|x| x.series(p))
+            .map_err(|x| x.to_string())
+    };
+    let banks = ctl.banks();
+    let l = match ctl.arrangement() {
+        AfcArrangement::None => branch(&one, &c_lp, &n_lp, &p_lp)?
+            .parallel(&branch(&one, &c_up, &n_up, &p_up)?)
+            .map_err(e)?,
+        AfcArrangement::Previous => {
+            let pre = with(&one, bank_ss(&banks.shared)?)?;
+            let ltp = branch(&one, &c_lp, &n_lp, &p_lp)?
+                .parallel(&branch(&one, &c_up, &n_up, &p_up)?)
+                .map_err(e)?;
+            pre.series(&ltp).map_err(e)?
+        }
+        AfcArrangement::Proposed(Injection::ControllerInput) => {
+            branch(&with(&one, bank_ss(&banks.lower)?)?, &c_lp, &n_lp, &p_lp)?
+                .parallel(&branch(
+                    &with(&one, bank_ss(&banks.upper)?)?,
+                    &c_up,
+                    &n_up,
+                    &p_up,
+                )?)
+                .map_err(e)?
+        }
+        AfcArrangement::Proposed(Injection::BeforeNotch) => {
+            branch(&one, &with(&c_lp, bank_ss(&banks.lower)?)?, &n_lp, &p_lp)?
+                .parallel(&branch(
+                    &one,
+                    &with(&c_up, bank_ss(&banks.upper)?)?,
+                    &n_up,
+                    &p_up,
+                )?)
+                .map_err(e)?
+        }
+    };
+    Ok(l)
+}
+
+/// Largest closed-loop eigenvalue magnitude of `ctl` with the upper piezo loaded by `mu`.
+pub fn closed_loop_max_pole(ctl: &Ctl, mu: f64) -> Result<f64, String> {
+    Ok(open_loop_ss(ctl, mu)?
+        .unity_feedback()
+        .map_err(|e| e.to_string())?
+        .max_pole_magnitude())
+}
+
+/// The closed-loop eigenvalues of `ctl` (nominal plant) near each AFC frequency: for each
+/// harmonic of the banks in use, the largest `|z|` among eigenvalues within 0.02 rad of
+/// `e^{±jω_iT}`. Used to say which channels are unstable.
+pub fn unstable_harmonics(ctl: &Ctl) -> Result<Vec<f64>, String> {
+    let cl = open_loop_ss(ctl, 0.0)?
+        .unity_feedback()
+        .map_err(|e| e.to_string())?;
+    let eig = cl.eigenvalues();
+    let mut out = Vec::new();
+    for z in eig.iter().filter(|z| z.norm() >= 1.0) {
+        let f = z.arg().abs() / core::f64::consts::TAU * FS_HZ;
+        let h = (f / 10.0).round() * 10.0;
+        if (f - h).abs() < 2.0 && !out.contains(&h) {
+            out.push(h);
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    Ok(out)
+}
+
+/// μ range of the robustness sweep.
+pub const MU_MAX: f64 = 1.5;
+
+/// The added-mass ratio at which `scheme`'s closed loop first becomes unstable in
+/// `[0, MU_MAX]` (grid of 0.05, bisection to 1e-4), `None` if stable throughout.
+pub fn instability_mass_ratio(ctl: &Ctl) -> Result<Option<f64>, String> {
+    let mut err = None;
+    let r = metrics::first_instability(
+        |mu| match closed_loop_max_pole(ctl, mu) {
+            Ok(m) => m >= 1.0,
+            Err(e) => {
+                err = Some(e);
+                true
+            }
+        },
+        0.0,
+        MU_MAX,
+        30,
+        1e-4,
+    );
+    match err {
+        Some(e) => Err(e),
+        None => Ok(r),
+    }
+}
+
+/// `θ` design by eq. (15) (shared bank), [`afc_core::afc::design::theta_eq15`]:
+/// `θ_i = −∠T(e^{−jω_iT}) = ∠T(e^{jω_iT})`, `T = L_tp/(1 + L_tp)`, with plant `model`.
+/// Degrees, in Table 5 order.
+pub fn theta_eq15_deg(model: PlantModel) -> Result<Vec<f64>, String> {
+    let ctl = controller(Scheme::None)?;
+    let l = open_loop(&ctl, model, 0.0)?;
+    Ok(TABLE5
+        .iter()
+        .map(|&(h, _)| {
+            let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
+            design::theta_eq15(&l, w).to_degrees()
+        })
+        .collect())
+}
+
+/// `θ` design by eqs. (20)–(21) as printed (per-actuator banks),
+/// [`afc_core::afc::design::theta_eq20`]: `θ_x = ∠(P_x/(1 + L_x))` with `L_x = P_x C_mx N_x`
+/// of that actuator alone, plant `model`. Degrees, lower then upper (Table 6 order).
+pub fn theta_eq20_21_deg(model: PlantModel) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let ctl = controller(Scheme::None)?;
+    let (pl, pu) = plant_responses(model, 0.0)?;
+    let th = |p: &Resp, chain: &ActuatorChain<f64>, h: u32| {
+        let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
+        let plant = FnResponse(p);
+        let l_own = FnResponse(|w: f64| p(w) * chain.freq_response(w));
+        design::theta_eq20(&plant, &l_own, w).to_degrees()
+    };
+    Ok((
+        TABLE6_LOWER
+            .iter()
+            .map(|&(h, _)| th(&pl, ctl.lower(), h))
+            .collect(),
+        TABLE6_UPPER
+            .iter()
+            .map(|&(h, _)| th(&pu, ctl.upper(), h))
+            .collect(),
+    ))
+}
+
+/// RMS of the angle differences (wrapped to ±180°), degrees.
+pub fn rms_deg(ours: &[f64], paper: &[f64]) -> f64 {
+    let n = ours.len().min(paper.len()).max(1) as f64;
+    (ours
+        .iter()
+        .zip(paper)
+        .map(|(a, b)| diso_plant::analysis::wrap_deg(a - b).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt()
+}
+
+/// Stepped-sine estimate of eq. (22), `20 log10 |F[e]/F[r]|`, for `ctl` (nominal plant): at
+/// each frequency (whole Hz, so 1 s holds whole periods) `r = sin(2π f t)` µm for 2 s, the DFT
+/// ratio over the last second. Returns `(f, estimate dB, analytic |1/(1+L)| dB)`.
+pub fn sine_sweep(ctl: &Ctl, freqs_hz: &[f64]) -> Result<Vec<(f64, f64, f64)>, String> {
+    let settle = 2000;
+    let window = 2000;
+    let l = open_loop(ctl, PlantModel::Zoh, 0.0)?;
+    let mut out = Vec::with_capacity(freqs_hz.len());
+    for &f in freqs_hz {
+        let w = core::f64::consts::TAU * f / FS_HZ;
+        let (tr, _) = run_with(*ctl, 0.0, settle + window, |k, r| {
+            r[0] = (w * k as f64).sin();
+        })?;
+        let est = metrics::gain_db(&tr.r[0][settle..], &tr.e[0][settle..], f, FS_HZ);
+        let s = 1.0 / (1.0 + l.freq_response(w));
+        out.push((f, est, 20.0 * s.norm().log10()));
+    }
+    Ok(out)
+}
+
+/// `max |1/(1+L)|` of `ctl` over 1 Hz … Nyquist with the upper piezo loaded by `mu`, dB
+/// (Table 8 analogue; the LTI-equivalent AFC included).
+pub fn max_sensitivity_db(ctl: &Ctl, mu: f64) -> Result<f64, String> {
+    let l = open_loop(ctl, PlantModel::Zoh, mu)?;
+    Ok(diso_plant::analysis::sensitivity_peak(&l, FS_HZ, 1.0, 0.5 * FS_HZ - 1e-6).0)
+}
+
+/// The upper piezo's modal sum loaded by `mu` (re-exported for figures).
+pub fn upper_loaded(mu: f64) -> Result<ModalSum, String> {
+    preset::upper_piezo()
+        .mass_loaded(mu)
+        .map_err(|e| e.to_string())
+}
+
+/// Channels of controller-input injection with Table 6 that are unstable (harmonics, Hz), and
+/// the closed loop's largest pole magnitude.
+pub fn instability_of_controller_input_injection() -> Result<(Vec<f64>, f64), String> {
+    let ctl = controller(Scheme::ProposedControllerInput)?;
+    Ok((unstable_harmonics(&ctl)?, closed_loop_max_pole(&ctl, 0.0)?))
+}
+
+// ---------------------------------------------------------------------------------------------
+// The whole Section IV–V reproduction
+
+/// Per-scheme numbers (serialized under `closed_loop.schemes`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SchemeResult {
+    /// scheme name
+    pub name: &'static str,
+    /// amplitude of `e` at 10, 20, …, 210 Hz over the last 1 s, µm
+    pub harmonics_um: Vec<f64>,
+    /// the largest of `harmonics_um`, µm
+    pub max_residual_harmonic_um: f64,
+    /// σ of `y_lp`, `y_up`, `y_tp` over the last 5 s, µm
+    pub sigma_um: Sigma,
+    /// convergence time (module [`crate::metrics`]), s; `None` if not converged by 60 s
+    pub convergence_time_s: Option<f64>,
+    /// largest closed-loop eigenvalue magnitude, nominal plant
+    pub closed_loop_max_pole_magnitude: f64,
+    /// first unstable added-mass ratio in `[0, 1.5]`; `None` if stable throughout
+    pub instability_mass_ratio: Option<f64>,
+    /// worst gain margin of the LTI-equivalent open loop, dB
+    pub gain_margin_db: f64,
+    /// worst phase margin over every gain crossover, deg
+    pub phase_margin_deg: f64,
+    /// phase margin at the lowest-frequency gain crossover (the loop's bandwidth crossover,
+    /// as read off a Bode plot; the AFC peaks add crossings around each harmonic), deg
+    pub phase_margin_main_crossover_deg: Option<f64>,
+    /// frequency of that crossover, Hz
+    pub main_gain_crossover_hz: Option<f64>,
+    /// `max |S|` over 1 Hz–Nyquist at μ = 0, 0.1, 0.2, 0.3, dB (Table 8 analogue)
+    pub max_sensitivity_db_vs_mu: Vec<(f64, Option<f64>)>,
+    /// peak `|u_lp|`, `|u_up|` over the run, V; and the command limits, V
+    pub peak_command_v: [f64; 2],
+    /// the stroke limits on the commands, V
+    pub command_limit_v: [f64; 2],
+    /// ticks with a clipped command
+    pub saturated_ticks: usize,
+}
+
+/// σ of the displacements, µm.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Sigma {
+    /// lower piezo
+    pub lp: f64,
+    /// upper piezo
+    pub up: f64,
+    /// total `y_lp + y_up`
+    pub tp: f64,
+}
+
+/// Everything of Sections IV–V: per-scheme results, θ designs, sweep. Traces kept for output.
+#[derive(Clone, Debug)]
+pub struct ClosedLoopResults {
+    /// none, previous, proposed (Table 6), proposed_redesigned
+    pub schemes: Vec<SchemeResult>,
+    /// the 60 s traces, same order
+    pub traces: Vec<Trace>,
+    /// eq. (15) θ with the continuous plant (no ZOH delay), deg
+    pub theta_eq15_deg: Vec<f64>,
+    /// eq. (15) θ with the ZOH plant, deg
+    pub theta_eq15_zoh_deg: Vec<f64>,
+    /// eqs. (20)/(21) as printed, continuous plant, deg (lower then upper)
+    pub theta_eq20_21_deg: Vec<f64>,
+    /// θ = ∠G of the before-notch path (ZOH), used by the redesign, deg (lower then upper)
+    pub theta_redesign_deg: Vec<f64>,
+    /// GM of `L_tpa = (1 + ΣF_ai) L_tp`, dB
+    pub gain_margin_previous_afc_db: f64,
+    /// Table 6 at the controller inputs: unstable harmonics (Hz) and max pole magnitude
+    pub controller_input_unstable_hz: Vec<f64>,
+    /// max pole of that loop
+    pub controller_input_max_pole: f64,
+    /// `(f, estimate dB, analytic dB)` of the stepped-sine |S| (no AFC)
+    pub sweep: Vec<(f64, f64, f64)>,
+}
+
+fn thetas_deg(b: &[AfcChannel<f64>]) -> Vec<f64> {
+    b.iter().map(|c| c.theta().to_degrees()).collect()
+}
+
+/// The scheme list of the comparison, in output order.
+pub const SCHEMES: [Scheme; 4] = [
+    Scheme::None,
+    Scheme::Previous,
+    Scheme::Proposed,
+    Scheme::ProposedRedesigned,
+];
+
+/// Runs Sections IV–V (3×60 s + the redesign + sweeps): a second or two in release.
+pub fn reproduce_closed_loop() -> Result<ClosedLoopResults, String> {
+    let mut schemes = Vec::new();
+    let mut traces = Vec::new();
+    for s in SCHEMES {
+        let ctl = controller(s)?;
+        let (tr, saturated_ticks) = run_square_wave(ctl)?;
+        let n = tr.len();
+        let last1 = &tr.e[0][n - 2000..];
+        let harmonics_um: Vec<f64> = HARMONICS_HZ
+            .iter()
+            .map(|&f| metrics::harmonic_amplitude(last1, f, FS_HZ))
+            .collect();
+        let w5 = n - 10_000;
+        let ytp: Vec<f64> = (w5..n).map(|k| tr.y[0][k] + tr.y[1][k]).collect();
+        let l = open_loop(&ctl, PlantModel::Zoh, 0.0)?;
+        let m = diso_plant::analysis::margins(&l, FS_HZ);
+        let mut s_vs_mu = Vec::new();
+        for mu in [0.0, 0.1, 0.2, 0.3] {
+            let stable = closed_loop_max_pole(&ctl, mu)? < 1.0;
+            s_vs_mu.push((
+                mu,
+                stable.then(|| max_sensitivity_db(&ctl, mu)).transpose()?,
+            ));
+        }
+        let peak = |u: &[f64]| u.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        schemes.push(SchemeResult {
+            name: s.name(),
+            max_residual_harmonic_um: harmonics_um.iter().copied().fold(0.0, f64::max),
+            harmonics_um,
+            sigma_um: Sigma {
+                lp: metrics::std_dev(&tr.y[0][w5..]),
+                up: metrics::std_dev(&tr.y[1][w5..]),
+                tp: metrics::std_dev(&ytp),
+            },
+            convergence_time_s: metrics::convergence_time(
+                &tr.e[0],
+                FS_HZ,
+                &HARMONICS_HZ,
+                CRITERION_UM,
+                2000,
+                PERIOD,
+            ),
+            closed_loop_max_pole_magnitude: closed_loop_max_pole(&ctl, 0.0)?,
+            instability_mass_ratio: instability_mass_ratio(&ctl)?,
+            gain_margin_db: m.gain_margin_db,
+            phase_margin_deg: m.phase_margin_deg,
+            phase_margin_main_crossover_deg: lowest_crossing(&m).map(|c| c.margin),
+            main_gain_crossover_hz: lowest_crossing(&m).map(|c| c.freq_hz),
+            max_sensitivity_db_vs_mu: s_vs_mu,
+            peak_command_v: [peak(&tr.u[0]), peak(&tr.u[1])],
+            command_limit_v: [
+                ctl.lower().limit().map_or(f64::INFINITY, |l| l.limits().1),
+                ctl.upper().limit().map_or(f64::INFINITY, |l| l.limits().1),
+            ],
+            saturated_ticks,
+        });
+        traces.push(tr);
+    }
+    let (l20, u20) = theta_eq20_21_deg(PlantModel::Continuous)?;
+    let red = redesigned_banks()?;
+    let (ci_h, ci_pole) = instability_of_controller_input_injection()?;
+    let freqs: Vec<f64> = (2..=50).map(|i| 10.0 * i as f64).collect();
+    Ok(ClosedLoopResults {
+        gain_margin_previous_afc_db: schemes
+            .iter()
+            .find(|s| s.name == "previous")
+            .map_or(f64::NAN, |s| s.gain_margin_db),
+        schemes,
+        traces,
+        theta_eq15_deg: theta_eq15_deg(PlantModel::Continuous)?,
+        theta_eq15_zoh_deg: theta_eq15_deg(PlantModel::Zoh)?,
+        theta_eq20_21_deg: l20.into_iter().chain(u20).collect(),
+        theta_redesign_deg: thetas_deg(red.lower.channels())
+            .into_iter()
+            .chain(thetas_deg(red.upper.channels()))
+            .collect(),
+        controller_input_unstable_hz: ci_h,
+        controller_input_max_pole: ci_pole,
+        sweep: sine_sweep(&controller(Scheme::None)?, &freqs)?,
+    })
+}
+
+/// The gain crossover with the lowest frequency.
+fn lowest_crossing(m: &diso_plant::analysis::Margins) -> Option<diso_plant::analysis::Crossing> {
+    m.gain_crossovers
+        .iter()
+        .copied()
+        .min_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz))
+}
