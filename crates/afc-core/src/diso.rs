@@ -453,12 +453,22 @@ impl<F: Float, const NC: usize, const NN: usize> ActuatorChain<F, NC, NN> {
             None => (v, false),
         }
     }
+
+    /// `(C_m(e^{jωT}), N(e^{jωT}))`, the main controller's and the notch cascade's responses
+    /// apart (the AFC injection points sit between them), `omega_t` in rad/sample.
+    fn split_response(&self, omega_t: F) -> (Complex<F>, Complex<F>) {
+        (
+            self.controller.freq_response(omega_t),
+            self.notch.freq_response(omega_t),
+        )
+    }
 }
 
 impl<F: Float, const NC: usize, const NN: usize> FrequencyResponse<F> for ActuatorChain<F, NC, NN> {
     /// `C_m(e^{jωT}) · N(e^{jωT})` (eqs. (3)/(5)), `omega_t` in rad/sample; the limit is ignored.
     fn freq_response(&self, omega_t: F) -> Complex<F> {
-        self.controller.freq_response(omega_t) * self.notch.freq_response(omega_t)
+        let (cm, n) = self.split_response(omega_t);
+        cm * n
     }
 }
 
@@ -896,11 +906,7 @@ impl<
         p_lp: PL,
         p_up: PU,
     ) -> [F; NS] {
-        let g = self.afc_path(BankId::Shared, p_lp, p_up);
-        self.banks
-            .shared
-            .channels()
-            .map(|ch| crate::afc::design::theta_for_path(&g, ch.omega_t()))
+        self.optimal_thetas(BankId::Shared, &self.banks.shared, p_lp, p_up)
     }
 
     /// The optimal phases (rad) of the lower bank's channels for the running injection point.
@@ -909,11 +915,7 @@ impl<
         p_lp: PL,
         p_up: PU,
     ) -> [F; NL] {
-        let g = self.afc_path(BankId::Lower, p_lp, p_up);
-        self.banks
-            .lower
-            .channels()
-            .map(|ch| crate::afc::design::theta_for_path(&g, ch.omega_t()))
+        self.optimal_thetas(BankId::Lower, &self.banks.lower, p_lp, p_up)
     }
 
     /// The optimal phases (rad) of the upper bank's channels for the running injection point.
@@ -922,11 +924,41 @@ impl<
         p_lp: PL,
         p_up: PU,
     ) -> [F; NU] {
-        let g = self.afc_path(BankId::Upper, p_lp, p_up);
-        self.banks
-            .upper
+        self.optimal_thetas(BankId::Upper, &self.banks.upper, p_lp, p_up)
+    }
+
+    /// `θ_i = ∠G(e^{jω_iT})` over the channels of `channels`, the bank `bank` of `self`, with
+    /// `G` its [`afc_path`](Self::afc_path).
+    fn optimal_thetas<PL: FrequencyResponse<F>, PU: FrequencyResponse<F>, const N: usize>(
+        &self,
+        bank: BankId,
+        channels: &AfcBank<F, N>,
+        p_lp: PL,
+        p_up: PU,
+    ) -> [F; N] {
+        let g = self.afc_path(bank, p_lp, p_up);
+        channels
             .channels()
             .map(|ch| crate::afc::design::theta_for_path(&g, ch.omega_t()))
+    }
+
+    /// The base-loop factors at `omega_t` (rad/sample) that [`OpenLoop`] and [`AfcPath`]
+    /// combine: `([P_lp·N_lp, P_up·N_up], [C_mlp, C_mup])`.
+    fn base_loop_factors<PL: FrequencyResponse<F>, PU: FrequencyResponse<F>>(
+        &self,
+        p_lp: &PL,
+        p_up: &PU,
+        omega_t: F,
+    ) -> ([Complex<F>; 2], [Complex<F>; 2]) {
+        let (cm_lp, n_lp) = self.lower.split_response(omega_t);
+        let (cm_up, n_up) = self.upper.split_response(omega_t);
+        (
+            [
+                p_lp.freq_response(omega_t) * n_lp,
+                p_up.freq_response(omega_t) * n_up,
+            ],
+            [cm_lp, cm_up],
+        )
     }
 }
 
@@ -950,18 +982,8 @@ where
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         let c = self.controller;
         let one = Complex::new(F::one(), F::zero());
-        let p_lp = self.p_lp.freq_response(omega_t);
-        let p_up = self.p_up.freq_response(omega_t);
-        let (cm_lp, n_lp) = (
-            c.lower.controller.freq_response(omega_t),
-            c.lower.notch.freq_response(omega_t),
-        );
-        let (cm_up, n_up) = (
-            c.upper.controller.freq_response(omega_t),
-            c.upper.notch.freq_response(omega_t),
-        );
-        let l_lp = p_lp * n_lp * cm_lp;
-        let l_up = p_up * n_up * cm_up;
+        let ([pn_lp, pn_up], [cm_lp, cm_up]) = c.base_loop_factors(&self.p_lp, &self.p_up, omega_t);
+        let (l_lp, l_up) = (pn_lp * cm_lp, pn_up * cm_up);
         match self.arrangement {
             AfcArrangement::None => l_lp + l_up,
             AfcArrangement::Previous => {
@@ -972,8 +994,8 @@ where
                     + (one + c.banks.upper.freq_response(omega_t)) * l_up
             }
             AfcArrangement::Proposed(Injection::BeforeNotch) => {
-                p_lp * n_lp * (cm_lp + c.banks.lower.freq_response(omega_t))
-                    + p_up * n_up * (cm_up + c.banks.upper.freq_response(omega_t))
+                pn_lp * (cm_lp + c.banks.lower.freq_response(omega_t))
+                    + pn_up * (cm_up + c.banks.upper.freq_response(omega_t))
             }
         }
     }
@@ -999,12 +1021,8 @@ where
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         let c = self.controller;
         let one = Complex::new(F::one(), F::zero());
-        let p_lp = self.p_lp.freq_response(omega_t);
-        let p_up = self.p_up.freq_response(omega_t);
-        let pn_lp = p_lp * c.lower.notch.freq_response(omega_t);
-        let pn_up = p_up * c.upper.notch.freq_response(omega_t);
-        let l_lp = pn_lp * c.lower.controller.freq_response(omega_t);
-        let l_up = pn_up * c.upper.controller.freq_response(omega_t);
+        let ([pn_lp, pn_up], [cm_lp, cm_up]) = c.base_loop_factors(&self.p_lp, &self.p_up, omega_t);
+        let (l_lp, l_up) = (pn_lp * cm_lp, pn_up * cm_up);
         let s = one / (one + l_lp + l_up);
         let forward = match (self.bank, self.arrangement) {
             (BankId::Shared, _) | (_, AfcArrangement::Previous | AfcArrangement::None) => {

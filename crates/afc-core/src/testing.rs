@@ -4,6 +4,8 @@ extern crate std;
 
 use num_complex::Complex;
 
+pub mod afc_diso_paper;
+
 /// `|a - b| <= max(rtol * max(|a|, |b|), atol)`.
 pub fn isclose(a: f64, b: f64, rtol: f64, atol: f64) -> bool {
     (a - b).abs() <= (rtol * a.abs().max(b.abs())).max(atol)

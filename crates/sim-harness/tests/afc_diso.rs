@@ -1,5 +1,7 @@
 //! The AFC-DISO reproduction (Sections II–III) against the paper, with reasoned tolerances.
 
+mod common;
+
 use afc_core::FrequencyResponse;
 use diso_plant::DiscreteSs;
 use sim_harness::scenarios::afc_diso::{self, BaseLoop, FS_HZ, TS};
@@ -145,14 +147,7 @@ fn notches_as_printed_sum_make_the_loop_unstable() {
 fn report_json_has_contract_keys_and_paper_object() {
     let out = (sim_harness::scenarios::find("afc-diso").unwrap().run)(None).unwrap();
     let j = out.json;
-    for k in [
-        "gain_margin_db",
-        "gain_crossover_hz",
-        "phase_margin_deg",
-        "phase_crossover_hz",
-        "max_sensitivity_db_100_500hz",
-        "closed_loop_max_pole_magnitude",
-    ] {
+    for k in common::CONTRACT_KEYS {
         assert!(j[k].is_number(), "{k}: {}", j[k]);
         assert!(j["paper"].get(k).is_some(), "paper.{k}");
     }

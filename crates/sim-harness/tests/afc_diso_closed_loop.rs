@@ -1,6 +1,8 @@
 //! AFC-DISO Sections IV–V: the closed loop with AFC (Tables 5–8) against the paper, each with
 //! a reasoned tolerance. The whole reproduction runs once (`OnceLock`) and is shared.
 
+mod common;
+
 use sim_harness::scenarios::afc_diso::closed_loop::{
     self, ClosedLoopResults, SchemeResult, CRITERION_UM, N_TICKS,
 };
@@ -141,17 +143,12 @@ fn csv_header_and_row_count() {
 #[test]
 fn json_closed_loop_keys_present_and_finite() {
     let j = serde_json::to_value(&all().0).unwrap();
-    for k in [
-        "gain_margin_db",
-        "gain_crossover_hz",
-        "phase_margin_deg",
-        "phase_crossover_hz",
-        "max_sensitivity_db_100_500hz",
-        "closed_loop_max_pole_magnitude",
+    let more = [
         "gain_margin_previous_afc_db",
         "theta_table5_rms_error_deg",
         "theta_table6_rms_error_deg",
-    ] {
+    ];
+    for k in common::CONTRACT_KEYS.into_iter().chain(more) {
         assert!(j[k].as_f64().is_some_and(f64::is_finite), "{k}: {}", j[k]);
     }
     assert!(j["notches"].is_array());

@@ -1,5 +1,7 @@
 //! The `nanoservo` binary, run as a process.
 
+mod common;
+
 use diso_plant::ContinuousResponse;
 use std::process::{Command, Output};
 
@@ -222,14 +224,7 @@ fn help_exits_0() {
 fn reproduce_all_json_has_afc_diso_contract_keys() {
     let j = stdout_json(&nanoservo(&["reproduce", "all", "--json"]));
     let a = &j["afc-diso"];
-    for k in [
-        "gain_margin_db",
-        "gain_crossover_hz",
-        "phase_margin_deg",
-        "phase_crossover_hz",
-        "max_sensitivity_db_100_500hz",
-        "closed_loop_max_pole_magnitude",
-    ] {
+    for k in common::CONTRACT_KEYS {
         assert!(a[k].is_number(), "{k}: {a}");
     }
     assert!(a["paper"].is_object());

@@ -9,21 +9,8 @@ use core::f64::consts::{PI, TAU};
 use core::fmt::Debug;
 use std::{eprintln, format, vec::Vec};
 
-/// Table 5 of the AFC-DISO paper: (harmonic of 10 Hz, θ in degrees); λ = 2.5e-3 for all.
-const TABLE5: [(u32, f64); 11] = [
-    (1, -11.23),
-    (3, -43.26),
-    (5, -50.04),
-    (7, -46.72),
-    (9, -55.16),
-    (11, -70.19),
-    (13, -94.56),
-    (15, -117.16),
-    (17, -119.38),
-    (19, -128.45),
-    (21, -150.40),
-];
-const TABLE5_LAMBDA: f64 = 2.5e-3;
+use crate::testing::afc_diso_paper::{LAMBDA_TABLE5 as TABLE5_LAMBDA, TABLE5};
+
 const FS: f64 = 2000.0;
 
 /// xorshift64* in [-1, 1): a reproducible error sequence without a dependency.

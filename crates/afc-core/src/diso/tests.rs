@@ -1,7 +1,8 @@
 //! Tests of the DISO controller (item 4) and of the AFC phase design (item 3) against the
-//! AFC-DISO paper. The fixture copies the printed constants of eqs. (4), (6) (eq. (6) read with
-//! `−0.33 z^-3`), Tables 1–2 (plants, evaluated as the continuous modal sums at `s = jω`),
-//! Tables 3a/4a (notches, matched-z with DC gain 1) and Tables 5–6 (AFC phases).
+//! AFC-DISO paper. The printed constants of eqs. (4), (6) (eq. (6) read with `−0.33 z^-3`),
+//! Tables 1–2 (plants, evaluated as the continuous modal sums at `s = jω`), Tables 3a/4a
+//! (notches, matched-z with DC gain 1) and Tables 5–6 (AFC phases) come from the shared fixture
+//! [`crate::testing::afc_diso_paper`], the mirror of `diso_plant::presets::afc_diso`.
 
 #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
 
@@ -18,80 +19,14 @@ use std::string::ToString;
 use std::vec::Vec;
 use std::{eprintln, format};
 
-const TS: f64 = 0.0005;
-const TAU: f64 = core::f64::consts::TAU;
+use crate::testing::afc_diso_paper::{
+    C_MLP_DEN, C_MLP_NUM, C_MUP_DEN, C_MUP_NUM, LAMBDA_TABLE5, LAMBDA_TABLE6_LOWER,
+    LAMBDA_TABLE6_UPPER, LOWER_NOTCHES_TABLE3A as N_LP, LOWER_NOTCHES_TABLE3B as N_LP_PRINTED,
+    LOWER_PIEZO_TABLE1 as P_LP, TABLE5, TABLE6_LOWER as TABLE6_LP, TABLE6_UPPER as TABLE6_UP, TS,
+    UPPER_NOTCHES_TABLE4A as N_UP, UPPER_PIEZO_TABLE2 as P_UP,
+};
 
-/// Table 1: (f Hz, α, ζ) of `P_lp(s) = Σ α/(s² + 2ζωs + ω²)`, eq. (1).
-const P_LP: [(f64, f64, f64); 4] = [
-    (112.0, 1500.0, 0.015),
-    (387.0, 240000.0, 0.025),
-    (425.0, -100000.0, 0.05),
-    (467.0, 150000.0, 0.02),
-];
-/// Table 2, eq. (2).
-const P_UP: [(f64, f64, f64); 5] = [
-    (55.0, 50.0, 0.5),
-    (225.0, 1000.0, 0.01),
-    (395.0, -5000.0, 0.01),
-    (450.0, -15000.0, 0.01),
-    (470.0, 60000.0, 0.02),
-];
-const C_MLP_NUM: [f64; 4] = [1.86, -1.14, -1.86, 1.14];
-const C_MLP_DEN: [f64; 4] = [1.0, -2.52, 2.04, -0.52];
-const C_MUP_NUM: [f64; 4] = [74.85, -59.07, -74.85, 59.07];
-const C_MUP_DEN: [f64; 4] = [1.0, -2.10, 1.45, -0.33];
-/// Table 3a: (f Hz, ζ_n, ζ_d).
-const N_LP: [(f64, f64, f64); 4] = [
-    (112.0, 0.02, 0.40),
-    (387.0, 0.02, 0.50),
-    (467.0, 0.02, 0.50),
-    (230.0, 0.01, 0.50),
-];
-/// Table 4a.
-const N_UP: [(f64, f64, f64); 4] = [
-    (225.0, 0.005, 0.50),
-    (395.0, 0.03, 0.50),
-    (470.0, 0.02, 0.50),
-    (160.0, 0.10, 0.50),
-];
-/// Table 3b printed `[n_a, n_b, n_c, n_d, n_e]`.
-const N_LP_PRINTED: [[f64; 5]; 4] = [
-    [0.878, -1.64, 0.866, -1.65, 0.755],
-    [0.595, -0.404, 0.566, -0.539, 0.297],
-    [0.544, -0.110, 0.513, -0.284, 0.231],
-    [0.718, -1.07, 0.707, -1.13, 0.486],
-];
-/// Table 5: (harmonic of 10 Hz, θ_ai deg); λ = 2.5e-3.
-const TABLE5: [(u32, f64); 11] = [
-    (1, -11.23),
-    (3, -43.26),
-    (5, -50.04),
-    (7, -46.72),
-    (9, -55.16),
-    (11, -70.19),
-    (13, -94.56),
-    (15, -117.16),
-    (17, -119.38),
-    (19, -128.45),
-    (21, -150.40),
-];
-/// Table 6, lower: (harmonic, θ_ali deg); λ = 3.3e-3.
-const TABLE6_LP: [(u32, f64); 6] = [
-    (1, 48.27),
-    (3, 32.71),
-    (5, -3.80),
-    (7, -64.82),
-    (9, -96.23),
-    (21, -122.47),
-];
-/// Table 6, upper: (harmonic, θ_aui deg); λ = 2.4e-3.
-const TABLE6_UP: [(u32, f64); 5] = [
-    (11, -69.90),
-    (13, -101.63),
-    (15, -115.36),
-    (17, -83.48),
-    (19, -84.61),
-];
+const TAU: f64 = core::f64::consts::TAU;
 const PERIOD: u32 = 200; // 10 Hz at 2 kHz
 
 /// Continuous modal sum `Σ α/(s² + 2ζωs + ω²)` at `s = jω`, `ω = ωT/T` (signed), times the ZOH
@@ -151,9 +86,9 @@ type Paper = DisoController<f64, 11, 6, 5>;
 
 fn paper(arrangement: AfcArrangement) -> Paper {
     let banks = DisoBanks {
-        shared: bank(&TABLE5, 2.5e-3),
-        lower: bank(&TABLE6_LP, 3.3e-3),
-        upper: bank(&TABLE6_UP, 2.4e-3),
+        shared: bank(&TABLE5, LAMBDA_TABLE5),
+        lower: bank(&TABLE6_LP, LAMBDA_TABLE6_LOWER),
+        upper: bank(&TABLE6_UP, LAMBDA_TABLE6_UPPER),
     };
     DisoController::new(chain_lp(), chain_up(), banks, arrangement).unwrap()
 }
@@ -437,7 +372,7 @@ fn theta_for_path_converges_and_its_negative_diverges_in_a_delay_loop() {
 
 #[test]
 fn rephase_applies_designed_thetas_and_keeps_the_rest() {
-    let b = bank(&TABLE5, 2.5e-3)
+    let b = bank(&TABLE5, LAMBDA_TABLE5)
         .with_leakage(1e-6)
         .unwrap()
         .with_max_amplitude(3.0)
@@ -751,7 +686,7 @@ fn arrangement_without_channels_is_rejected_with_the_bank_named() {
     let ok = DisoController::proposed(
         chain_lp(),
         chain_up(),
-        bank(&TABLE6_LP, 3.3e-3),
+        bank(&TABLE6_LP, LAMBDA_TABLE6_LOWER),
         AfcBank::<f64, 0>::new([]),
         Injection::BeforeNotch,
     );
@@ -835,15 +770,15 @@ fn controller_runs_in_f32_and_matches_f64() {
         Iir::<f32, 4>::new(&C_MUP_NUM, &C_MUP_DEN).unwrap(),
         n32(&N_UP),
     );
-    let b32 = |t: &[(u32, f64)], l: f32| -> Vec<AfcChannel<f32>> {
+    let b32 = |t: &[(u32, f64)], l: f64| -> Vec<AfcChannel<f32>> {
         t.iter()
             .map(|&(h, th)| {
-                AfcChannel::from_period(h, PERIOD, l, (th as f32).to_radians()).unwrap()
+                AfcChannel::from_period(h, PERIOD, l as f32, (th as f32).to_radians()).unwrap()
             })
             .collect()
     };
-    let lo: [AfcChannel<f32>; 6] = b32(&TABLE6_LP, 3.3e-3).try_into().unwrap();
-    let hi: [AfcChannel<f32>; 5] = b32(&TABLE6_UP, 2.4e-3).try_into().unwrap();
+    let lo: [AfcChannel<f32>; 6] = b32(&TABLE6_LP, LAMBDA_TABLE6_LOWER).try_into().unwrap();
+    let hi: [AfcChannel<f32>; 5] = b32(&TABLE6_UP, LAMBDA_TABLE6_UPPER).try_into().unwrap();
     let c32 = DisoController::proposed(
         lp,
         up,

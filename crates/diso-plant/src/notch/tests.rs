@@ -1,21 +1,8 @@
 use super::*;
-use crate::presets::afc_diso::{LOWER_NOTCHES_TABLE3A, TS, UPPER_NOTCHES_TABLE4A};
-
-/// Table 3b `[n_a, n_b, n_c, n_d, n_e]` as printed.
-const TABLE3B: [[f64; 5]; 4] = [
-    [0.878, -1.64, 0.866, -1.65, 0.755],
-    [0.595, -0.404, 0.566, -0.539, 0.297],
-    [0.544, -0.110, 0.513, -0.284, 0.231],
-    [0.718, -1.07, 0.707, -1.13, 0.486],
-];
-
-/// Table 4b `[n_a, n_b, n_c, n_d, n_e]` as printed (N_up2 `n_a` = 0.600 is a typo for 0.596).
-const TABLE4B: [[f64; 5]; 4] = [
-    [0.719, -1.09, 0.715, -1.15, 0.493],
-    [0.600, -0.373, 0.554, -0.512, 0.289],
-    [0.542, -0.099, 0.511, -0.275, 0.228],
-    [0.826, -1.38, 0.747, -1.41, 0.605],
-];
+use crate::presets::afc_diso::{
+    LOWER_NOTCHES_TABLE3A, LOWER_NOTCHES_TABLE3B as TABLE3B, TS, UPPER_NOTCHES_TABLE4A,
+    UPPER_NOTCHES_TABLE4B as TABLE4B,
+};
 
 const TOL: f64 = 0.005;
 

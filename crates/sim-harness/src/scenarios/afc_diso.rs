@@ -53,18 +53,6 @@ pub const TS: f64 = preset::TS;
 /// Sample rate `1/T_s`, Hz.
 pub const FS_HZ: f64 = 1.0 / preset::TS;
 
-/// Eq. (4) numerator of `C_mlp`, ascending powers of `z^-1`.
-pub const C_MLP_NUM: [f64; 4] = [1.86, -1.14, -1.86, 1.14];
-/// Eq. (4) denominator of `C_mlp`, ascending powers of `z^-1`.
-pub const C_MLP_DEN: [f64; 4] = [1.0, -2.52, 2.04, -0.52];
-/// Eq. (6) numerator of `C_mup`, ascending powers of `z^-1`.
-pub const C_MUP_NUM: [f64; 4] = [74.85, -59.07, -74.85, 59.07];
-/// Eq. (6) denominator of `C_mup` with the last term read as `−0.33 z^-3` (our reading).
-pub const C_MUP_DEN: [f64; 4] = [1.0, -2.10, 1.45, -0.33];
-/// Eq. (6) denominator of `C_mup` exactly as printed (`… + 1.45 z^-2 − 0.33 z^-2`):
-/// `1 − 2.10 z^-1 + 1.12 z^-2`, unstable (poles `1.05 ± 0.13j`). Kept for the test.
-pub const C_MUP_DEN_AS_PRINTED: [f64; 3] = [1.0, -2.10, 1.45 - 0.33];
-
 /// Values printed in the paper for the base loop (Section III). `None` where not printed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PaperLoopValues {
@@ -114,83 +102,40 @@ pub struct NotchSpec {
 const fn notch(
     name: &'static str,
     (f0_hz, zeta_num, zeta_den): (f64, f64, f64),
-    paper_b: [f64; 3],
-    paper_a: [f64; 3],
+    printed: [f64; 5],
     known_typo: Option<&'static str>,
 ) -> NotchSpec {
+    let [na, nb, nc, nd, ne] = printed;
     NotchSpec {
         name,
         f0_hz,
         zeta_num,
         zeta_den,
-        paper_b,
-        paper_a,
+        paper_b: [na, nb, nc],
+        paper_a: [1.0, nd, ne],
         known_typo,
     }
 }
 
-/// Table 3 (lower piezo) and Table 4 (upper piezo): parameters from `presets`, printed
-/// coefficients from Tables 3b/4b.
+/// Table 3 (lower piezo) and Table 4 (upper piezo): parameters (3a/4a) and printed
+/// coefficients (3b/4b), all from [`preset`].
 pub const NOTCHES: [NotchSpec; 8] = {
-    let l = preset::LOWER_NOTCHES_TABLE3A;
-    let u = preset::UPPER_NOTCHES_TABLE4A;
+    let (l, lp) = (preset::LOWER_NOTCHES_TABLE3A, preset::LOWER_NOTCHES_TABLE3B);
+    let (u, up) = (preset::UPPER_NOTCHES_TABLE4A, preset::UPPER_NOTCHES_TABLE4B);
     [
-        notch(
-            "N_lp1",
-            l[0],
-            [0.878, -1.64, 0.866],
-            [1.0, -1.65, 0.755],
-            None,
-        ),
-        notch(
-            "N_lp2",
-            l[1],
-            [0.595, -0.404, 0.566],
-            [1.0, -0.539, 0.297],
-            None,
-        ),
-        notch(
-            "N_lp3",
-            l[2],
-            [0.544, -0.110, 0.513],
-            [1.0, -0.284, 0.231],
-            None,
-        ),
-        notch(
-            "N_lp4",
-            l[3],
-            [0.718, -1.07, 0.707],
-            [1.0, -1.13, 0.486],
-            None,
-        ),
-        notch(
-            "N_up1",
-            u[0],
-            [0.719, -1.09, 0.715],
-            [1.0, -1.15, 0.493],
-            None,
-        ),
+        notch("N_lp1", l[0], lp[0], None),
+        notch("N_lp2", l[1], lp[1], None),
+        notch("N_lp3", l[2], lp[2], None),
+        notch("N_lp4", l[3], lp[3], None),
+        notch("N_up1", u[0], up[0], None),
         notch(
             "N_up2",
             u[1],
-            [0.600, -0.373, 0.554],
-            [1.0, -0.512, 0.289],
+            up[1],
             Some("Table 4b prints n_upa2 = 0.600; Table 4a gives 0.596 (paper typo)"),
         ),
-        notch(
-            "N_up3",
-            u[2],
-            [0.542, -0.099, 0.511],
-            [1.0, -0.275, 0.228],
-            None,
-        ),
-        notch(
-            "N_up4",
-            u[3],
-            [0.826, -1.38, 0.747],
-            [1.0, -1.41, 0.605],
-            None,
-        ),
+        notch("N_up3", u[2], up[2], None),
+        notch("N_up4", u[3], up[3], None),
     ]
 };
 
@@ -519,15 +464,17 @@ impl BaseLoop {
         let lower = Branch {
             plant: preset::lower_piezo().c2d_zoh(TS).map_err(e)?,
             plant_modes: preset::lower_piezo().c2d_zoh_modes(TS).map_err(e)?,
-            controller: DiscreteTf::new(C_MLP_NUM.to_vec(), C_MLP_DEN.to_vec(), TS).map_err(e)?,
-            controller_ss: minimal_realization(&C_MLP_NUM, &C_MLP_DEN)?,
+            controller: DiscreteTf::new(preset::C_MLP_NUM.to_vec(), preset::C_MLP_DEN.to_vec(), TS)
+                .map_err(e)?,
+            controller_ss: minimal_realization(&preset::C_MLP_NUM, &preset::C_MLP_DEN)?,
             notches: notch_sections("N_lp").map_err(e)?,
         };
         let upper = Branch {
             plant: preset::upper_piezo().c2d_zoh(TS).map_err(e)?,
             plant_modes: preset::upper_piezo().c2d_zoh_modes(TS).map_err(e)?,
-            controller: DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN.to_vec(), TS).map_err(e)?,
-            controller_ss: minimal_realization(&C_MUP_NUM, &C_MUP_DEN)?,
+            controller: DiscreteTf::new(preset::C_MUP_NUM.to_vec(), preset::C_MUP_DEN.to_vec(), TS)
+                .map_err(e)?,
+            controller_ss: minimal_realization(&preset::C_MUP_NUM, &preset::C_MUP_DEN)?,
             notches: notch_sections("N_up").map_err(e)?,
         };
         Ok(Self { lower, upper })
@@ -555,10 +502,10 @@ pub fn reproduce() -> Result<AfcDisoReport, String> {
 pub fn reproduce_with_traces() -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), String> {
     let mut r = reproduce_base()?;
     let c = closed_loop::reproduce_closed_loop()?;
-    let t5: Vec<f64> = closed_loop::TABLE5.iter().map(|x| x.1).collect();
-    let t6: Vec<f64> = closed_loop::TABLE6_LOWER
+    let t5: Vec<f64> = preset::TABLE5.iter().map(|x| x.1).collect();
+    let t6: Vec<f64> = preset::TABLE6_LOWER
         .iter()
-        .chain(&closed_loop::TABLE6_UPPER)
+        .chain(&preset::TABLE6_UPPER)
         .map(|x| x.1)
         .collect();
     r.gain_margin_previous_afc_db = c.gain_margin_previous_afc_db;
@@ -954,7 +901,12 @@ mod tests {
     /// Eq. (6) read literally has an unstable pole pair at 1.05 ± 0.13j.
     #[test]
     fn eq6_as_printed_is_unstable() {
-        let c = DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN_AS_PRINTED.to_vec(), TS).unwrap();
+        let c = DiscreteTf::new(
+            preset::C_MUP_NUM.to_vec(),
+            preset::C_MUP_DEN_AS_PRINTED.to_vec(),
+            TS,
+        )
+        .unwrap();
         let poles = c.poles();
         let max = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
         assert!(max > 1.05, "{poles:?}");
@@ -962,7 +914,8 @@ mod tests {
             .iter()
             .any(|p| (p.re - 1.05).abs() < 0.005 && (p.im.abs() - 0.13).abs() < 0.005));
         // our reading is stable
-        let c = DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN.to_vec(), TS).unwrap();
+        let c =
+            DiscreteTf::new(preset::C_MUP_NUM.to_vec(), preset::C_MUP_DEN.to_vec(), TS).unwrap();
         assert!(c.poles().iter().all(|p| p.norm() < 1.0));
     }
 }

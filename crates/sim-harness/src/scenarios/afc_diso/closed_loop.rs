@@ -58,44 +58,6 @@ pub const HARMONICS_HZ: [f64; 21] = {
     h
 };
 
-/// Table 5: `(harmonic of 10 Hz, θ_ai [deg])`, `λ_ai = 2.5e-3` (previous scheme).
-pub const TABLE5: [(u32, f64); 11] = [
-    (1, -11.23),
-    (3, -43.26),
-    (5, -50.04),
-    (7, -46.72),
-    (9, -55.16),
-    (11, -70.19),
-    (13, -94.56),
-    (15, -117.16),
-    (17, -119.38),
-    (19, -128.45),
-    (21, -150.40),
-];
-/// Table 5 step size.
-pub const LAMBDA_TABLE5: f64 = 2.5e-3;
-/// Table 6, lower piezo: `(harmonic, θ_ali [deg])`, `λ_ali = 3.3e-3`.
-pub const TABLE6_LOWER: [(u32, f64); 6] = [
-    (1, 48.27),
-    (3, 32.71),
-    (5, -3.80),
-    (7, -64.82),
-    (9, -96.23),
-    (21, -122.47),
-];
-/// Table 6 lower step size.
-pub const LAMBDA_TABLE6_LOWER: f64 = 3.3e-3;
-/// Table 6, upper piezo: `(harmonic, θ_aui [deg])`, `λ_aui = 2.4e-3`.
-pub const TABLE6_UPPER: [(u32, f64); 5] = [
-    (11, -69.90),
-    (13, -101.63),
-    (15, -115.36),
-    (17, -83.48),
-    (19, -84.61),
-];
-/// Table 6 upper step size.
-pub const LAMBDA_TABLE6_UPPER: f64 = 2.4e-3;
-
 /// The controller type used for every scheme: 11 shared, 6 lower, 5 upper channels.
 pub type Ctl = DisoController<f64, 11, 6, 5>;
 
@@ -155,9 +117,9 @@ fn bank<const N: usize>(table: &[(u32, f64); N], lambda: f64) -> Result<AfcBank<
 /// The paper's banks: Table 5 (shared) and Table 6 (lower, upper).
 pub fn paper_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
     Ok(DisoBanks {
-        shared: bank(&TABLE5, LAMBDA_TABLE5)?,
-        lower: bank(&TABLE6_LOWER, LAMBDA_TABLE6_LOWER)?,
-        upper: bank(&TABLE6_UPPER, LAMBDA_TABLE6_UPPER)?,
+        shared: bank(&preset::TABLE5, preset::LAMBDA_TABLE5)?,
+        lower: bank(&preset::TABLE6_LOWER, preset::LAMBDA_TABLE6_LOWER)?,
+        upper: bank(&preset::TABLE6_UPPER, preset::LAMBDA_TABLE6_UPPER)?,
     })
 }
 
@@ -204,12 +166,22 @@ pub fn redesigned_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
             })
             .collect::<Result<Vec<_>, String>>()
     };
-    let lower: [AfcChannel<f64>; 6] = re(&TABLE6_LOWER, LAMBDA_TABLE6_LOWER, &th_l, &gl)?
-        .try_into()
-        .map_err(|_| "length".to_string())?;
-    let upper: [AfcChannel<f64>; 5] = re(&TABLE6_UPPER, LAMBDA_TABLE6_UPPER, &th_u, &gu)?
-        .try_into()
-        .map_err(|_| "length".to_string())?;
+    let lower: [AfcChannel<f64>; 6] = re(
+        &preset::TABLE6_LOWER,
+        preset::LAMBDA_TABLE6_LOWER,
+        &th_l,
+        &gl,
+    )?
+    .try_into()
+    .map_err(|_| "length".to_string())?;
+    let upper: [AfcChannel<f64>; 5] = re(
+        &preset::TABLE6_UPPER,
+        preset::LAMBDA_TABLE6_UPPER,
+        &th_u,
+        &gu,
+    )?
+    .try_into()
+    .map_err(|_| "length".to_string())?;
     Ok(DisoBanks {
         shared: paper.shared,
         lower: AfcBank::new(lower),
@@ -221,8 +193,8 @@ pub fn redesigned_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
 /// plants' DC gains).
 pub fn controller_with(scheme: Scheme, banks: DisoBanks<f64, 11, 6, 5>) -> Result<Ctl, String> {
     let e = |x: afc_core::FilterError| x.to_string();
-    let c_lp = Iir::<f64, 4>::new(&super::C_MLP_NUM, &super::C_MLP_DEN).map_err(e)?;
-    let c_up = Iir::<f64, 4>::new(&super::C_MUP_NUM, &super::C_MUP_DEN).map_err(e)?;
+    let c_lp = Iir::<f64, 4>::new(&preset::C_MLP_NUM, &preset::C_MLP_DEN).map_err(e)?;
+    let c_up = Iir::<f64, 4>::new(&preset::C_MUP_NUM, &preset::C_MUP_DEN).map_err(e)?;
     let lower = ActuatorChain::with_stroke(
         c_lp,
         notch_cascade("N_lp")?,
@@ -398,8 +370,8 @@ pub fn open_loop_ss(ctl: &Ctl, mu: f64) -> Result<DiscreteSs, String> {
         .map_err(e)?
         .c2d_zoh(TS)
         .map_err(e)?;
-    let (c_lp, n_lp) = chain_ss(&super::C_MLP_NUM, &super::C_MLP_DEN, "N_lp")?;
-    let (c_up, n_up) = chain_ss(&super::C_MUP_NUM, &super::C_MUP_DEN, "N_up")?;
+    let (c_lp, n_lp) = chain_ss(&preset::C_MLP_NUM, &preset::C_MLP_DEN, "N_lp")?;
+    let (c_up, n_up) = chain_ss(&preset::C_MUP_NUM, &preset::C_MUP_DEN, "N_up")?;
     let one = DiscreteSs::static_gain(1.0, TS).map_err(e)?;
     let with = |base: &DiscreteSs, f: Option<DiscreteSs>| -> Result<DiscreteSs, String> {
         match f {
@@ -509,7 +481,7 @@ pub fn instability_mass_ratio(ctl: &Ctl) -> Result<Option<f64>, String> {
 pub fn theta_eq15_deg(model: PlantModel) -> Result<Vec<f64>, String> {
     let ctl = controller(Scheme::None)?;
     let l = open_loop(&ctl, model, 0.0)?;
-    Ok(TABLE5
+    Ok(preset::TABLE5
         .iter()
         .map(|&(h, _)| {
             let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
@@ -531,11 +503,11 @@ pub fn theta_eq20_21_deg(model: PlantModel) -> Result<(Vec<f64>, Vec<f64>), Stri
         design::theta_eq20(&plant, &l_own, w).to_degrees()
     };
     Ok((
-        TABLE6_LOWER
+        preset::TABLE6_LOWER
             .iter()
             .map(|&(h, _)| th(&pl, ctl.lower(), h))
             .collect(),
-        TABLE6_UPPER
+        preset::TABLE6_UPPER
             .iter()
             .map(|&(h, _)| th(&pu, ctl.upper(), h))
             .collect(),
