@@ -14,6 +14,7 @@ pub mod diso;
 pub mod error;
 pub mod fir;
 pub mod frequency;
+pub mod hysteresis_compensator;
 pub mod iir;
 pub mod saturation;
 pub mod sos;
@@ -33,6 +34,9 @@ pub use diso::{
 pub use error::FilterError;
 pub use fir::{Fir, FirState};
 pub use frequency::FrequencyResponse;
+pub use hysteresis_compensator::{
+    ChCoefficients, ChParamError, CompensatorStatus, HysteresisCompensator,
+};
 pub use iir::{Iir, IirState};
 pub use num_complex::Complex;
 pub use saturation::Saturation;

@@ -4,6 +4,7 @@
 //! `Serialize` struct and a table renderer, and add one [`Reproduction`] to [`REGISTRY`].
 
 pub mod afc_diso;
+pub mod hysteresis;
 
 /// What a reproduction prints: its JSON object and its human-readable table(s).
 #[derive(Clone, Debug)]
@@ -31,6 +32,10 @@ pub const REGISTRY: &[Reproduction] = &[Reproduction {
     name: "afc-diso",
     title: "AFC-DISO paper, Sections II-V: notches, base loop, AFC closed loop (Tables 3-8, Figs. 5-14)",
     run: afc_diso::run,
+}, Reproduction {
+    name: "hysteresis",
+    title: "Hysteresis paper: Coleman-Hodgdon compensation and identification at 50 kHz (Tables I-III, Figs. 3-5)",
+    run: hysteresis::run_reproduction,
 }];
 
 /// The reproduction called `name`, if registered.

@@ -1,0 +1,434 @@
+//! Inverse Coleman-Hodgdon hysteresis compensator, eqs. (14)/(17) of the hysteresis paper
+//! (Eielsen, Gravdahl, Pettersen, Rev. Sci. Instrum. 83, 085001, 2012), and the thermodynamic
+//! parameter constraints of eq. (1) that both this block and the `hysteresis` crate check.
+//!
+//! # The model and its reformulation
+//! Eq. (1): `ẇ = β u̇ − α w |u̇| + γ |u̇| u` (input `u` in V, output `w` in µm). Eqs. (2)–(4):
+//! `w = c u + w_h`, `ẇ_h = −b u̇ − a w_h |u̇|` with `a = α`, `b = (γ − αβ)/α`, `c = γ/α`.
+//! The parameters must satisfy `α > 0`, `β > 0`, `β < γ/α ≤ 2β` (Section II.A), which is
+//! `a > 0`, `0 < b ≤ c − b` in the reformulated form (so `c − b = β > 0`).
+//!
+//! # The compensator
+//! Eq. (14): `u_h = (K/c) u − ŵ_h / c`. With the linear feed-forward `u = r/K` of eq. (11),
+//! `K` cancels: `u_h = (r − ŵ_h)/c`, so this block takes the reference `r` (µm) directly and
+//! needs no gain. Eq. (17) becomes, with `K du = dr`, a rate-independent ODE in `r`:
+//!
+//! ```text
+//! dŵ_h/dr = (−a ŵ_h − b)/(−a ŵ_h − b + c)   if Δr ≥ 0
+//! dŵ_h/dr = ( a ŵ_h − b)/( a ŵ_h − b + c)   if Δr < 0
+//! ```
+//!
+//! integrated once per tick over the increment `Δr = r(k) − r(k−1)` with the Bogacki–Shampine
+//! RK3 scheme (stages at `Δr/2` and `3Δr/4`, weights 2/9, 1/3, 4/9): no numerical
+//! differentiation, and exact for any sample rate in the sense that only the path of `r`
+//! matters. Initial value `ŵ_h(0) = 0` (system at rest, Section III.B).
+//!
+//! # Parameter updates between ticks
+//! [`HysteresisCompensator::propose`] accepts a new `(α, β, γ)` (e.g. from the online RLS of the
+//! `hysteresis` crate) and checks it with [`check_ch_params`]. A set that violates a constraint
+//! is refused: the block keeps the last valid set and reports
+//! [`CompensatorStatus::HoldingLastValid`] with the violated rule. On acceptance `ŵ_h` is clamped
+//! into `[−b/a, b/a]` of the new set, the interval every trajectory of eq. (3) started inside
+//! stays in (decision: an estimate from the old set may lie outside the new interval, where the
+//! denominators of eq. (17) can vanish).
+//!
+//! # Non-finite samples
+//! A NaN/±inf reference is treated as "no motion" (`Δr = 0`, `r` keeps its previous value); an
+//! integration step that would leave a non-finite `ŵ_h` is skipped (`ŵ_h` is held). The output
+//! is therefore always finite.
+
+use core::fmt;
+use num_traits::Float;
+
+/// Why a Coleman-Hodgdon parameter set `(α, β, γ)` is not admissible (eq. (1), Section II.A).
+///
+/// Values are reported as `f64` whatever the float type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ChParamError {
+    /// A parameter is NaN or infinite.
+    NonFinite {
+        /// `"alpha"`, `"beta"` or `"gamma"`
+        name: &'static str,
+        /// its value
+        value: f64,
+    },
+    /// `α > 0` is violated (α in 1/V).
+    AlphaNotPositive {
+        /// the offending α
+        alpha: f64,
+    },
+    /// `β > 0` is violated (β in µm/V).
+    BetaNotPositive {
+        /// the offending β
+        beta: f64,
+    },
+    /// `γ/α > β` is violated (the hysteretic term would have the wrong sign, `b ≤ 0`).
+    RatioNotAboveBeta {
+        /// `γ/α` (µm/V)
+        ratio: f64,
+        /// `β` (µm/V)
+        beta: f64,
+    },
+    /// `γ/α ≤ 2β` is violated (the output could move against the input).
+    RatioAboveTwoBeta {
+        /// `γ/α` (µm/V)
+        ratio: f64,
+        /// `β` (µm/V)
+        beta: f64,
+    },
+}
+
+impl fmt::Display for ChParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite { name, value } => {
+                write!(
+                    f,
+                    "Coleman-Hodgdon parameter {name} = {value} is not finite"
+                )
+            }
+            Self::AlphaNotPositive { alpha } => {
+                write!(f, "alpha = {alpha} violates alpha > 0")
+            }
+            Self::BetaNotPositive { beta } => write!(f, "beta = {beta} violates beta > 0"),
+            Self::RatioNotAboveBeta { ratio, beta } => {
+                write!(
+                    f,
+                    "gamma/alpha = {ratio} violates gamma/alpha > beta = {beta}"
+                )
+            }
+            Self::RatioAboveTwoBeta { ratio, beta } => write!(
+                f,
+                "gamma/alpha = {ratio} violates gamma/alpha <= 2 beta = {}",
+                2.0 * beta
+            ),
+        }
+    }
+}
+
+fn to64<F: Float>(x: F) -> f64 {
+    x.to_f64().unwrap_or(f64::NAN)
+}
+
+/// Checks the thermodynamic constraints of eq. (1): `α > 0`, `β > 0`, `β < γ/α ≤ 2β`, in that
+/// order (the first violated rule is reported). Units: α in 1/V, β in µm/V, γ in µm/V².
+///
+/// ```
+/// use afc_core::hysteresis_compensator::{check_ch_params, ChParamError};
+/// // Table I, 5.0 µm @ 5.0 Hz
+/// assert!(check_ch_params(2.10e-2, 1.47e-1, 4.29e-3).is_ok());
+/// assert!(matches!(
+///     check_ch_params(2.10e-2, 1.47e-1, 1.0e-2),
+///     Err(ChParamError::RatioAboveTwoBeta { .. })
+/// ));
+/// ```
+pub fn check_ch_params<F: Float>(alpha: F, beta: F, gamma: F) -> Result<(), ChParamError> {
+    for (name, v) in [("alpha", alpha), ("beta", beta), ("gamma", gamma)] {
+        if !v.is_finite() {
+            return Err(ChParamError::NonFinite {
+                name,
+                value: to64(v),
+            });
+        }
+    }
+    if alpha <= F::zero() {
+        return Err(ChParamError::AlphaNotPositive { alpha: to64(alpha) });
+    }
+    if beta <= F::zero() {
+        return Err(ChParamError::BetaNotPositive { beta: to64(beta) });
+    }
+    let ratio = gamma / alpha;
+    if !ratio.is_finite() || ratio <= beta {
+        return Err(ChParamError::RatioNotAboveBeta {
+            ratio: to64(ratio),
+            beta: to64(beta),
+        });
+    }
+    if ratio > beta + beta {
+        return Err(ChParamError::RatioAboveTwoBeta {
+            ratio: to64(ratio),
+            beta: to64(beta),
+        });
+    }
+    Ok(())
+}
+
+/// The reformulated Coleman-Hodgdon coefficients `(a, b, c)` of eqs. (2)–(4), built only from
+/// an admissible `(α, β, γ)`: `a = α` (1/V), `b = (γ − αβ)/α` (µm/V), `c = γ/α` (µm/V).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChCoefficients<F> {
+    a: F,
+    b: F,
+    c: F,
+}
+
+impl<F: Float> ChCoefficients<F> {
+    /// Eq. (4) from `(α, β, γ)`, after [`check_ch_params`].
+    ///
+    /// ```
+    /// use afc_core::hysteresis_compensator::ChCoefficients;
+    /// let k = ChCoefficients::from_ch(2.10e-2_f64, 1.47e-1, 4.29e-3).unwrap();
+    /// assert!((k.c() - 4.29e-3 / 2.10e-2).abs() < 1e-15);
+    /// assert!((k.b() - (k.c() - 1.47e-1)).abs() < 1e-15);
+    /// assert!(ChCoefficients::from_ch(-1.0_f64, 1.0, 1.0).is_err());
+    /// ```
+    pub fn from_ch(alpha: F, beta: F, gamma: F) -> Result<Self, ChParamError> {
+        check_ch_params(alpha, beta, gamma)?;
+        let c = gamma / alpha;
+        Ok(Self {
+            a: alpha,
+            b: c - beta,
+            c,
+        })
+    }
+    /// `a = α`, 1/V.
+    pub fn a(&self) -> F {
+        self.a
+    }
+    /// `b = (γ − αβ)/α`, µm/V.
+    pub fn b(&self) -> F {
+        self.b
+    }
+    /// `c = γ/α`, µm/V.
+    pub fn c(&self) -> F {
+        self.c
+    }
+    /// `β = c − b`, µm/V.
+    pub fn beta(&self) -> F {
+        self.c - self.b
+    }
+    /// `γ = a c`, µm/V².
+    pub fn gamma(&self) -> F {
+        self.a * self.c
+    }
+    /// `b/a` (µm): the bound of the hysteretic state, `|w_h| ≤ b/a` on every trajectory that
+    /// starts inside it.
+    pub fn w_h_bound(&self) -> F {
+        self.b / self.a
+    }
+}
+
+/// What the last [`HysteresisCompensator::propose`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum CompensatorStatus {
+    /// Running with the set given at construction; no proposal yet.
+    Initial,
+    /// The last proposed set was admissible and is in use.
+    Accepted,
+    /// The last proposed set violated `rule`; the last valid set is still in use.
+    HoldingLastValid {
+        /// the violated constraint
+        rule: ChParamError,
+    },
+}
+
+/// The inverse hysteresis compensator of eqs. (14)/(17), one tick per sample (50 kHz in the
+/// paper). Input: reference `r` (µm); output: actuator command `u_h` (V).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HysteresisCompensator<F> {
+    coeffs: ChCoefficients<F>,
+    w_h: F,
+    r_prev: F,
+    status: CompensatorStatus,
+    rejected: u32,
+}
+
+impl<F: Float> HysteresisCompensator<F> {
+    /// A compensator with `coeffs`, at rest: `ŵ_h = 0`, previous reference `r0` (µm).
+    ///
+    /// ```
+    /// use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+    /// let k = ChCoefficients::from_ch(2.10e-2_f64, 1.47e-1, 4.29e-3).unwrap();
+    /// let mut comp = HysteresisCompensator::new(k, 0.0);
+    /// let u = comp.tick(0.0);
+    /// assert_eq!(u, 0.0);
+    /// // moving up: ŵ_h goes negative (eq. (17)), so u_h = (r − ŵ_h)/c exceeds r/c
+    /// let u = comp.tick(0.01);
+    /// assert!(u > 0.01 / k.c());
+    /// ```
+    pub fn new(coeffs: ChCoefficients<F>, r0: F) -> Self {
+        Self {
+            coeffs,
+            w_h: F::zero(),
+            r_prev: if r0.is_finite() { r0 } else { F::zero() },
+            status: CompensatorStatus::Initial,
+            rejected: 0,
+        }
+    }
+
+    /// The coefficients in use.
+    pub fn coefficients(&self) -> ChCoefficients<F> {
+        self.coeffs
+    }
+
+    /// The estimate `ŵ_h` (µm) after the last tick.
+    pub fn w_h(&self) -> F {
+        self.w_h
+    }
+
+    /// What the last proposal did.
+    pub fn status(&self) -> CompensatorStatus {
+        self.status
+    }
+
+    /// How many proposals have been refused since construction (saturates at `u32::MAX`).
+    pub fn rejected_count(&self) -> u32 {
+        self.rejected
+    }
+
+    /// Proposes a new `(α, β, γ)` (call between ticks). An admissible set replaces the one in
+    /// use (and `ŵ_h` is clamped into its `[−b/a, b/a]`); an inadmissible one is refused and
+    /// the last valid set is kept. Returns the new status.
+    pub fn propose(&mut self, alpha: F, beta: F, gamma: F) -> CompensatorStatus {
+        match ChCoefficients::from_ch(alpha, beta, gamma) {
+            Ok(c) => {
+                self.coeffs = c;
+                let bound = c.w_h_bound();
+                self.w_h = self.w_h.max(-bound).min(bound);
+                self.status = CompensatorStatus::Accepted;
+            }
+            Err(rule) => {
+                self.rejected = self.rejected.saturating_add(1);
+                self.status = CompensatorStatus::HoldingLastValid { rule };
+            }
+        }
+        self.status
+    }
+
+    /// `dŵ_h/dr` of eq. (17) on the ascending (`up`) or descending branch.
+    #[inline(always)]
+    fn slope(&self, w: F, up: bool) -> F {
+        let (a, b, c) = (self.coeffs.a, self.coeffs.b, self.coeffs.c);
+        if up {
+            let n = -a * w - b;
+            n / (n + c)
+        } else {
+            let n = a * w - b;
+            n / (n + c)
+        }
+    }
+
+    /// One tick: integrates eq. (17) over `Δr = r − r(k−1)` (Bogacki–Shampine RK3) and returns
+    /// `u_h = (r − ŵ_h)/c` (V), eq. (14) with `u = r/K`. O(1): three slope evaluations.
+    pub fn tick(&mut self, r: F) -> F {
+        let r = if r.is_finite() { r } else { self.r_prev };
+        let dr = r - self.r_prev;
+        let up = dr >= F::zero();
+        let one = F::one();
+        let two = one + one;
+        let three = two + one;
+        let four = two + two;
+        let nine = three * three;
+        let w = self.w_h;
+        let k1 = self.slope(w, up);
+        let k2 = self.slope(w + dr / two * k1, up);
+        let k3 = self.slope(w + three * dr / four * k2, up);
+        let w_new = w + dr * (two / nine * k1 + k2 / three + four / nine * k3);
+        if w_new.is_finite() {
+            let bound = self.coeffs.w_h_bound();
+            self.w_h = w_new.max(-bound).min(bound);
+        }
+        self.r_prev = r;
+        let u = (r - self.w_h) / self.coeffs.c;
+        if u.is_finite() {
+            u
+        } else {
+            F::zero()
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    const SET_5UM: (f64, f64, f64) = (2.10e-2, 1.47e-1, 4.29e-3);
+
+    #[test]
+    fn table1_sets_are_admissible_and_violations_are_named() {
+        for (a, b, g) in [
+            (3.26e-2, 1.36e-1, 5.96e-3),
+            (1.91e-2, 1.49e-1, 4.05e-3),
+            (2.10e-2, 1.47e-1, 4.29e-3),
+            (1.59e-2, 1.55e-1, 3.55e-3),
+            (3.32e-2, 1.36e-1, 6.15e-3),
+        ] {
+            check_ch_params(a, b, g).unwrap();
+        }
+        let e = check_ch_params(0.0, 1.0, 1.0).unwrap_err();
+        assert!(e.to_string().contains("alpha > 0"), "{e}");
+        let e = check_ch_params(1.0, -1.0, 1.0).unwrap_err();
+        assert!(e.to_string().contains("beta > 0"), "{e}");
+        let e = check_ch_params(1.0, 1.0, 0.5).unwrap_err();
+        assert!(matches!(e, ChParamError::RatioNotAboveBeta { .. }));
+        assert!(e.to_string().contains("gamma/alpha = 0.5"), "{e}");
+        let e = check_ch_params(1.0, 1.0, 2.5).unwrap_err();
+        assert!(matches!(e, ChParamError::RatioAboveTwoBeta { .. }));
+        // the boundary γ/α = 2β is admissible (≤)
+        check_ch_params(1.0, 1.0, 2.0).unwrap();
+        let e = check_ch_params(1.0, f64::NAN, 2.0).unwrap_err();
+        assert!(e.to_string().contains("beta"), "{e}");
+    }
+
+    /// A refused set keeps the last valid one; the status names the rule.
+    #[test]
+    fn refused_set_holds_last_valid() {
+        let (a, b, g) = SET_5UM;
+        let k = ChCoefficients::from_ch(a, b, g).unwrap();
+        let mut comp = HysteresisCompensator::new(k, 0.0);
+        assert_eq!(comp.status(), CompensatorStatus::Initial);
+        let s = comp.propose(a, b, 3.0 * g);
+        assert!(matches!(
+            s,
+            CompensatorStatus::HoldingLastValid {
+                rule: ChParamError::RatioAboveTwoBeta { .. }
+            }
+        ));
+        assert_eq!(comp.coefficients(), k);
+        assert_eq!(comp.rejected_count(), 1);
+        assert_eq!(comp.propose(a * 1.01, b, g), CompensatorStatus::Accepted);
+        assert!((comp.coefficients().a() - a * 1.01).abs() < 1e-18);
+    }
+
+    /// The ascending stationary branch of eq. (3) under the compensated input: starting at
+    /// `ŵ_h = 0` and moving up, ŵ_h decreases monotonically and stays above −b/a.
+    #[test]
+    fn w_h_stays_in_its_invariant_interval() {
+        let (a, b, g) = SET_5UM;
+        let k = ChCoefficients::from_ch(a, b, g).unwrap();
+        let mut comp = HysteresisCompensator::new(k, 0.0);
+        let mut prev = 0.0;
+        for i in 1..=100_000 {
+            comp.tick(i as f64 * 1e-3);
+            assert!(comp.w_h() <= prev && comp.w_h() >= -k.w_h_bound());
+            prev = comp.w_h();
+        }
+    }
+
+    /// NaN/inf references do not poison the state; the output stays finite and equals the
+    /// output for "no motion".
+    #[test]
+    fn non_finite_reference_is_no_motion() {
+        let (a, b, g) = SET_5UM;
+        let k = ChCoefficients::from_ch(a, b, g).unwrap();
+        let mut comp = HysteresisCompensator::new(k, 0.0);
+        let u1 = comp.tick(1.0);
+        let w = comp.w_h();
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let u = comp.tick(x);
+            assert_eq!(u, u1);
+            assert_eq!(comp.w_h(), w);
+        }
+        let mut c32 = HysteresisCompensator::new(
+            ChCoefficients::from_ch(a as f32, b as f32, g as f32).unwrap(),
+            0.0,
+        );
+        assert!(c32.tick(f32::MAX).is_finite());
+        assert!(c32.tick(-f32::MAX).is_finite());
+    }
+}

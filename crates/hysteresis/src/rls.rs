@@ -1,0 +1,268 @@
+//! Modified least squares with forgetting factor, covariance bound and normalization
+//! (Appendix A, eqs. (A1)–(A8)), and the online gain estimator of eq. (12). Run-time code:
+//! `no_std`, generic float, fixed size `N`, O(N²) per tick, no allocation, no panics.
+//!
+//! Continuous-time law (Ioannou & Sun, as in the paper):
+//!
+//! ```text
+//! ε = (z − θ̂ᵀφ)/m²,   m² = 1 + φᵀPφ                              (A2), (A3), (A7)
+//! dθ̂/dt = P ε φ                                                   (A5)
+//! dP/dt = λP − Pφφᵀ P / m²  if ‖P‖ ≤ R0,  else 0                  (A6)
+//! ```
+//!
+//! # Discretization and choices (decisions; the paper does not state them)
+//! - Forward Euler at the tick `dt` (2e-5 s at 50 kHz). The normalization bounds the effective
+//!   gain `Pφφᵀ/m²` below 1/s in every direction, so the Euler step is far inside its stability
+//!   region (`dt · 1 ≪ 2`).
+//! - `‖P‖` is the Frobenius norm. Once it exceeds `R0` the covariance is frozen for good (the
+//!   literal (A6): `Ṗ = 0` keeps it above the bound). In the normalized regime
+//!   `d(log det P⁻¹)/dt = −Nλ + n_s²/m²`, so for `λ ≥ 1/N` the covariance grows until it hits
+//!   `R0` and freezes; for smaller λ it settles where `n_s²/m² = Nλ`.
+//! - Non-finite `z` or `φ`: the tick is skipped. An update that would leave a non-finite `θ̂` or
+//!   `P` is discarded (state unchanged).
+
+use core::fmt;
+use num_traits::Float;
+
+/// Why an [`Rls`] could not be constructed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum RlsError {
+    /// A setting or initial value is NaN/inf (`what` names it).
+    NonFinite {
+        /// `"lambda"`, `"r0"`, `"dt"`, `"theta0"`, `"p0"`
+        what: &'static str,
+    },
+    /// `λ > 0` is violated (A4).
+    LambdaNotPositive {
+        /// the offending λ, 1/s
+        lambda: f64,
+    },
+    /// The step `dt` (s) is not positive.
+    StepNotPositive {
+        /// the offending step
+        dt: f64,
+    },
+    /// `P(0) = Q0⁻¹ > 0` is violated: diagonal entry `index` is not positive.
+    CovarianceNotPositive {
+        /// index of the diagonal entry
+        index: usize,
+        /// its value
+        value: f64,
+    },
+    /// `‖P(0)‖ ≤ R0` is violated.
+    CovarianceAboveBound {
+        /// `‖P(0)‖` (Frobenius)
+        norm: f64,
+        /// `R0`
+        r0: f64,
+    },
+}
+
+impl fmt::Display for RlsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite { what } => write!(f, "RLS setting {what} is not finite"),
+            Self::LambdaNotPositive { lambda } => {
+                write!(f, "forgetting factor lambda = {lambda} violates lambda > 0")
+            }
+            Self::StepNotPositive { dt } => write!(f, "step dt = {dt} s violates dt > 0"),
+            Self::CovarianceNotPositive { index, value } => write!(
+                f,
+                "P(0)[{index}][{index}] = {value} violates P(0) > 0 (positive definite)"
+            ),
+            Self::CovarianceAboveBound { norm, r0 } => {
+                write!(f, "||P(0)|| = {norm} violates ||P(0)|| <= R0 = {r0}")
+            }
+        }
+    }
+}
+
+/// Settings of the estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlsConfig<F> {
+    /// Forgetting factor λ, 1/s (A4).
+    pub lambda: F,
+    /// Covariance bound `R0` on the Frobenius norm (A6).
+    pub r0: F,
+    /// Integration step, s (the tick).
+    pub dt: F,
+}
+
+fn f64of<F: Float>(x: F) -> f64 {
+    x.to_f64().unwrap_or(f64::NAN)
+}
+
+/// Modified least squares with forgetting factor (Appendix A) for `z = θᵀφ`, `θ ∈ R^N`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rls<F, const N: usize> {
+    theta: [F; N],
+    p: [[F; N]; N],
+    cfg: RlsConfig<F>,
+    frozen: bool,
+}
+
+impl<F: Float, const N: usize> Rls<F, N> {
+    /// Estimator with `θ̂(0) = theta0` and `P(0) = diag(p0)` (`= Q0⁻¹`).
+    ///
+    /// ```
+    /// use hysteresis::{Rls, RlsConfig};
+    /// let cfg = RlsConfig { lambda: 0.1, r0: 10.0, dt: 2e-5 };
+    /// let rls = Rls::new([0.0_f64; 2], [1.0, 1.0], cfg).unwrap();
+    /// assert_eq!(rls.theta(), [0.0, 0.0]);
+    /// assert!(Rls::new([0.0_f64; 2], [1.0, -1.0], cfg).is_err());
+    /// ```
+    pub fn new(theta0: [F; N], p0: [F; N], cfg: RlsConfig<F>) -> Result<Self, RlsError> {
+        for (what, v) in [("lambda", cfg.lambda), ("r0", cfg.r0), ("dt", cfg.dt)] {
+            if !v.is_finite() {
+                return Err(RlsError::NonFinite { what });
+            }
+        }
+        if theta0.iter().any(|v| !v.is_finite()) {
+            return Err(RlsError::NonFinite { what: "theta0" });
+        }
+        if cfg.lambda <= F::zero() {
+            return Err(RlsError::LambdaNotPositive {
+                lambda: f64of(cfg.lambda),
+            });
+        }
+        if cfg.dt <= F::zero() {
+            return Err(RlsError::StepNotPositive { dt: f64of(cfg.dt) });
+        }
+        let mut p = [[F::zero(); N]; N];
+        for (index, (row, v)) in p.iter_mut().zip(p0).enumerate() {
+            if !v.is_finite() {
+                return Err(RlsError::NonFinite { what: "p0" });
+            }
+            if v <= F::zero() {
+                return Err(RlsError::CovarianceNotPositive {
+                    index,
+                    value: f64of(v),
+                });
+            }
+            if let Some(d) = row.get_mut(index) {
+                *d = v;
+            }
+        }
+        let norm = frobenius(&p);
+        if norm > cfg.r0 {
+            return Err(RlsError::CovarianceAboveBound {
+                norm: f64of(norm),
+                r0: f64of(cfg.r0),
+            });
+        }
+        Ok(Self {
+            theta: theta0,
+            p,
+            cfg,
+            frozen: false,
+        })
+    }
+
+    /// The estimate `θ̂`.
+    pub fn theta(&self) -> [F; N] {
+        self.theta
+    }
+    /// The covariance `P`.
+    pub fn covariance(&self) -> [[F; N]; N] {
+        self.p
+    }
+    /// Whether `‖P‖` has exceeded `R0` and `P` is frozen (A6).
+    pub fn is_frozen(&self) -> bool {
+        self.frozen
+    }
+    /// The settings.
+    pub fn config(&self) -> RlsConfig<F> {
+        self.cfg
+    }
+
+    /// One Euler step of (A5)–(A6) with measurement `z` and regressor `φ`; returns the
+    /// normalized estimation error `ε` of (A3) (0 for a skipped tick).
+    pub fn update(&mut self, phi: [F; N], z: F) -> F {
+        if !z.is_finite() || phi.iter().any(|v| !v.is_finite()) {
+            return F::zero();
+        }
+        let mut pphi = [F::zero(); N];
+        for (o, row) in pphi.iter_mut().zip(self.p.iter()) {
+            *o = dot(row, &phi);
+        }
+        let ns2 = dot(&phi, &pphi);
+        let m2 = F::one() + ns2;
+        let eps = (z - dot(&self.theta, &phi)) / m2;
+        let dt = self.cfg.dt;
+        let mut theta = self.theta;
+        for (t, g) in theta.iter_mut().zip(pphi) {
+            *t = *t + dt * g * eps;
+        }
+        let mut p = self.p;
+        if !self.frozen {
+            if frobenius(&self.p) <= self.cfg.r0 {
+                for (row, gi) in p.iter_mut().zip(pphi) {
+                    for (pij, gj) in row.iter_mut().zip(pphi) {
+                        *pij = *pij + dt * (self.cfg.lambda * *pij - gi * gj / m2);
+                    }
+                }
+            } else {
+                self.frozen = true;
+            }
+        }
+        let finite =
+            theta.iter().all(|v| v.is_finite()) && p.iter().flatten().all(|v| v.is_finite());
+        if finite && eps.is_finite() {
+            self.theta = theta;
+            self.p = p;
+            eps
+        } else {
+            F::zero()
+        }
+    }
+}
+
+fn dot<F: Float, const N: usize>(a: &[F; N], b: &[F; N]) -> F {
+    a.iter().zip(b).fold(F::zero(), |s, (x, y)| s + *x * *y)
+}
+
+fn frobenius<F: Float, const N: usize>(p: &[[F; N]; N]) -> F {
+    p.iter()
+        .flatten()
+        .fold(F::zero(), |s, v| s + *v * *v)
+        .sqrt()
+}
+
+/// The online linear gain estimator of eq. (12): [`Rls`] with `N = 1`, `z = x` (µm),
+/// `φ = u` (V), `θ = K` (µm/V).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainEstimator<F> {
+    rls: Rls<F, 1>,
+}
+
+impl<F: Float> GainEstimator<F> {
+    /// Starts at `K̂(0) = k0` with `P(0) = p0`.
+    ///
+    /// ```
+    /// use hysteresis::{GainEstimator, RlsConfig};
+    /// // N = 1: the covariance settles where n_s²/m² = λ, so λ = 0.5 adapts at ~0.5/s
+    /// let cfg = RlsConfig { lambda: 0.5, r0: 1.0, dt: 2e-5 };
+    /// let mut est = GainEstimator::new(0.1_f64, 1e-3, cfg).unwrap();
+    /// for k in 0..1_000_000 {
+    ///     let u = 30.0 * (k as f64 * 2e-5 * 31.4).sin();
+    ///     est.update(u, 0.155 * u); // 20 s of x = K u at 50 kHz
+    /// }
+    /// assert!((est.gain() - 0.155).abs() < 1e-4);
+    /// ```
+    pub fn new(k0: F, p0: F, cfg: RlsConfig<F>) -> Result<Self, RlsError> {
+        Ok(Self {
+            rls: Rls::new([k0], [p0], cfg)?,
+        })
+    }
+    /// One tick with input `u` (V) and measured displacement `x` (µm); returns `K̂`.
+    pub fn update(&mut self, u: F, x: F) -> F {
+        self.rls.update([u], x);
+        self.gain()
+    }
+    /// `K̂`, µm/V.
+    pub fn gain(&self) -> F {
+        let [k] = self.rls.theta();
+        k
+    }
+}

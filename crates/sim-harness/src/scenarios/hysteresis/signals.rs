@@ -1,0 +1,202 @@
+//! Reference signals of Section IV.A of the hysteresis paper and a deterministic noise source.
+
+use afc_core::{Biquad, Df2tState};
+use diso_plant::{c2d, Tf};
+
+/// Sample rate of the experiments, Hz (Section IV.A).
+pub const FS_HZ: f64 = 50_000.0;
+/// Sample time, s.
+pub const TS: f64 = 1.0 / FS_HZ;
+/// Default half-width of the smoothed window around each triangle extremum, as a fraction of
+/// the period: ±2.5 % around each of the two extrema is the paper's "10 % of the signal".
+pub const BLEND_FRACTION: f64 = 0.025;
+
+/// A triangle wave of amplitude `amp` (µm) and frequency `freq` (Hz), starting at 0 going up,
+/// with the windows `±blend·T` around each extremum replaced by the even quartic (the quintic
+/// with zero odd coefficients) matching value, slope and curvature of the linear parts at the
+/// window ends. Decision (the paper only says "10 % replaced by a smooth polynomial"): the
+/// linear parts reach `amp (1 − 4·blend)` (4.5 µm of 5.0, as in the Fig. 4 caption), and the
+/// smoothed peak is `amp (1 − 1.5·blend)` (4.8125 µm), below the nominal amplitude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmoothedTriangle {
+    /// Nominal amplitude, µm.
+    pub amp: f64,
+    /// Frequency, Hz.
+    pub freq: f64,
+    /// Half-window per extremum, fraction of the period (0 = sharp triangle).
+    pub blend: f64,
+}
+
+impl SmoothedTriangle {
+    /// The reference at time `t` (s), µm.
+    pub fn value(&self, t: f64) -> f64 {
+        let period = 1.0 / self.freq;
+        let s = 4.0 * self.amp / period; // slope of the linear parts, µm/s
+                                         // phase relative to the positive extremum at T/4: q in [−1/4, 3/4)
+        let q = (t * self.freq).rem_euclid(1.0) - 0.25;
+        // x: time from the nearest extremum (|x| ≤ T/4), sgn: which extremum
+        let (x, sgn) = if q < 0.25 {
+            (q * period, 1.0)
+        } else {
+            ((q - 0.5) * period, -1.0)
+        };
+        let d = self.blend * period;
+        let v = if x.abs() < d && d > 0.0 {
+            let c4 = s / (8.0 * d * d * d);
+            let c2 = -3.0 * s / (4.0 * d);
+            let c0 = self.amp - 3.0 * s * d / 8.0;
+            c0 + c2 * x * x + c4 * x * x * x * x
+        } else {
+            self.amp - s * x.abs()
+        };
+        sgn * v
+    }
+
+    /// The smoothed peak, µm.
+    pub fn peak(&self) -> f64 {
+        self.amp * (1.0 - 1.5 * self.blend)
+    }
+
+    /// Samples per period at [`FS_HZ`] (rounded).
+    pub fn period_samples(&self) -> usize {
+        (FS_HZ / self.freq).round() as usize
+    }
+}
+
+/// Bits of the 5-stage maximal-length register (31 bits per period).
+pub const PRBS_BITS: usize = 31;
+/// PRBS clock, Hz ("bandwidth of 40 Hz").
+pub const PRBS_CLOCK_HZ: f64 = 40.0;
+/// Samples per PRBS bit at [`FS_HZ`]: 1250, so one period is 31 × 1250 = 38 750 samples.
+pub const PRBS_SAMPLES_PER_BIT: usize = 1250;
+/// PRBS range, µm (±).
+pub const PRBS_AMP_UM: f64 = 5.0;
+/// Cut-off of the second-order Butterworth smoothing filter, Hz.
+pub const PRBS_FILTER_HZ: f64 = 10.0;
+
+/// One stationary period (38 750 samples) of the filtered PRBS reference, µm: the
+/// `x^5 + x^3 + 1` register (seed all ones) at ±5 µm, held 1250 samples per bit, through the
+/// 10 Hz second-order Butterworth discretized by Tustin (pre-warped at 10 Hz), run for three
+/// periods so the returned one is the periodic steady state.
+pub fn prbs_period() -> Result<Vec<f64>, String> {
+    let mut reg: u8 = 0b1_1111;
+    let mut bits = Vec::with_capacity(PRBS_BITS);
+    for _ in 0..PRBS_BITS {
+        let out = reg & 1;
+        bits.push(if out == 1 { PRBS_AMP_UM } else { -PRBS_AMP_UM });
+        let fb = (reg ^ (reg >> 2)) & 1; // taps 5 and 3
+        reg = (reg >> 1) | (fb << 4);
+    }
+    let wn = std::f64::consts::TAU * PRBS_FILTER_HZ;
+    let g = Tf::new(
+        vec![wn * wn],
+        vec![1.0, std::f64::consts::SQRT_2 * wn, wn * wn],
+    )
+    .map_err(|e| e.to_string())?;
+    let d = c2d::tustin_tf(&g, TS, Some(PRBS_FILTER_HZ)).map_err(|e| e.to_string())?;
+    let coef = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+    let (n, m) = (d.num(), d.den());
+    let bq = Biquad::new(
+        [coef(n, 0), coef(n, 1), coef(n, 2)],
+        [coef(m, 0), coef(m, 1), coef(m, 2)],
+    )
+    .map_err(|e| e.to_string())?;
+    let mut st = Df2tState::default();
+    let len = PRBS_BITS * PRBS_SAMPLES_PER_BIT;
+    let mut out = vec![0.0; len];
+    for pass in 0..3 {
+        for (k, o) in out.iter_mut().enumerate() {
+            let x = bits[k / PRBS_SAMPLES_PER_BIT];
+            let y = bq.process(&mut st, x);
+            if pass == 2 {
+                *o = y;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Deterministic Gaussian noise (xorshift64* and Box–Muller), standard deviation `sigma`.
+#[derive(Clone, Debug)]
+pub struct Gauss {
+    state: u64,
+    sigma: f64,
+    spare: Option<f64>,
+}
+
+impl Gauss {
+    /// Noise of standard deviation `sigma` from `seed` (nonzero seeds differ).
+    pub fn new(sigma: f64, seed: u64) -> Self {
+        Self {
+            state: seed | 1,
+            sigma,
+            spare: None,
+        }
+    }
+    fn uniform(&mut self) -> f64 {
+        self.state ^= self.state >> 12;
+        self.state ^= self.state << 25;
+        self.state ^= self.state >> 27;
+        let v = self.state.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        ((v >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    /// The next sample.
+    pub fn sample(&mut self) -> f64 {
+        if let Some(s) = self.spare.take() {
+            return s;
+        }
+        let (u1, u2) = (self.uniform(), self.uniform());
+        let r = (-2.0 * u1.ln()).sqrt() * self.sigma;
+        let th = std::f64::consts::TAU * u2;
+        self.spare = Some(r * th.sin());
+        r * th.cos()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The blended triangle: linear part reaches amp(1 − 4 blend), peak amp(1 − 1.5 blend),
+    /// continuous at the window ends (the quartic matches value there).
+    #[test]
+    fn smoothed_triangle_shape() {
+        let tri = SmoothedTriangle {
+            amp: 5.0,
+            freq: 5.0,
+            blend: BLEND_FRACTION,
+        };
+        assert!(tri.value(0.0).abs() < 1e-12);
+        assert!((tri.value(0.05) - tri.peak()).abs() < 1e-12);
+        assert!((tri.value(0.15) + tri.peak()).abs() < 1e-12);
+        let t_end = 0.05 + 0.025 * 0.2;
+        let lin = 5.0 - 100.0 * (t_end - 0.05);
+        assert!((tri.value(t_end) - lin).abs() < 1e-9);
+        assert!((lin - 4.5).abs() < 1e-12);
+        let n = tri.period_samples();
+        let max = (0..n)
+            .map(|k| tri.value(k as f64 * TS))
+            .fold(f64::MIN, f64::max);
+        assert!((max - 4.8125).abs() < 1e-9);
+    }
+
+    /// The PRBS period: 38 750 samples, within the ±5 µm range, 16 of 31 bits high.
+    #[test]
+    fn prbs_period_length_and_range() {
+        let p = prbs_period().unwrap();
+        assert_eq!(p.len(), 38_750);
+        let max = p.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        // second-order Butterworth step overshoot is 4.32 % of the 10 µm step: ≤ 5.432 µm
+        assert!(max > 4.5 && max < 5.0 + 0.0433 * 10.0, "{max}");
+    }
+
+    #[test]
+    fn gauss_has_the_requested_sigma() {
+        let mut g = Gauss::new(5e-3, 7);
+        let n = 200_000;
+        let v: Vec<f64> = (0..n).map(|_| g.sample()).collect();
+        let sd = crate::metrics::std_dev(&v);
+        // standard error of a sample sd: sigma/sqrt(2n) = 0.16 %; allow 1 %
+        assert!((sd / 5e-3 - 1.0).abs() < 0.01, "{sd}");
+    }
+}
