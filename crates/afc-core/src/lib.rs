@@ -16,6 +16,7 @@ pub mod fir;
 pub mod frequency;
 pub mod hysteresis_compensator;
 pub mod iir;
+pub mod playback;
 pub mod saturation;
 pub mod sos;
 

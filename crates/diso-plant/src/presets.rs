@@ -293,3 +293,4 @@ pub mod afc_diso {
     pub const LAMBDA_TABLE6_UPPER: f64 = 2.4e-3;
 }
 
+pub mod miic;

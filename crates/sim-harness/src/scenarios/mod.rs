@@ -5,6 +5,7 @@
 
 pub mod afc_diso;
 pub mod hysteresis;
+pub mod miic;
 
 /// What a reproduction prints: its JSON object and its human-readable table(s).
 #[derive(Clone, Debug)]
@@ -36,6 +37,10 @@ pub const REGISTRY: &[Reproduction] = &[Reproduction {
     name: "hysteresis",
     title: "Hysteresis paper: Coleman-Hodgdon compensation and identification at 50 kHz (Tables I-III, Figs. 3-5)",
     run: hysteresis::run_reproduction,
+}, Reproduction {
+    name: "miic",
+    title: "MIIC paper: coupled 2-axis stage, DFDC + MIIC, Tables 1-3, Figs. 5-7, 9-15 (10 kHz)",
+    run: miic::run,
 }];
 
 /// The reproduction called `name`, if registered.
