@@ -17,6 +17,7 @@ pub mod frequency;
 pub mod hysteresis_compensator;
 pub mod iir;
 pub mod playback;
+pub mod ptos;
 pub mod saturation;
 pub mod sos;
 

@@ -4,6 +4,7 @@
 //! `Serialize` struct and a table renderer, and add one [`Reproduction`] to [`REGISTRY`].
 
 pub mod afc_diso;
+pub mod dcf;
 pub mod hysteresis;
 pub mod miic;
 
@@ -37,6 +38,10 @@ pub const REGISTRY: &[Reproduction] = &[Reproduction {
     name: "hysteresis",
     title: "Hysteresis paper: Coleman-Hodgdon compensation and identification at 50 kHz (Tables I-III, Figs. 3-5)",
     run: hysteresis::run_reproduction,
+}, Reproduction {
+    name: "dcf",
+    title: "DCF paper: 2-DOF DCF design, PTOS switching, Table 1, Figs. 4-6, 9-10 (5 kHz)",
+    run: dcf::run,
 }, Reproduction {
     name: "miic",
     title: "MIIC paper: coupled 2-axis stage, DFDC + MIIC, Tables 1-3, Figs. 5-7, 9-15 (10 kHz)",
