@@ -1,0 +1,89 @@
+//! Per-tick cost of the hysteresis paper's on-line blocks and the DCF paper's run-time
+//! controller, `f32` and `f64`:
+//! - `rls3`: the 3-parameter RLS update (`hysteresis::Rls<F, 3>`, Appendix A);
+//! - `regressor`: the regressor filters `(z̄, φ̄)` of eqs. (18)–(20) (`FilteredRegressor`);
+//! - `hysteresis_tick`: compensator (eqs. (14)/(17)) + regressor filters + RLS + `propose` of
+//!   the new `(α, β, γ)` — the combined on-line tick (parameters of the afc-core doctests, the
+//!   paper's 2.5 kHz regressor cut-off at 50 kHz);
+//! - `dcf_tick`: `dcf::DsaController` from `TwoDofDesign::paper().runtime_coefficients(2e-4)`.
+//!
+//! One iteration runs [`common::BLOCK`] ticks (time / `BLOCK` = ns per tick).
+
+mod common;
+
+use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+use common::{f, input, BLOCK};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use dcf::design::TwoDofDesign;
+use dcf::{DsaController, DsaState};
+use hysteresis::{FilteredRegressor, Rls, RlsConfig};
+use num_traits::{Float, FloatConst};
+use std::hint::black_box;
+
+fn bench<F: Float + FloatConst + 'static>(c: &mut Criterion, name: &str) {
+    let x: Vec<F> = input();
+    let theta0 = [f(2.10e-2), f(1.47e-1), f(4.29e-3)];
+    let cfg = RlsConfig {
+        lambda: f(0.1),
+        r0: f(10.0),
+        dt: f(2e-5),
+    };
+    let rls = Rls::new(theta0, [F::one(); 3], cfg).expect("RLS");
+    let filt = FilteredRegressor::new(f(2500.0), f(2e-5)).expect("regressor");
+    let k = ChCoefficients::from_ch(theta0[0], theta0[1], theta0[2]).expect("CH set");
+    let (half, scale) = (f::<F>(0.5), f::<F>(0.9));
+    let mut g = c.benchmark_group(format!("hysteresis_dcf_{name}"));
+    g.throughput(Throughput::Elements(BLOCK as u64));
+    g.bench_function(BenchmarkId::new("nanoservo", "rls3"), |b| {
+        let mut r = rls;
+        b.iter(|| {
+            for &v in &x {
+                black_box(r.update([v, half * v, v * v], black_box(v * scale)));
+            }
+        })
+    });
+    g.bench_function(BenchmarkId::new("nanoservo", "regressor"), |b| {
+        let mut fl = filt;
+        b.iter(|| {
+            for &v in &x {
+                black_box(fl.tick(black_box(v), v * scale));
+            }
+        })
+    });
+    g.bench_function(BenchmarkId::new("nanoservo", "hysteresis_tick"), |b| {
+        let (mut comp, mut fl, mut r) = (HysteresisCompensator::new(k, F::zero()), filt, rls);
+        let mut u_prev = F::zero();
+        b.iter(|| {
+            for &v in &x {
+                let u = comp.tick(black_box(v));
+                let out = fl.tick(u_prev, v * scale);
+                r.update(out.phi, out.z);
+                let [a, bb, gg] = r.theta();
+                comp.propose(a, bb, gg);
+                u_prev = black_box(u);
+            }
+        })
+    });
+    let raw = TwoDofDesign::paper()
+        .and_then(|d| d.runtime_coefficients(2e-4))
+        .expect("DCF design");
+    let ctl = DsaController::<F>::new(&raw, f(15.0), f(20.0)).expect("DCF run time");
+    let target = f::<F>(20.0);
+    g.bench_function(BenchmarkId::new("nanoservo", "dcf_tick"), |b| {
+        let mut st = DsaState::<F>::default();
+        b.iter(|| {
+            for &v in &x {
+                black_box(ctl.tick(&mut st, target, black_box(target + v)));
+            }
+        })
+    });
+    g.finish();
+}
+
+fn hysteresis_dcf(c: &mut Criterion) {
+    bench::<f32>(c, "f32");
+    bench::<f64>(c, "f64");
+}
+
+criterion_group!(benches, hysteresis_dcf);
+criterion_main!(benches);

@@ -1,0 +1,495 @@
+//! nanoservo on a Cortex-M4F (QEMU `mps2-an386`, `-icount shift=0`):
+//! 1. the AFC-DISO closed loop (previous scheme, Table 5) in `f32` for [`N_TICKS`] ticks
+//!    against the ZOH plants compiled in; prints the error harmonics and compares them with the
+//!    host's `f32` run of the same code (`build.rs`), exit code 1 on mismatch;
+//! 2. `instr_per_tick NAME COUNT` of every run-time block;
+//! 3. `size_of NAME BYTES` of each controller struct.
+//!
+//! # Instruction counting
+//! Under `-icount shift=0` QEMU advances virtual time by 1 ns per instruction, and the AN386
+//! SysTick counts its 25 MHz clock, so one SysTick count is 40 instructions (checked at start
+//! up against a block of 4000 `nop`s, `calibration` line). Each block is called [`ITERS`] times
+//! through an `#[inline(never)]` function with its coefficients behind `black_box` (as an ISR
+//! would call it), and the same loop around an empty `#[inline(never)]` call is subtracted.
+//! QEMU counts instructions, not cycles (no pipeline, flash wait states or FPU latencies).
+
+#![no_std]
+#![no_main]
+
+mod closed_loop;
+
+use closed_loop::{LoopCoefficients, LoopResult};
+use core::hint::black_box;
+use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+
+mod generated {
+    //! `COEFFS`, `EXPECTED`, `PROPOSED_LOWER`/`_UPPER`, `N_TICKS`, written by `build.rs`.
+    #[allow(clippy::wildcard_imports)]
+    use super::closed_loop::*;
+    use dcf::RawCoefficients;
+    include!(concat!(env!("OUT_DIR"), "/generated.rs"));
+}
+use generated::{
+    COEFFS, DCF_RAW, EXPECTED, MIIC_C_DEN, MIIC_C_NUM, N_TICKS, PROPOSED_LOWER, PROPOSED_UPPER,
+};
+
+/// Calls per timed block.
+const ITERS: u32 = 2000;
+/// Instructions per SysTick count: 1 ns per instruction, 25 MHz SysTick clock.
+const INSTR_PER_COUNT: u32 = 40;
+/// SysTick is a 24-bit down-counter.
+const SYST_MASK: u32 = 0x00FF_FFFF;
+
+/// Agreement demanded between the MCU's and the host's harmonics, relative to the largest
+/// harmonic. Both run the same `f32` code; IEEE-754 `+ − × ÷ √` round identically on the
+/// Cortex-M4F FPU and on x86-64 SSE (Rust never contracts to FMA), so the only source of
+/// difference is `sinf`/`cosf`/`hypotf` (the `libm` crate here, the host's C library in
+/// `build.rs`), each within 1 ulp (6e-8 relative). The loop is stable and its sensitivity to a
+/// perturbation of the AFC phase tables is bounded; 1e-4 leaves a factor 1000 above one ulp for
+/// its accumulation over 8000 ticks and the 2000-term DFT.
+const REL_TOL: f32 = 1e-4;
+
+fn input(i: u32) -> f32 {
+    // deterministic, non-trivial excitation in ±1 (µm): a Weyl sequence
+    let v = i.wrapping_mul(0x9E37_79B9) >> 8;
+    v as f32 / (1u32 << 23) as f32 - 1.0
+}
+
+#[inline(always)]
+fn measure<C, S>(c: &C, s: &mut S, f: fn(&C, &mut S, f32) -> f32) -> u32 {
+    let t0 = SYST::get_current();
+    for i in 0..ITERS {
+        let x = black_box(input(i));
+        black_box(f(black_box(c), s, x));
+    }
+    let t1 = SYST::get_current();
+    t0.wrapping_sub(t1) & SYST_MASK
+}
+
+#[inline(never)]
+fn empty(_c: &(), _s: &mut (), x: f32) -> f32 {
+    black_box(x)
+}
+
+fn report(name: &str, counts: u32, empty_counts: u32) {
+    let instr = (counts.saturating_sub(empty_counts) * INSTR_PER_COUNT) as f32 / ITERS as f32;
+    hprintln!("instr_per_tick {} {:.0}", name, instr);
+}
+
+#[entry]
+fn main() -> ! {
+    let ok = run();
+    debug::exit(if ok {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+fn run() -> bool {
+    let Some(mut cp) = cortex_m::Peripherals::take() else {
+        hprintln!("FAIL: peripherals taken");
+        return false;
+    };
+    cp.SYST.set_clock_source(SystClkSource::Core);
+    cp.SYST.set_reload(SYST_MASK);
+    cp.SYST.clear_current();
+    cp.SYST.enable_counter();
+
+    hprintln!("nanoservo firmware: Cortex-M4F (QEMU mps2-an386, -icount shift=0)");
+    calibrate();
+    let loop_ok = closed_loop_check(&COEFFS);
+    benches(&COEFFS);
+    sizes();
+    hprintln!("{}", if loop_ok { "PASS" } else { "FAIL" });
+    loop_ok
+}
+
+fn calibrate() {
+    let t0 = SYST::get_current();
+    // SAFETY: a block of `nop`s, no memory or register effects.
+    unsafe { core::arch::asm!(".rept 4000", "nop", ".endr", options(nomem, nostack)) };
+    let t1 = SYST::get_current();
+    let counts = t0.wrapping_sub(t1) & SYST_MASK;
+    hprintln!(
+        "calibration nop4000 systick_counts {} instructions {}",
+        counts,
+        counts * INSTR_PER_COUNT
+    );
+}
+
+#[inline(never)]
+fn closed_loop_check(c: &LoopCoefficients) -> bool {
+    let ctl = match closed_loop::controller(c) {
+        Ok(ctl) => ctl,
+        Err(e) => {
+            hprintln!("FAIL: controller: {}", e.0);
+            return false;
+        }
+    };
+    let t0 = SYST::get_current();
+    let got: LoopResult = closed_loop::run(c, &ctl, N_TICKS);
+    let t1 = SYST::get_current();
+    let counts = t0.wrapping_sub(t1) & SYST_MASK;
+    hprintln!(
+        "closed_loop afc_diso_previous ticks {} instructions_per_tick {} (plant + controller + DFT)",
+        N_TICKS,
+        counts * INSTR_PER_COUNT / N_TICKS
+    );
+    let scale = EXPECTED.harmonics_um.iter().fold(0.0_f32, |m, &h| m.max(h));
+    let tol = REL_TOL * scale;
+    let mut ok = got.saturated_ticks == EXPECTED.saturated_ticks;
+    let mut max_diff = 0.0_f32;
+    let mut identical = true;
+    hprintln!("harmonic_hz mcu_um host_um diff_um");
+    for (i, (g, e)) in got
+        .harmonics_um
+        .iter()
+        .zip(EXPECTED.harmonics_um.iter())
+        .enumerate()
+    {
+        let d = (g - e).abs();
+        max_diff = max_diff.max(d);
+        identical &= g.to_bits() == e.to_bits();
+        ok &= d <= tol;
+        hprintln!("harmonic {} {:e} {:e} {:e}", 10 * (i + 1), g, e, d);
+    }
+    let d = (got.max_abs_error_um - EXPECTED.max_abs_error_um).abs();
+    ok &= d <= tol.max(REL_TOL * EXPECTED.max_abs_error_um);
+    hprintln!(
+        "max_abs_error_um mcu {:e} host {:e}; saturated_ticks mcu {} host {}",
+        got.max_abs_error_um,
+        EXPECTED.max_abs_error_um,
+        got.saturated_ticks,
+        EXPECTED.saturated_ticks
+    );
+    hprintln!(
+        "closed_loop_vs_host {} max_diff_um {:e} tol_um {:e} bit_identical {}",
+        if ok { "PASS" } else { "FAIL" },
+        max_diff,
+        tol,
+        identical
+    );
+    ok
+}
+
+mod ticks {
+    //! One `#[inline(never)]` function per block: what an ISR would call once per tick.
+    use super::closed_loop::{Ctl, CtlState, ZohPlant, UPPER_MODES};
+    use afc_core::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
+    use afc_core::diso::{DisoController, DisoState};
+    use afc_core::hysteresis_compensator::HysteresisCompensator;
+    use afc_core::ptos::Ptos;
+    use afc_core::{Biquad, Df2tState, Fir, FirState, Iir, IirState, SosCascade, SosState};
+
+    #[inline(never)]
+    pub fn biquad(c: &Biquad<f32>, s: &mut Df2tState<f32>, x: f32) -> f32 {
+        c.process(s, x)
+    }
+    #[inline(never)]
+    pub fn notch_cascade(c: &SosCascade<f32, 4>, s: &mut SosState<f32, 4>, x: f32) -> f32 {
+        c.process(s, x)
+    }
+    #[inline(never)]
+    pub fn c_m(c: &Iir<f32, 4>, s: &mut IirState<f32, 4>, x: f32) -> f32 {
+        c.process(s, x)
+    }
+    #[inline(never)]
+    pub fn afc_channel(c: &AfcChannel<f32>, s: &mut AfcChannelState<f32>, x: f32) -> f32 {
+        c.tick(s, x)
+    }
+    #[inline(never)]
+    pub fn afc_bank11(c: &AfcBank<f32, 11>, s: &mut AfcBankState<f32, 11>, x: f32) -> f32 {
+        c.tick(s, x)
+    }
+    #[inline(never)]
+    pub fn afc_diso_tick(c: &Ctl, s: &mut CtlState, x: f32) -> f32 {
+        let o = c.tick(s, x);
+        o.u_lp + o.u_up
+    }
+    #[inline(never)]
+    pub fn afc_diso_proposed_tick(
+        c: &DisoController<f32, 0, 6, 5>,
+        s: &mut DisoState<f32, 0, 6, 5>,
+        x: f32,
+    ) -> f32 {
+        let o = c.tick(s, x);
+        o.u_lp + o.u_up
+    }
+    #[inline(never)]
+    pub fn fir60(c: &Fir<f32, 60>, s: &mut FirState<f32, 60>, x: f32) -> f32 {
+        c.process(s, x)
+    }
+    #[inline(never)]
+    pub fn hysteresis_compensator(_c: &(), s: &mut HysteresisCompensator<f32>, x: f32) -> f32 {
+        s.tick(x)
+    }
+    #[inline(never)]
+    pub fn ptos(c: &Ptos<f32>, s: &mut f32, x: f32) -> f32 {
+        // e in µm (±1000), v in µm/s (the previous input)
+        let u = c.output(1000.0 * x, *s);
+        *s = 100.0 * x;
+        u
+    }
+    /// The hysteresis paper's on-line tick: compensator (eqs. (14)/(17)) on the reference,
+    /// regressor filters (eqs. (18)–(20)) on the applied input and the measured displacement,
+    /// the 3-parameter RLS (Appendix A), and the new `(α, β, γ)` proposed to the compensator.
+    pub struct Hysteresis {
+        pub comp: HysteresisCompensator<f32>,
+        pub filt: hysteresis::FilteredRegressor<f32>,
+        pub rls: hysteresis::Rls<f32, 3>,
+        pub u: f32,
+    }
+    #[inline(never)]
+    pub fn hysteresis_tick(_c: &(), s: &mut Hysteresis, x: f32) -> f32 {
+        let u = s.comp.tick(x);
+        let f = s.filt.tick(s.u, 0.9 * x);
+        s.rls.update(f.phi, f.z);
+        let [a, b, g] = s.rls.theta();
+        s.comp.propose(a, b, g);
+        s.u = u;
+        u
+    }
+    #[inline(never)]
+    pub fn rls3(_c: &(), s: &mut hysteresis::Rls<f32, 3>, x: f32) -> f32 {
+        s.update([x, 0.5 * x, x * x], 0.3 * x)
+    }
+    #[inline(never)]
+    pub fn dcf_tick(c: &dcf::DsaController<f32>, s: &mut dcf::DsaState<f32>, x: f32) -> f32 {
+        // r = 20 µm step target, y the excitation around it
+        let o = c.tick(s, 20.0, 20.0 + x);
+        o.u1 + o.u2
+    }
+    /// One axis of the MIIC paper's run-time loop (Fig. 1): feed-forward playback, the 60-tap
+    /// FIR decoupler on the other axis' command, feedback `C` (eq. (25)).
+    pub struct MiicAxis {
+        pub playback: afc_core::playback::Playback<f32, 1000>,
+        pub decoupler: ilc::FirDecoupler<f32, 60, 64>,
+        pub axis: ilc::AxisLoop<f32>,
+    }
+    /// State of both axes.
+    #[derive(Default)]
+    pub struct MiicState {
+        pub playback: [afc_core::playback::PlaybackState; 2],
+        pub decoupler: [ilc::DecouplerState<f32, 60, 64>; 2],
+        pub c: [afc_core::IirState<f32, 3>; 2],
+        pub v: [f32; 2],
+    }
+    /// The MIIC controller tick of both axes (x, y): `y_x = x`, `y_y = −x` as measurements.
+    #[inline(never)]
+    pub fn miic_tick(c: &[MiicAxis; 2], s: &mut MiicState, x: f32) -> f32 {
+        let v_prev = s.v;
+        let mut u_sum = 0.0;
+        for (i, (ax, y)) in c.iter().zip([x, -x]).enumerate() {
+            let (Some(pb), Some(dc), Some(cs), Some(vo)) = (
+                s.playback.get_mut(i),
+                s.decoupler.get_mut(i),
+                s.c.get_mut(i),
+                v_prev.get(1 - i),
+            ) else {
+                continue;
+            };
+            let u_ff = ax.playback.next(pb);
+            let u_df = ax.decoupler.process(dc, *vo);
+            let t = ax.axis.tick(cs, u_ff, y, u_df);
+            if let Some(v) = s.v.get_mut(i) {
+                *v = t.v;
+            }
+            u_sum += t.u;
+        }
+        u_sum
+    }
+    #[inline(never)]
+    pub fn zoh_plant_upper(
+        c: &ZohPlant<UPPER_MODES>,
+        s: &mut [[f32; 2]; UPPER_MODES],
+        x: f32,
+    ) -> f32 {
+        let y = c.output(s);
+        c.update(s, x);
+        y
+    }
+}
+
+#[inline(never)]
+fn benches(c: &LoopCoefficients) {
+    use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+    use afc_core::ptos::Ptos;
+    use afc_core::{Fir, FirState, Iir};
+    let e = measure(&(), &mut (), empty);
+    hprintln!("empty_call_systick_counts {} over {} calls", e, ITERS);
+
+    macro_rules! run {
+        ($name:ident, $c:expr, $s:expr) => {{
+            let c = black_box($c);
+            let mut s = $s;
+            report(stringify!($name), measure(&c, &mut s, ticks::$name), e);
+        }};
+    }
+    let (Ok(lower), Ok(upper), Ok(shared)) = (
+        closed_loop::chain(&c.lower),
+        closed_loop::chain(&c.upper),
+        closed_loop::bank(&c.shared),
+    ) else {
+        hprintln!("FAIL: coefficients");
+        return;
+    };
+    let notch = *lower.notch();
+    run!(biquad, notch.sections()[0], Default::default());
+    run!(notch_cascade, notch, Default::default());
+    let Ok(cmup) = Iir::<f32, 4>::new(&c.upper.c_num, &c.upper.c_den) else {
+        return;
+    };
+    run!(c_m, cmup, Default::default());
+    run!(afc_channel, shared.channels()[0], Default::default());
+    run!(afc_bank11, shared, Default::default());
+    if let Ok(ctl) = closed_loop::controller(c) {
+        run!(afc_diso_tick, ctl, ctl.new_state());
+    }
+    if let (Ok(bl), Ok(bu)) = (
+        closed_loop::bank(&PROPOSED_LOWER),
+        closed_loop::bank(&PROPOSED_UPPER),
+    ) {
+        if let Ok(ctl) = afc_core::diso::DisoController::proposed(
+            lower,
+            upper,
+            bl,
+            bu,
+            afc_core::diso::Injection::BeforeNotch,
+        ) {
+            run!(afc_diso_proposed_tick, ctl, ctl.new_state());
+        }
+    }
+    let taps: [f32; 60] = core::array::from_fn(|i| 1.0 / (1.0 + i as f32));
+    if let Ok(fir) = Fir::new(taps) {
+        run!(fir60, fir, FirState::default());
+    }
+    if let Ok(k) = ChCoefficients::from_ch(2.10e-2_f32, 1.47e-1, 4.29e-3) {
+        run!(
+            hysteresis_compensator,
+            (),
+            HysteresisCompensator::new(k, 0.0)
+        );
+    }
+    if let Ok(p) = Ptos::new(0.0024_f32, 2.2e-5, 1.5e7, 1.0) {
+        run!(ptos, p, 0.0_f32);
+    }
+    let cfg = hysteresis::RlsConfig {
+        lambda: 0.1_f32,
+        r0: 10.0,
+        dt: 2e-5,
+    };
+    if let (Ok(k), Ok(filt), Ok(rls)) = (
+        ChCoefficients::from_ch(2.10e-2_f32, 1.47e-1, 4.29e-3),
+        hysteresis::FilteredRegressor::new(2500.0_f32, 2e-5),
+        hysteresis::Rls::new([2.10e-2_f32, 1.47e-1, 4.29e-3], [1.0; 3], cfg),
+    ) {
+        run!(rls3, (), rls);
+        let s = ticks::Hysteresis {
+            comp: HysteresisCompensator::new(k, 0.0),
+            filt,
+            rls,
+            u: 0.0,
+        };
+        run!(hysteresis_tick, (), s);
+    }
+    match dcf::DsaController::<f32>::new(&DCF_RAW, 15.0, 20.0) {
+        Ok(ctl) => run!(dcf_tick, ctl, dcf::DsaState::default()),
+        Err(_) => hprintln!("dcf controller: coefficients rejected"),
+    }
+    let table: [f32; 1000] = core::array::from_fn(|i| input(i as u32));
+    let taps: [f32; 60] = core::array::from_fn(|i| 0.01 / (1.0 + i as f32));
+    let axis = || {
+        Some(ticks::MiicAxis {
+            playback: afc_core::playback::Playback::new(&table).ok()?,
+            decoupler: ilc::FirDecoupler::causal(taps).ok()?,
+            axis: ilc::AxisLoop::new(Iir::<f32, 3>::new(MIIC_C_NUM, MIIC_C_DEN).ok()?),
+        })
+    };
+    match (axis(), axis()) {
+        (Some(a), Some(b)) => run!(miic_tick, [a, b], ticks::MiicState::default()),
+        _ => hprintln!("miic controller: coefficients rejected"),
+    }
+    run!(
+        zoh_plant_upper,
+        c.plant_up,
+        [[0.0_f32; 2]; closed_loop::UPPER_MODES]
+    );
+}
+
+#[inline(never)]
+fn sizes() {
+    use afc_core::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
+    use afc_core::diso::{DisoController, DisoState};
+    use afc_core::hysteresis_compensator::HysteresisCompensator;
+    use afc_core::ptos::Ptos;
+    use afc_core::{Biquad, Df2tState, Fir, FirState, Iir, IirState, SosCascade, SosState};
+    use core::mem::size_of;
+    macro_rules! size {
+        ($($t:ty),* $(,)?) => {$(
+            print_size(stringify!($t), size_of::<$t>());
+        )*};
+    }
+    size!(
+        Biquad<f32>,
+        Df2tState<f32>,
+        SosCascade<f32, 4>,
+        SosState<f32, 4>,
+        Iir<f32, 4>,
+        IirState<f32, 4>,
+        AfcChannel<f32>,
+        AfcChannelState<f32>,
+        AfcBank<f32, 11>,
+        AfcBankState<f32, 11>,
+        DisoController<f32, 11, 0, 0>,
+        DisoState<f32, 11, 0, 0>,
+        DisoController<f32, 0, 6, 5>,
+        DisoState<f32, 0, 6, 5>,
+        DisoController<f32, 11, 6, 5>,
+        DisoState<f32, 11, 6, 5>,
+        Fir<f32, 60>,
+        FirState<f32, 60>,
+        HysteresisCompensator<f32>,
+        Ptos<f32>,
+        hysteresis::Rls<f32, 3>,
+        hysteresis::FilteredRegressor<f32>,
+        ticks::Hysteresis,
+        dcf::DsaController<f32>,
+        dcf::DsaState<f32>,
+        ilc::FirDecoupler<f32, 60, 64>,
+        ilc::DecouplerState<f32, 60, 64>,
+        ilc::AxisLoop<f32>,
+        afc_core::playback::Playback<f32, 1000>,
+    );
+}
+
+/// `size_of NAME BYTES`, NAME without the spaces `stringify!` puts in (one token per line).
+fn print_size(name: &str, bytes: usize) {
+    let mut buf = [0u8; 64];
+    let mut n = 0;
+    for b in name.bytes().filter(|&b| b != b' ') {
+        if let Some(slot) = buf.get_mut(n) {
+            *slot = b;
+            n += 1;
+        }
+    }
+    let name = buf
+        .get(..n)
+        .and_then(|b| core::str::from_utf8(b).ok())
+        .unwrap_or("?");
+    hprintln!("size_of {} {}", name, bytes);
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    hprintln!("FAIL: panic");
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
