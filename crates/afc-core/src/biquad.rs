@@ -16,6 +16,7 @@ use num_traits::Float;
 /// are finite (checked by the constructors). Signals are in whatever unit the input has;
 /// the coefficients are dimensionless.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Biquad<F> {
     b: [F; 3],
     a: [F; 2],

@@ -162,6 +162,7 @@ impl fmt::Display for DisoError {
 /// stable (papers README; characterized in this crate's tests), so `BeforeNotch` is the
 /// default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Injection {
     /// Added to the actuator's controller input: `u_x = N_x C_mx (e + u_ax)`; the bank's
     /// output is in µm; the bank sees `G = L_x / (1 + L_tp)`.
@@ -175,6 +176,7 @@ pub enum Injection {
 
 /// Which AFC banks run and where their outputs go (module docs for the block diagram).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum AfcArrangement {
     /// No AFC: `u_x = N_x C_mx e`. The default.
     #[default]
@@ -194,6 +196,14 @@ pub enum AfcArrangement {
 ///
 /// `NC`: capacity (order) of `C_m` as an [`Iir`]; `NN`: sections of the notch cascade.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct ActuatorChain<F, const NC: usize = 4, const NN: usize = 4> {
     controller: Iir<F, NC>,
     notch: SosCascade<F, NN>,
@@ -204,6 +214,14 @@ pub struct ActuatorChain<F, const NC: usize = 4, const NN: usize = 4> {
 /// (Proposed). Banks the arrangement does not use are kept but not run; use a zero-channel
 /// bank (`AfcBank::new([])`) for a bank you never need.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct DisoBanks<F, const NS: usize, const NL: usize, const NU: usize> {
     /// The shared bank of the previous scheme (`F_ai`, Table 5), output in µm.
     pub shared: AfcBank<F, NS>,
@@ -220,6 +238,14 @@ pub struct DisoBanks<F, const NS: usize, const NL: usize, const NU: usize> {
 /// capacity of each `C_m`, `NN` the notch sections per actuator (both default 4, enough for
 /// the paper's third-order controllers and four notches).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct DisoController<
     F,
     const NS: usize,

@@ -11,7 +11,16 @@ use num_traits::Float;
 /// Cost per sample: `N` multiply-adds, no data movement (the delay line in [`FirState`] is a
 /// ring buffer read as two contiguous slices).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct Fir<F, const N: usize> {
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_array"))]
     taps: [F; N],
 }
 

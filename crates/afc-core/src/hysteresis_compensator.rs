@@ -157,6 +157,7 @@ pub fn check_ch_params<F: Float>(alpha: F, beta: F, gamma: F) -> Result<(), ChPa
 /// The reformulated Coleman-Hodgdon coefficients `(a, b, c)` of eqs. (2)–(4), built only from
 /// an admissible `(α, β, γ)`: `a = α` (1/V), `b = (γ − αβ)/α` (µm/V), `c = γ/α` (µm/V).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChCoefficients<F> {
     a: F,
     b: F,

@@ -42,8 +42,17 @@ pub type IirState<F, const N: usize> = SosState<F, N>;
 /// per real unit-circle pole); the rest are identity and are not run. `const` generics cannot
 /// express `N / 2` on stable Rust, so up to half of the storage is unused.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct Iir<F, const N: usize> {
     gain: F,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_array"))]
     sections: [Biquad<F>; N],
     used: usize,
     order: usize,

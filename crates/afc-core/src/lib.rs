@@ -19,6 +19,8 @@ pub mod iir;
 pub mod playback;
 pub mod ptos;
 pub mod saturation;
+#[cfg(feature = "serde")]
+pub mod serde_array;
 pub mod sos;
 
 mod roots;

@@ -67,6 +67,7 @@ impl core::error::Error for PtosError {}
 
 /// The PTOS law of eqs. (38)–(41) (see the module docs for units and the reading of eq. (38)).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Ptos<F> {
     h1: F,
     h2: F,
@@ -164,7 +165,14 @@ impl<F: Float> Ptos<F> {
         let f = if mag <= self.y_l {
             self.h1 / self.h2 * mag
         } else {
-            (self.c * mag).sqrt() - self.v_offset
+            // `c·|e|` overflows for huge finite `e`: then √c·√|e| (finite) instead
+            let v = (self.c * mag).sqrt();
+            let v = if v.is_finite() {
+                v
+            } else {
+                self.c.sqrt() * mag.sqrt()
+            };
+            v - self.v_offset
         };
         if e < F::zero() {
             -f

@@ -8,6 +8,7 @@ use num_traits::Float;
 /// Non-finite samples: NaN maps to the value of `[min, max]` closest to 0, `+inf` to `max`,
 /// `-inf` to `min`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Saturation<F> {
     min: F,
     max: F,

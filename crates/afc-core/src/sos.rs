@@ -12,8 +12,17 @@ use num_traits::Float;
 /// The gain is applied at the output of the last section. Same sign convention as
 /// [`Biquad`]; state in [`SosState`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct SosCascade<F, const N: usize> {
     gain: F,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_array"))]
     sections: [Biquad<F>; N],
 }
 

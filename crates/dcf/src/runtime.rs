@@ -71,6 +71,7 @@ pub const INPUTS: usize = 4;
 /// The plain coefficient set exported by the design ([`crate::design`]) and validated by
 /// [`DsaController::new`]: `f64` arrays, no allocation, copyable into firmware as constants.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RawCoefficients {
     /// `Φ` (STATES × STATES).
     pub phi: [[f64; STATES]; STATES],

@@ -74,7 +74,16 @@ pub fn matched_notch(
     )?;
     let h = c2d::matched(&g, ts)?;
     check_poles_stable(&h.poles())?;
-    h.to_biquad()
+    let bq = h.to_biquad()?;
+    // extreme inputs (ζ·ω·T below f64 resolution) round the section's poles onto |z| = 1
+    let magnitude = bq.max_pole_magnitude();
+    if magnitude.is_nan() || magnitude >= 1.0 {
+        return Err(PlantError::UnstableDiscretePole {
+            index: 0,
+            magnitude,
+        });
+    }
+    Ok(bq)
 }
 
 #[cfg(test)]

@@ -63,11 +63,14 @@ impl<F: Float> AxisLoop<F> {
 
     /// One tick: loop reference `u_ff` (µm; `r` for pure feedback), measurement `y` (µm),
     /// decoupling feed-forward `u_df` (V). Non-finite inputs follow the `afc-core` policy of
-    /// the controller (NaN/inf error treated as 0); a non-finite `u_df` is treated as 0.
+    /// the controller (NaN/inf error treated as 0); a non-finite `u_df`, or one that makes
+    /// `v − u_df` overflow, is treated as 0, so `v` and `u` are always finite.
     pub fn tick(&self, state: &mut IirState<F, 3>, u_ff: F, y: F, u_df: F) -> AxisTick<F> {
         let e_fb = u_ff - y;
         let v = self.c.process(state, e_fb);
         let df = if u_df.is_finite() { u_df } else { F::zero() };
-        AxisTick { e_fb, v, u: v - df }
+        let u = v - df;
+        let u = if u.is_finite() { u } else { v };
+        AxisTick { e_fb, v, u }
     }
 }

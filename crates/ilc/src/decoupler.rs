@@ -78,6 +78,14 @@ impl fmt::Display for DecouplerError {
 /// An `M`-tap FIR decoupler behind a delay line of run-time length `delay ≤ L` (see the
 /// module docs for the causal and the period-preview form).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct FirDecoupler<F, const M: usize, const L: usize> {
     fir: Fir<F, M>,
     delay: usize,

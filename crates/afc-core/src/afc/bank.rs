@@ -37,7 +37,16 @@ use num_traits::Float;
 /// equivalent `Σ_i F_ai` of eq. (14); it describes the bank exactly only with leakage 0, no
 /// clamp active, every channel enabled and learning on.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "F: serde::Serialize + Copy",
+        deserialize = "F: serde::Deserialize<'de> + Copy"
+    ))
+)]
 pub struct AfcBank<F, const N: usize> {
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_array"))]
     channels: [AfcChannel<F>; N],
 }
 

@@ -28,10 +28,11 @@ use num_traits::Float;
 /// With `σ = 0` and no amplitude limit the map `e → u` equals eq. (14), [`Self::lti_equivalent`].
 ///
 /// **Non-finite error samples.** A NaN/±inf `e(k)` is treated as `e(k) = 0` (no learning that
-/// tick; leakage, if configured, still applies). If a huge finite `e(k)` would make `p` or `q`
+/// tick; leakage, if configured, still applies). If a huge finite `e(k)` would make `|p| + |q|`
 /// non-finite, the whole update of that tick is skipped (`p`, `q` keep their values). So `p`,
-/// `q` and `u` are always finite.
+/// `q` and `u = p c + q s` (`|u| ≤ |p| + |q|`) are always finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AfcChannel<F> {
     osc: Oscillator<F>,
     omega_t: F,
@@ -381,7 +382,8 @@ impl<F: Float> AfcChannel<F> {
         let ls = self.lambda_cos_theta * s + self.lambda_sin_theta * c;
         let mut p = self.one_minus_sigma * state.p + e * lc;
         let mut q = self.one_minus_sigma * state.q + e * ls;
-        if !(p.is_finite() && q.is_finite()) {
+        // |u| = |p c + q s| ≤ |p| + |q|: keeping that sum finite keeps u finite too
+        if !(p.abs() + q.abs()).is_finite() {
             return;
         }
         if let Some(max) = self.max_amplitude {
