@@ -23,6 +23,11 @@ USAGE:
       paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
       --out DIR also writes figures (SVG) and traces (CSV) into DIR
   nanoservo reproduce list
+  nanoservo run FILE.toml [--json] [--out DIR]
+      scenario file (see scenarios/README.md): design what is `auto`, margins and
+      stability, simulation summary; --out DIR writes trace.csv, SVG figures, report.json
+  nanoservo export FILE.toml --format c|rust|json [--convention papers|cmsis]
+      every designed coefficient of the scenario, sign convention at the top
   nanoservo --help
 
 Options taking a value accept `--name value` and `--name=value`; a value may start with '-'.
@@ -34,8 +39,17 @@ Exit codes: 0 success, 2 bad arguments (one line on stderr), 1 other failure.
 pub struct UsageError(pub String);
 
 impl fmt::Display for UsageError {
+    /// The message on one line: control characters of echoed arguments (e.g. a newline) are
+    /// written escaped (`\n`).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        for c in self.0.chars() {
+            if c.is_control() {
+                write!(f, "{}", c.escape_default())?;
+            } else {
+                fmt::Write::write_char(f, c)?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -112,6 +126,22 @@ pub enum Command {
     },
     /// `reproduce list`.
     ReproduceList,
+    /// `run FILE`.
+    Run {
+        /// the scenario file
+        file: std::path::PathBuf,
+        /// `--out DIR`
+        out: Option<std::path::PathBuf>,
+    },
+    /// `export FILE --format F [--convention C]`.
+    Export {
+        /// the scenario file
+        file: std::path::PathBuf,
+        /// output format
+        format: crate::export::Format,
+        /// sign convention of the denominators
+        convention: crate::export::Convention,
+    },
     /// `--help`.
     Help,
 }
@@ -127,7 +157,16 @@ pub struct Invocation {
 
 /// Options that take a value.
 const VALUE_OPTIONS: &[&str] = &[
-    "fs", "f0", "zeta-num", "zeta-den", "method", "modal", "freqs", "out",
+    "fs",
+    "f0",
+    "zeta-num",
+    "zeta-den",
+    "method",
+    "modal",
+    "freqs",
+    "out",
+    "format",
+    "convention",
 ];
 /// Options that take no value.
 const FLAGS: &[&str] = &["json", "help"];
@@ -285,7 +324,7 @@ where
     let command = match pos.as_slice() {
         [] => return err("missing command (try `nanoservo --help`)"),
         ["help"] => Command::Help,
-        [cmd, ..] if !["design", "analyze", "reproduce"].contains(cmd) => {
+        [cmd, ..] if !["design", "analyze", "reproduce", "run", "export"].contains(cmd) => {
             return err(format!("unknown command '{cmd}' (try `nanoservo --help`)"))
         }
         [_, _, extra, ..] => return err(format!("unexpected argument '{extra}'")),
@@ -352,6 +391,45 @@ where
             }
         }
         ["reproduce"] => return err("`reproduce` needs a name: all, or see `reproduce list`"),
+        ["run", file] => {
+            raw.check_allowed("run", &["out"])?;
+            let out = match raw.value("out") {
+                Some("") => return err("--out needs a directory"),
+                v => v.map(std::path::PathBuf::from),
+            };
+            Command::Run {
+                file: std::path::PathBuf::from(file),
+                out,
+            }
+        }
+        ["export", file] => {
+            raw.check_allowed("export", &["format", "convention"])?;
+            let format = match raw.required("export", "format")? {
+                "c" => crate::export::Format::C,
+                "rust" => crate::export::Format::Rust,
+                "json" => crate::export::Format::Json,
+                other => {
+                    return err(format!(
+                        "--format: unknown format '{other}' (expected c, rust or json)"
+                    ))
+                }
+            };
+            let convention = match raw.value("convention").unwrap_or("papers") {
+                "papers" => crate::export::Convention::Papers,
+                "cmsis" => crate::export::Convention::Cmsis,
+                other => {
+                    return err(format!(
+                        "--convention: unknown convention '{other}' (expected papers or cmsis)"
+                    ))
+                }
+            };
+            Command::Export {
+                file: std::path::PathBuf::from(file),
+                format,
+                convention,
+            }
+        }
+        ["run" | "export"] => return err("`run`/`export` need a scenario file (FILE.toml)"),
         [_, ..] => return err("bad command line (try `nanoservo --help`)"),
     };
     Ok(Invocation { command, json })

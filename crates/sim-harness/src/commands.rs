@@ -19,13 +19,16 @@ pub enum RunError {
     BadModel(PlantError),
     /// A reproduction failed (exit code 1).
     Failed(String),
+    /// A scenario file is malformed or describes an invalid stage (exit code 2): file, line,
+    /// column, what was expected.
+    Scenario(crate::scenario_file::ScenarioError),
 }
 
 impl RunError {
     /// 2 for bad arguments ([`RunError::Usage`], [`RunError::BadModel`]), 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Usage(_) | Self::BadModel(_) => 2,
+            Self::Usage(_) | Self::BadModel(_) | Self::Scenario(_) => 2,
             Self::Failed(_) => 1,
         }
     }
@@ -38,6 +41,7 @@ impl fmt::Display for RunError {
             Self::Usage(e) => e.to_string(),
             Self::BadModel(e) => format!("invalid model: {e}"),
             Self::Failed(e) => e.clone(),
+            Self::Scenario(e) => e.to_string(),
         };
         f.write_str(&s.replace('\n', " "))
     }
@@ -207,6 +211,18 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             }
             Ok(t.render())
         }
+        Command::Run { file, out } => {
+            let r = crate::run::run_file(file, out.as_deref()).map_err(RunError::Scenario)?;
+            if inv.json {
+                return to_json(&r.report);
+            }
+            Ok(crate::run::render(&r.report))
+        }
+        Command::Export {
+            file,
+            format,
+            convention,
+        } => crate::export::export_file(file, *format, *convention).map_err(RunError::Scenario),
         Command::ReproduceList => {
             let mut t = Table::new(["name", "reproduces"]).align(1, crate::report::Align::Left);
             for r in scenarios::REGISTRY {
@@ -233,21 +249,54 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             };
             let mut json = serde_json::Map::new();
             let mut text = String::new();
-            for r in selected {
-                let out = (r.run)(out.as_deref())
-                    .map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
-                if inv.json && !all {
-                    // `reproduce NAME --json` prints that reproduction's object itself.
-                    return to_json(&out.json);
-                }
-                if inv.json {
-                    json.insert(r.name.to_string(), out.json);
-                } else {
-                    if !text.is_empty() {
-                        text.push('\n');
+            // Runs the selected reproductions, writing their files (and, for `all`, the
+            // index.html of crate::html) into `dir` if given.
+            let mut reproduce_into = |dir: Option<&std::path::Path>| -> Result<(), RunError> {
+                let mut sections = Vec::new();
+                for r in &selected {
+                    let before = dir.map(crate::html::svg_snapshot);
+                    let o =
+                        (r.run)(dir).map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
+                    if let (true, Some(d), Some(b)) = (all, dir, &before) {
+                        sections.push(crate::html::Section {
+                            name: r.name.to_string(),
+                            title: r.title.to_string(),
+                            text: o.text.clone(),
+                            figures: crate::html::new_figures(d, b),
+                        });
                     }
-                    text.push_str(&out.text);
+                    if inv.json {
+                        json.insert(r.name.to_string(), o.json);
+                    } else {
+                        if !text.is_empty() {
+                            text.push('\n');
+                        }
+                        text.push_str(&o.text);
+                    }
                 }
+                if let (true, Some(d)) = (all, dir) {
+                    crate::html::write_index(d, &sections).map_err(RunError::Failed)?;
+                }
+                Ok(())
+            };
+            match out.as_deref() {
+                // All or nothing: a failure part-way leaves DIR as it was (crate::staging).
+                Some(dir) => {
+                    let mut failure = None;
+                    crate::staging::write_staged(dir, |tmp| {
+                        reproduce_into(Some(tmp)).map_err(|e| {
+                            let line = e.to_string();
+                            failure = Some(e);
+                            line
+                        })
+                    })
+                    .map_err(|line| failure.take().unwrap_or(RunError::Failed(line)))?;
+                }
+                None => reproduce_into(None)?,
+            }
+            if inv.json && !all {
+                // `reproduce NAME --json` prints that reproduction's object itself.
+                return to_json(json.values().next().unwrap_or(&serde_json::Value::Null));
             }
             if inv.json {
                 // `reproduce all --json` prints {"NAME": {...}, ...}.

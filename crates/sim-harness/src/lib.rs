@@ -4,8 +4,13 @@
 
 pub mod cli;
 pub mod commands;
+pub mod export;
+pub mod html;
 pub mod metrics;
 pub mod report;
+pub mod run;
+pub mod scenario_file;
 pub mod scenarios;
 pub mod sim;
+pub mod staging;
 pub mod svg;

@@ -1,0 +1,322 @@
+//! `nanoservo export FILE.toml --format c|rust|json [--convention papers|cmsis]`: every
+//! coefficient a scenario designs, for firmware.
+//!
+//! Exported per actuator: the main controller as `gain` + second-order sections (the
+//! cancellation-safe [`afc_core::Iir`] factorization), the notch cascade sections, the AFC
+//! channel constants `{cos ωT, sin ωT, λ, cos θ, sin θ}` and the command limit; plus the
+//! shared AFC bank. C and Rust outputs are `f32` (Cortex-M4F single precision; each value is
+//! the nearest `f32` of the `f64` design, printed in the shortest form that round-trips);
+//! JSON is the `f64` run-time structs themselves (`afc_core` with its `serde` feature), so
+//! `serde_json::from_str::<Exported>` gives back the structs the simulation ran.
+//!
+//! # Sign convention (written at the top of every output)
+//! - `papers` (default): a section is `{b0, b1, b2, a1, a2}` of
+//!   `H(z) = (b0 + b1 z^-1 + b2 z^-2)/(1 + a1 z^-1 + a2 z^-2)`, i.e.
+//!   `y = b0 x + b1 x[-1] + b2 x[-2] − a1 y[-1] − a2 y[-2]` (as in [`afc_core::Biquad`]).
+//! - `cmsis`: `{b0, b1, b2, −a1, −a2}`, the layout `arm_biquad_cascade_df2T_f32` /
+//!   `arm_biquad_cascade_df1_f32` expect (feedback coefficients added).
+//!
+//! JSON is always the papers convention (it is the run-time structs).
+
+use crate::run::{self, Design, CONTROLLER_CAPACITY};
+use crate::scenario_file::{self as sf, ScenarioError};
+use afc_core::{AfcChannel, Biquad, Iir, Saturation};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Output format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// A C header (`static const float` arrays).
+    C,
+    /// A Rust module of `pub const` arrays.
+    Rust,
+    /// The run-time structs as JSON.
+    Json,
+}
+
+/// Sign convention of the exported denominators (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Convention {
+    /// `{b0, b1, b2, a1, a2}`, `a` subtracted in the difference equation.
+    Papers,
+    /// `{b0, b1, b2, −a1, −a2}` (CMSIS-DSP).
+    Cmsis,
+}
+
+/// One actuator's run-time coefficients.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExportedActuator {
+    /// name from the scenario
+    pub name: String,
+    /// main controller `C(z)` (gain + sections)
+    pub controller: Iir<f64, CONTROLLER_CAPACITY>,
+    /// notch cascade sections (product), in order
+    pub notches: Vec<Biquad<f64>>,
+    /// per-actuator AFC channels (before-notch injection)
+    pub afc: Vec<AfcChannel<f64>>,
+    /// command limit
+    pub command_limit: Option<Saturation<f64>>,
+}
+
+/// Everything `export --format json` writes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Exported {
+    /// the sign convention, in words
+    pub sign_convention: String,
+    /// sample rate, Hz
+    pub sample_rate_hz: f64,
+    /// per actuator
+    pub actuators: Vec<ExportedActuator>,
+    /// the shared bank (empty: none)
+    pub shared_afc: Vec<AfcChannel<f64>>,
+}
+
+/// The papers' sign convention, in words.
+pub const PAPERS_CONVENTION: &str = "each section {b0, b1, b2, a1, a2}: H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2), y = b0 x + b1 x[-1] + b2 x[-2] - a1 y[-1] - a2 y[-2] (papers convention); cascade output = gain * last section output";
+/// CMSIS-DSP's sign convention, in words.
+pub const CMSIS_CONVENTION: &str = "each section {b0, b1, b2, -a1, -a2} (CMSIS-DSP arm_biquad_cascade_df2T_f32): y = b0 x + b1 x[-1] + b2 x[-2] + A1 y[-1] + A2 y[-2] with A1 = -a1, A2 = -a2 of H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2); cascade output = gain * last section output";
+
+impl Exported {
+    /// The coefficients of a design.
+    pub fn from_design(d: &Design) -> Self {
+        Self {
+            sign_convention: PAPERS_CONVENTION.to_string(),
+            sample_rate_hz: d.fs_hz,
+            actuators: d
+                .actuators
+                .iter()
+                .map(|a| ExportedActuator {
+                    name: a.name.clone(),
+                    controller: a.controller,
+                    notches: a.notches.clone(),
+                    afc: a.afc.clone(),
+                    command_limit: a.limit,
+                })
+                .collect(),
+            shared_afc: d.shared_afc.clone(),
+        }
+    }
+}
+
+/// `[A-Za-z0-9_]`, not starting with a digit.
+pub fn ident(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    s
+}
+
+/// A section's five numbers in the convention.
+pub fn section_row(b: &Biquad<f64>, c: Convention) -> [f64; 5] {
+    let (bb, a) = (b.b(), b.a());
+    let s = match c {
+        Convention::Papers => 1.0,
+        Convention::Cmsis => -1.0,
+    };
+    [bb[0], bb[1], bb[2], s * a[1], s * a[2]]
+}
+
+/// The shortest decimal form that round-trips through `f32`.
+fn f32_lit(x: f64) -> String {
+    let v = x as f32;
+    let s = format!("{v:?}");
+    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn afc_row(c: &AfcChannel<f64>) -> [f64; 5] {
+    [
+        c.cos_omega_t(),
+        c.sin_omega_t(),
+        c.lambda(),
+        c.cos_theta(),
+        c.sin_theta(),
+    ]
+}
+
+/// The tables one output contains: `(identifier, rows of numbers, comment)`.
+fn tables(e: &Exported, c: Convention) -> Vec<(String, Vec<Vec<f64>>, String)> {
+    let mut t = Vec::new();
+    for a in &e.actuators {
+        let id = ident(&a.name);
+        t.push((
+            format!("{id}_controller_gain"),
+            vec![vec![a.controller.gain()]],
+            format!("main controller C(z) of `{}`: gain", a.name),
+        ));
+        t.push((
+            format!("{id}_controller_sos"),
+            a.controller
+                .sections()
+                .iter()
+                .map(|s| section_row(s, c).to_vec())
+                .collect(),
+            "main controller sections (cascade)".to_string(),
+        ));
+        t.push((
+            format!("{id}_notch_sos"),
+            a.notches
+                .iter()
+                .map(|s| section_row(s, c).to_vec())
+                .collect(),
+            "notch cascade N(z) sections (product, gain 1)".to_string(),
+        ));
+        t.push((
+            format!("{id}_afc"),
+            a.afc.iter().map(|ch| afc_row(ch).to_vec()).collect(),
+            "AFC channels, each {cos wT, sin wT, lambda, cos theta, sin theta} (eqs. 11-13)"
+                .to_string(),
+        ));
+        if let Some(l) = &a.command_limit {
+            let (lo, hi) = l.limits();
+            t.push((
+                format!("{id}_command_limit"),
+                vec![vec![lo, hi]],
+                "command limit {min, max}".to_string(),
+            ));
+        }
+    }
+    t.push((
+        "shared_afc".to_string(),
+        e.shared_afc.iter().map(|ch| afc_row(ch).to_vec()).collect(),
+        "shared AFC bank at the controller inputs, each {cos wT, sin wT, lambda, cos theta, sin theta}".to_string(),
+    ));
+    t
+}
+
+/// Renders the export.
+pub fn render(
+    e: &Exported,
+    scenario: &str,
+    format: Format,
+    c: Convention,
+) -> Result<String, String> {
+    let conv = match c {
+        Convention::Papers => PAPERS_CONVENTION,
+        Convention::Cmsis => CMSIS_CONVENTION,
+    };
+    let mut o = String::new();
+    match format {
+        Format::Json => {
+            if c == Convention::Cmsis {
+                return Err("--convention cmsis applies to c and rust; JSON is the run-time structs (papers convention)".into());
+            }
+            return serde_json::to_string_pretty(e)
+                .map(|s| s + "\n")
+                .map_err(|x| x.to_string());
+        }
+        Format::C => {
+            let guard = format!("NANOSERVO_{}_H", ident(scenario).to_ascii_uppercase());
+            let _ = writeln!(
+                o,
+                "/* nanoservo export of scenario `{scenario}`; generated, do not edit."
+            );
+            let _ = writeln!(o, " * Sign convention: {conv}.");
+            let _ = writeln!(
+                o,
+                " * Values: nearest float of the double-precision design. */"
+            );
+            let _ = writeln!(o, "#ifndef {guard}\n#define {guard}\n");
+            let _ = writeln!(
+                o,
+                "#define NANOSERVO_SAMPLE_RATE_HZ {}f\n",
+                f32_lit(e.sample_rate_hz)
+            );
+            for (id, rows, comment) in tables(e, c) {
+                let up = id.to_ascii_uppercase();
+                let cols = rows.first().map_or(0, Vec::len);
+                let _ = writeln!(o, "/* {comment} */");
+                let _ = writeln!(o, "#define {up}_LEN {}", rows.len());
+                if rows.is_empty() {
+                    let _ = writeln!(o);
+                    continue;
+                }
+                let body: Vec<String> = rows
+                    .iter()
+                    .map(|r| {
+                        format!(
+                            "{{{}}}",
+                            r.iter()
+                                .map(|x| format!("{}f", f32_lit(*x)))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(
+                    o,
+                    "static const float {id}[{}][{cols}] = {{\n    {}\n}};\n",
+                    rows.len(),
+                    body.join(",\n    ")
+                );
+            }
+            let _ = writeln!(o, "#endif /* {guard} */");
+        }
+        Format::Rust => {
+            let _ = writeln!(
+                o,
+                "//! nanoservo export of scenario `{scenario}`; generated, do not edit."
+            );
+            let _ = writeln!(o, "//! Sign convention: {conv}.");
+            let _ = writeln!(o, "//! Values: nearest f32 of the f64 design.\n");
+            let _ = writeln!(
+                o,
+                "/// Sample rate, Hz.\npub const SAMPLE_RATE_HZ: f32 = {};\n",
+                f32_lit(e.sample_rate_hz)
+            );
+            for (id, rows, comment) in tables(e, c) {
+                let cols = rows.first().map_or(0, Vec::len);
+                let body: Vec<String> = rows
+                    .iter()
+                    .map(|r| {
+                        format!(
+                            "[{}]",
+                            r.iter().map(|x| f32_lit(*x)).collect::<Vec<_>>().join(", ")
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(
+                    o,
+                    "/// {comment}\npub const {}: [[f32; {cols}]; {}] = [{}];\n",
+                    id.to_ascii_uppercase(),
+                    rows.len(),
+                    body.join(", ")
+                );
+            }
+        }
+    }
+    Ok(o)
+}
+
+/// Parses and designs `path`, then renders the export.
+pub fn export_file(path: &Path, format: Format, c: Convention) -> Result<String, ScenarioError> {
+    let (s, src) = sf::parse_file(path)?;
+    let file = path.display().to_string();
+    let d = run::design(&s, &file, &src)?;
+    let name = if s.name.is_empty() {
+        path.file_stem()
+            .map_or("scenario".into(), |x| x.to_string_lossy().into_owned())
+    } else {
+        s.name.clone()
+    };
+    render(&Exported::from_design(&d), &name, format, c).map_err(|m| ScenarioError {
+        file,
+        at: None,
+        message: m,
+    })
+}

@@ -1,0 +1,298 @@
+//! Scenario files: a stage in none of the papers (`scenarios/piezo_two_mode.toml`, written
+//! from the README alone) runs and gives sensible margins and residuals; bad files give one
+//! located message, a non-zero exit and nothing in `--out`.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+
+use sim_harness::run::run_scenario;
+use sim_harness::scenario_file::{parse, parse_file};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn two_mode() -> (sim_harness::scenario_file::Scenario, String) {
+    parse_file(&scenarios_dir().join("piezo_two_mode.toml")).unwrap()
+}
+
+/// Margins of the new stage meet the usual design rules with and without the AFC bank
+/// (GM ≥ 6 dB, PM ≥ 30°, max |S| ≤ 6 dB) and both closed loops are stable; θ auto is the
+/// injection path's angle, so each channel's phase mismatch is 0 (< 1e-9 rad, i.e. it converges).
+#[test]
+fn new_stage_two_mode_piezo_has_sensible_margins() {
+    let (s, src) = two_mode();
+    let mut s0 = s.clone();
+    s0.duration_s = 0.0;
+    let out = run_scenario(&s0, "piezo_two_mode.toml", &src).unwrap();
+    let r = &out.report;
+    for l in [&r.base_loop, r.afc_loop.as_ref().unwrap()] {
+        assert!(l.stable && l.closed_loop_max_pole_magnitude < 1.0, "{l:?}");
+        assert!(
+            l.gain_margin_db >= 6.0 && l.phase_margin_deg >= 30.0,
+            "{l:?}"
+        );
+        assert!(l.max_sensitivity_db <= 6.0, "{l:?}");
+    }
+    assert_eq!(r.afc_banks.len(), 1);
+    assert_eq!(r.afc_banks[0].harmonics_hz.len(), 3);
+    assert_eq!(r.afc_banks[0].theta_source, "auto (injection path)");
+}
+
+/// After 2.5 s of learning (channel time constants ≈ 2/(λ|G|) ≈ 20-100 ms) each learned
+/// harmonic of the error is ≥ 40 dB below the same run without AFC and below 1 nm (the noise
+/// floor of one DFT bin is σ·√(2/N) ≈ 2e-5 µm); no stroke or command limit is reached.
+#[test]
+fn new_stage_two_mode_piezo_afc_removes_its_three_harmonics() {
+    let (s, src) = two_mode();
+    let with = run_scenario(&s, "f", &src)
+        .unwrap()
+        .report
+        .simulation
+        .unwrap();
+    let mut s_off = s.clone();
+    s_off.actuator.get_mut()[0].afc = None;
+    assert_eq!(with.harmonic_residuals.len(), 3);
+    for [f, a] in &with.harmonic_residuals {
+        assert!(*a < 1e-3, "residual at {f} Hz = {a} µm");
+    }
+    // the same harmonics without AFC, over the same window (the report of the run without a
+    // bank lists no harmonics, so evaluate them on its trace)
+    let out_off = run_scenario(&s_off, "f", &src).unwrap();
+    let without = out_off.report.simulation.unwrap();
+    let tr = out_off.trace.unwrap();
+    let n = tr.len();
+    let e = &tr.e[0][n - n / 6..];
+    for [f, a] in &with.harmonic_residuals {
+        let a_off = sim_harness::metrics::harmonic_amplitude(e, *f, 10_000.0);
+        assert!(
+            20.0 * (a_off / a).log10() >= 40.0,
+            "{f} Hz: {a_off} without, {a} with AFC"
+        );
+    }
+    for a in &with.actuators {
+        assert_eq!(a.within_stroke, Some(true));
+        assert_eq!(a.saturated_fraction, 0.0);
+    }
+    assert!(with.error_rms < without.error_rms);
+}
+
+fn bad(src: &str) -> String {
+    match parse(src, "bad.toml", Path::new(".")) {
+        Err(e) => e.to_string(),
+        Ok(s) => run_scenario(&s, "bad.toml", src).err().unwrap().to_string(),
+    }
+}
+
+const GOOD_HEAD: &str = "sample_rate_hz = 1000.0\n[[actuator]]\nname = \"a\"\n[actuator.plant]\nkind = \"modal\"\nmodes = [{ f0_hz = 100.0, zeta = 0.05, alpha = 1000.0 }]\n";
+
+/// Each kind of mistake gives one line `file:line:col: what was expected` pointing at the
+/// offending line.
+#[test]
+fn bad_scenario_files_give_one_located_message() {
+    // a typo in a key (line 7)
+    let m = bad(&format!("{GOOD_HEAD}stroek = 3.0\n"));
+    assert!(
+        m.starts_with("bad.toml:7:") && m.contains("unknown field `stroek`"),
+        "{m}"
+    );
+    // a string where a number is expected (line 1)
+    let m = bad("sample_rate_hz = \"fast\"\n");
+    assert!(
+        m.starts_with("bad.toml:1:") && m.contains("invalid type"),
+        "{m}"
+    );
+    // syntax error (line 2)
+    let m = bad("name = \"x\"\nsample_rate_hz = = 3\n");
+    assert!(m.starts_with("bad.toml:2:"), "{m}");
+    // an incomplete notch: located at its table (line 7)
+    let m = bad(&format!("{GOOD_HEAD}[[actuator.notch]]\nf0_hz = 50.0\n"));
+    assert!(
+        m.starts_with("bad.toml:7:") && m.contains("zeta_num"),
+        "{m}"
+    );
+    // a notch above Nyquist
+    let m = bad(&format!(
+        "{GOOD_HEAD}[[actuator.notch]]\nf0_hz = 600.0\nzeta_num = 0.1\nzeta_den = 0.5\n"
+    ));
+    assert!(m.starts_with("bad.toml:7:") && m.contains("notch"), "{m}");
+    // theta count mismatch
+    let m = bad(&format!(
+        "{GOOD_HEAD}[actuator.afc]\nharmonics_hz = [10.0, 20.0]\nlambda = 0.1\ntheta_deg = [1.0]\n"
+    ));
+    assert!(
+        m.starts_with("bad.toml:7:") && m.contains("theta_deg has 1 values for 2"),
+        "{m}"
+    );
+    // missing sample rate
+    let m = bad(&GOOD_HEAD.replace("sample_rate_hz = 1000.0\n", ""));
+    assert!(m.contains("missing field `sample_rate_hz`"), "{m}");
+    assert!(!m.contains('\n'));
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("nanoservo-sf-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// `nanoservo run BAD.toml --out DIR`: exit code 2, one line on stderr naming file and line,
+/// DIR not created. `run GOOD.toml --out DIR --json`: exit 0, JSON on stdout, and DIR holds
+/// the trace, the figures and the report.
+#[test]
+fn cli_run_bad_file_writes_nothing_and_good_file_writes_outputs() {
+    let d = tmp("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("bad.toml");
+    std::fs::write(
+        &f,
+        format!("{GOOD_HEAD}[[actuator.notch]]\nb = [1.0, 0.0]\n"),
+    )
+    .unwrap();
+    let out_dir = d.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("bad.toml:8:"), "{err}");
+    assert!(!out_dir.exists());
+
+    let out_dir = tmp("good");
+    let o = Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args([
+            "run",
+            scenarios_dir()
+                .join("piezo_two_mode.toml")
+                .to_str()
+                .unwrap(),
+            "--json",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["base_loop"]["stable"].as_bool().unwrap());
+    for name in [
+        "trace.csv",
+        "error.svg",
+        "outputs.svg",
+        "sensitivity.svg",
+        "report.json",
+    ] {
+        assert!(out_dir.join(name).is_file(), "{name} missing");
+    }
+    let csv = std::fs::read_to_string(out_dir.join("trace.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some("t_s,r,e,y_piezo,u_piezo"));
+    assert_eq!(csv.lines().count(), 1 + 30_000);
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// One mode `α/(s² + 2ζω0 s + ω0²)` written as modal, tf, zpk and ss gives the same loop:
+/// all four are exact ZOH discretizations of the same plant (modal mode by mode, the others via
+/// the matrix exponential), so margins agree to 1e-6 dB/deg (floating-point conditioning of
+/// the polynomial forms, far below any design meaning) and the simulations to 1e-6 relative.
+#[test]
+fn plant_forms_modal_tf_zpk_ss_describe_the_same_loop() {
+    let (f0, zeta, alpha) = (100.0_f64, 0.05_f64, 1000.0_f64);
+    let w = 2.0 * std::f64::consts::PI * f0;
+    let (re, im) = (-zeta * w, w * (1.0 - zeta * zeta).sqrt());
+    let plants = [
+        format!("kind = \"modal\"\nmodes = [{{ f0_hz = {f0}, zeta = {zeta}, alpha = {alpha} }}]"),
+        format!(
+            "kind = \"tf\"\nnum = [{alpha}]\nden = [1.0, {}, {}]",
+            2.0 * zeta * w,
+            w * w
+        ),
+        format!(
+            "kind = \"zpk\"\npoles = [[{re}, {im}], [{re}, {}]]\ngain = {alpha}",
+            -im
+        ),
+        format!(
+            "kind = \"ss\"\na = [[0.0, 1.0], [{}, {}]]\nb = [[0.0], [1.0]]\nc = [[{alpha}, 0.0]]",
+            -w * w,
+            -2.0 * zeta * w
+        ),
+    ];
+    let csv_dir = std::env::temp_dir().join(format!("nanoservo-sf-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&csv_dir).unwrap();
+    let samples: Vec<f64> = (0..500)
+        .map(|k| if (k / 50) % 2 == 0 { 0.5 } else { -0.5 })
+        .collect();
+    let csv: String = std::iter::once("r".to_string())
+        .chain(samples.iter().map(|x| x.to_string()))
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(csv_dir.join("r.csv"), csv).unwrap();
+    let mut reports = Vec::new();
+    for p in &plants {
+        let src = format!(
+            "sample_rate_hz = 2000.0\nduration_s = 0.25\n[[actuator]]\nname = \"a\"\n[actuator.plant]\n{p}\n\
+             [actuator.controller]\nnum = [2.0]\nden = [1.0, -1.0]\n[reference]\nkind = \"csv\"\npath = \"r.csv\"\n"
+        );
+        let s = parse(&src, "forms.toml", &csv_dir).unwrap();
+        let out = run_scenario(&s, "forms.toml", &src).unwrap();
+        let tr = out.trace.unwrap();
+        assert!(tr.r[0] == samples, "CSV reference not reproduced");
+        reports.push((out.report.base_loop, tr.y[0].clone()));
+    }
+    let (l0, y0) = &reports[0];
+    assert!(l0.stable);
+    for (l, y) in &reports[1..] {
+        assert!(
+            (l.gain_margin_db - l0.gain_margin_db).abs() < 1e-6,
+            "{l:?} vs {l0:?}"
+        );
+        assert!(
+            (l.phase_margin_deg - l0.phase_margin_deg).abs() < 1e-6,
+            "{l:?} vs {l0:?}"
+        );
+        assert!(
+            (l.closed_loop_max_pole_magnitude - l0.closed_loop_max_pole_magnitude).abs() < 1e-9
+        );
+        let scale = y0.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let d = y
+            .iter()
+            .zip(y0)
+            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(d <= 1e-6 * scale, "trajectories differ by {d}");
+    }
+    let _ = std::fs::remove_dir_all(&csv_dir);
+}
+
+/// `export` argument errors are one line with exit code 2.
+#[test]
+fn cli_export_bad_format_is_a_usage_error() {
+    let f = scenarios_dir().join("piezo_two_mode.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args(["export", f.to_str().unwrap(), "--format", "fortran"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1);
+    assert!(err.contains("unknown format 'fortran'"), "{err}");
+    let o = Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args([
+            "export",
+            f.to_str().unwrap(),
+            "--format",
+            "c",
+            "--convention",
+            "cmsis",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(String::from_utf8(o.stdout).unwrap().contains("-a1"));
+}
