@@ -1,0 +1,203 @@
+//! Shared helpers of the reliability tests (`reliability_*.rs`, `soak_*.rs`): the AFC-DISO
+//! controller of the reproduction rebuilt in `f32` from the same design, and that controller as a
+//! [`sim_harness::sim::Controller`] (the plant stays `f64`: it is the physics, the controller
+//! is what the firmware runs).
+
+#![allow(dead_code)]
+
+use afc_core::afc::{AfcBank, AfcChannel};
+use afc_core::diso::{ActuatorChain, DisoBanks, DisoController, DisoState};
+use afc_core::{Iir, Saturation, SosCascade};
+use diso_plant::presets::afc_diso as preset;
+use sim_harness::metrics::harmonic_amplitude;
+use sim_harness::scenarios::afc_diso::closed_loop::{Ctl, HARMONICS_HZ, PERIOD};
+use sim_harness::scenarios::afc_diso::FS_HZ;
+use sim_harness::sim::Controller;
+
+/// The AFC-DISO controller type in `f32` (11 shared, 6 lower, 5 upper channels).
+pub type Ctl32 = DisoController<f32, 11, 6, 5>;
+
+fn channel32(c: &AfcChannel<f64>) -> AfcChannel<f32> {
+    let h = (c.omega_t() * PERIOD as f64 / std::f64::consts::TAU).round() as u32;
+    let mut ch =
+        AfcChannel::<f32>::from_period(h, PERIOD as u32, c.lambda() as f32, c.theta() as f32)
+            .unwrap();
+    if c.leakage() != 0.0 {
+        ch = ch.with_leakage(c.leakage() as f32).unwrap();
+    }
+    if let Some(m) = c.max_amplitude() {
+        ch = ch.with_max_amplitude(m as f32).unwrap();
+    }
+    ch
+}
+
+fn bank32<const N: usize>(b: &AfcBank<f64, N>) -> AfcBank<f32, N> {
+    AfcBank::new(b.channels().each_ref().map(channel32))
+}
+
+fn chain32(c: &ActuatorChain<f64, 4, 4>, num: &[f64], den: &[f64]) -> ActuatorChain<f32, 4, 4> {
+    let ctl = Iir::<f32, 4>::new(num, den).unwrap();
+    let notch = SosCascade::new(
+        c.notch().gain() as f32,
+        c.notch().sections().map(|s| s.cast::<f32>().unwrap()),
+    )
+    .unwrap();
+    match c.limit() {
+        Some(s) => {
+            let (lo, hi) = s.limits();
+            ActuatorChain::new(ctl, notch, Saturation::new(lo as f32, hi as f32).unwrap())
+        }
+        None => ActuatorChain::unlimited(ctl, notch),
+    }
+}
+
+/// `ctl` (designed in `f64` by the reproduction) with every coefficient rounded to `f32`; the
+/// main controllers are re-designed from the paper's polynomials in `f64` and cast by
+/// [`Iir::new`] (the same path the firmware takes).
+pub fn to_f32(ctl: &Ctl) -> Ctl32 {
+    let b = ctl.banks();
+    let banks = DisoBanks {
+        shared: bank32(&b.shared),
+        lower: bank32(&b.lower),
+        upper: bank32(&b.upper),
+    };
+    DisoController::new(
+        chain32(ctl.lower(), &preset::C_MLP_NUM, &preset::C_MLP_DEN),
+        chain32(ctl.upper(), &preset::C_MUP_NUM, &preset::C_MUP_DEN),
+        banks,
+        ctl.arrangement(),
+    )
+    .unwrap()
+}
+
+/// A DISO controller of float type `F` as a [`Controller`]: `e = r − (y_lp + y_up)` formed in
+/// `f64` and rounded to `F` (the sensor reading the firmware gets), commands widened to `f64`.
+pub struct Loop<F: num_traits::Float> {
+    /// the controller
+    pub ctl: DisoController<F, 11, 6, 5>,
+    /// its state
+    pub state: DisoState<F, 11, 6, 5>,
+    /// ticks with a clipped command
+    pub saturated_ticks: usize,
+}
+
+impl<F: num_traits::Float> Loop<F> {
+    /// Fresh state.
+    pub fn new(ctl: DisoController<F, 11, 6, 5>) -> Self {
+        let state = ctl.new_state();
+        Self {
+            ctl,
+            state,
+            saturated_ticks: 0,
+        }
+    }
+    /// `(p, q)` of every channel of the bank the arrangement runs, widened to `f64`.
+    pub fn coefficients(&self) -> Vec<(f64, f64)> {
+        let w = |x: F| x.to_f64().unwrap();
+        let s = &self.state;
+        s.shared_bank()
+            .channels()
+            .iter()
+            .chain(s.lower_bank().channels())
+            .chain(s.upper_bank().channels())
+            .map(|c| (w(c.p()), w(c.q())))
+            .collect()
+    }
+}
+
+impl<F: num_traits::Float> Controller for Loop<F> {
+    fn errors(&self) -> usize {
+        1
+    }
+    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        let err = r[0] - (y[0] + y[1]);
+        let out = self.ctl.tick(&mut self.state, F::from(err).unwrap());
+        if out.saturated_lp || out.saturated_up {
+            self.saturated_ticks += 1;
+        }
+        e[0] = err;
+        u[0] = out.u_lp.to_f64().unwrap();
+        u[1] = out.u_up.to_f64().unwrap();
+    }
+}
+
+/// Amplitudes of `e` at 10, 20, …, 210 Hz over `window` (an integer number of reference
+/// periods), µm.
+pub fn harmonics(window: &[f64]) -> Vec<f64> {
+    HARMONICS_HZ
+        .iter()
+        .map(|&f| harmonic_amplitude(window, f, FS_HZ))
+        .collect()
+}
+
+/// The adaptive hysteresis loop of the reproduction (`scenarios::hysteresis::adaptive`: the
+/// compensator of eqs. (14)/(17) fed every tick with the RLS estimate of Appendix A from the
+/// filtered regressors (18)–(20)) in float type `F`, as a [`Controller`]. Records
+/// `e(k) = r(k−1) − x(k)` like the reproduction's `FfController`.
+pub struct Adaptive<F: num_traits::Float> {
+    /// the compensator
+    pub comp: afc_core::HysteresisCompensator<F>,
+    /// the regressor filters
+    pub regressor: hysteresis::FilteredRegressor<F>,
+    /// the estimator
+    pub rls: hysteresis::Rls<F, 3>,
+    r_prev: F,
+    u_prev: F,
+}
+
+impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
+    /// The reproduction's adaptive settings (generic start `ID_THETA0`, `P(0) = ID_P0`,
+    /// `R0 = 10‖P(0)‖`, regressor filters at `REGRESSOR_FC_HZ`) with forgetting factor `lambda`
+    /// (1/s), all rounded to `F`.
+    pub fn new(lambda: f64) -> Self {
+        use sim_harness::scenarios::hysteresis::{ID_P0, ID_THETA0, REGRESSOR_FC_HZ};
+        let f = |x: f64| F::from(x).unwrap();
+        let norm0 = ID_P0.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let [a, b, g] = ID_THETA0;
+        Self {
+            comp: afc_core::HysteresisCompensator::new(
+                afc_core::ChCoefficients::from_ch(f(a), f(b), f(g)).unwrap(),
+                F::zero(),
+            ),
+            regressor: hysteresis::FilteredRegressor::new(f(REGRESSOR_FC_HZ), f(HYST_TS)).unwrap(),
+            rls: hysteresis::Rls::new(
+                ID_THETA0.map(f),
+                ID_P0.map(f),
+                hysteresis::RlsConfig {
+                    lambda: f(lambda),
+                    r0: f(10.0 * norm0),
+                    dt: f(HYST_TS),
+                },
+            )
+            .unwrap(),
+            r_prev: F::zero(),
+            u_prev: F::zero(),
+        }
+    }
+    /// `θ̂ = (α̂, β̂, γ̂)` widened to `f64`.
+    pub fn theta(&self) -> [f64; 3] {
+        self.rls.theta().map(|v| v.to_f64().unwrap())
+    }
+}
+
+/// Sample time of the hysteresis reproduction (50 kHz), s.
+pub const HYST_TS: f64 = sim_harness::scenarios::hysteresis::signals::TS;
+
+impl<F: num_traits::Float + num_traits::FloatConst> Controller for Adaptive<F> {
+    fn errors(&self) -> usize {
+        1
+    }
+    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        let (r64, x64) = (r[0], y[0]);
+        let (r, x) = (F::from(r64).unwrap(), F::from(x64).unwrap());
+        let phi = self.regressor.tick(self.u_prev, x);
+        self.rls.update(phi.phi, phi.z);
+        let [a, b, g] = self.rls.theta();
+        self.comp.propose(a, b, g);
+        let cmd = self.comp.tick(r);
+        e[0] = self.r_prev.to_f64().unwrap() - x64;
+        u[0] = cmd.to_f64().unwrap();
+        self.r_prev = r;
+        self.u_prev = cmd;
+    }
+}
