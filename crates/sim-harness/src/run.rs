@@ -829,30 +829,6 @@ impl sim::Plant for SsPlant {
     }
 }
 
-/// The actuators' plants side by side.
-pub struct StagePlant(pub Vec<Box<dyn sim::Plant>>);
-
-impl sim::Plant for StagePlant {
-    fn inputs(&self) -> usize {
-        self.0.len()
-    }
-    fn outputs(&self) -> usize {
-        self.0.len()
-    }
-    fn output(&self, y: &mut [f64]) {
-        for (p, yi) in self.0.iter().zip(y.iter_mut()) {
-            let mut v = [0.0];
-            p.output(&mut v);
-            *yi = v[0];
-        }
-    }
-    fn update(&mut self, u: &[f64]) {
-        for (p, ui) in self.0.iter_mut().zip(u) {
-            p.update(std::slice::from_ref(ui));
-        }
-    }
-}
-
 /// xorshift64* with Box-Muller: reproducible Gaussian noise.
 #[derive(Clone, Debug)]
 pub struct Rng(u64);
@@ -1122,7 +1098,7 @@ pub fn run_scenario(s: &Scenario, file: &str, src: &str) -> Result<RunOutput, Sc
             })
             .collect::<Result<_, _>>()
             .map_err(fail)?;
-        let mut plant = StagePlant(plants);
+        let mut plant = sim::Diagonal(plants);
         let mut ctl = ScenarioController::new(d.clone(), s.disturbance.clone(), s.noise);
         let tr = sim::simulate(
             &mut plant,
