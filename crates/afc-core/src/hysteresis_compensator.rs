@@ -230,6 +230,8 @@ pub enum CompensatorStatus {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HysteresisCompensator<F> {
     coeffs: ChCoefficients<F>,
+    /// `1/c` of `coeffs`, computed when a set is accepted so a tick divides only in eq. (17)
+    inv_c: F,
     w_h: F,
     r_prev: F,
     status: CompensatorStatus,
@@ -252,6 +254,7 @@ impl<F: Float> HysteresisCompensator<F> {
     pub fn new(coeffs: ChCoefficients<F>, r0: F) -> Self {
         Self {
             coeffs,
+            inv_c: coeffs.c.recip(),
             w_h: F::zero(),
             r_prev: if r0.is_finite() { r0 } else { F::zero() },
             status: CompensatorStatus::Initial,
@@ -286,6 +289,7 @@ impl<F: Float> HysteresisCompensator<F> {
         match ChCoefficients::from_ch(alpha, beta, gamma) {
             Ok(c) => {
                 self.coeffs = c;
+                self.inv_c = c.c.recip();
                 let bound = c.w_h_bound();
                 self.w_h = self.w_h.max(-bound).min(bound);
                 self.status = CompensatorStatus::Accepted;
@@ -322,17 +326,19 @@ impl<F: Float> HysteresisCompensator<F> {
         let three = two + one;
         let four = two + two;
         let nine = three * three;
+        // The RK3 weights are constants (folded at compile time): no division by 3 per tick.
+        let (w1, w2, w3) = (two / nine, one / three, four / nine);
         let w = self.w_h;
         let k1 = self.slope(w, up);
         let k2 = self.slope(w + dr / two * k1, up);
         let k3 = self.slope(w + three * dr / four * k2, up);
-        let w_new = w + dr * (two / nine * k1 + k2 / three + four / nine * k3);
+        let w_new = w + dr * (w1 * k1 + w2 * k2 + w3 * k3);
         if w_new.is_finite() {
             let bound = self.coeffs.w_h_bound();
             self.w_h = w_new.max(-bound).min(bound);
         }
         self.r_prev = r;
-        let u = (r - self.w_h) / self.coeffs.c;
+        let u = (r - self.w_h) * self.inv_c;
         if u.is_finite() {
             u
         } else {
