@@ -212,6 +212,18 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             Ok(t.render())
         }
         Command::Run { file, out } => {
+            let (sc, src) = crate::scenario_file::parse_file(file).map_err(RunError::Scenario)?;
+            let name = file.display().to_string();
+            if let Some(r) = crate::sections::run(&sc, &name, &src) {
+                let r = r.map_err(RunError::Scenario)?;
+                if let Some(dir) = out {
+                    r.write(dir).map_err(RunError::Failed)?;
+                }
+                if inv.json {
+                    return to_json(&r.json);
+                }
+                return Ok(r.text);
+            }
             let r = crate::run::run_file(file, out.as_deref()).map_err(RunError::Scenario)?;
             if inv.json {
                 return to_json(&r.report);

@@ -307,6 +307,9 @@ pub fn render(
 pub fn export_file(path: &Path, format: Format, c: Convention) -> Result<String, ScenarioError> {
     let (s, src) = sf::parse_file(path)?;
     let file = path.display().to_string();
+    if let Some(r) = crate::sections::export(&s, &file, &src, format, c) {
+        return r;
+    }
     let d = run::design(&s, &file, &src)?;
     let name = if s.name.is_empty() {
         path.file_stem()

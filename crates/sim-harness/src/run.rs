@@ -419,15 +419,16 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         );
     }
     let ts = 1.0 / fs;
-    if s.actuator.get_ref().is_empty() {
-        return ctx.err(s.actuator.span(), "expected at least one [[actuator]]");
-    }
+    let Some(actuators) = s.actuator.as_ref().filter(|a| !a.get_ref().is_empty()) else {
+        let span = s.actuator.as_ref().map_or(0..0, toml::Spanned::span);
+        return ctx.err(span, "expected at least one [[actuator]]");
+    };
     let mut acts = Vec::new();
-    for a in s.actuator.get_ref() {
+    for a in actuators.get_ref() {
         let (plant, plant_ss) = discretize(&ctx, &a.plant, ts)?;
         let (num, den, cspan) = match &a.controller {
             Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
-            None => (vec![1.0], vec![1.0], s.actuator.span()),
+            None => (vec![1.0], vec![1.0], actuators.span()),
         };
         let controller_tf = DiscreteTf::new(num.clone(), den.clone(), ts).map_err(|e| {
             located(
@@ -536,7 +537,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
     };
     // θ auto needs the base loop, so the banks come after the chains.
     let base = d.clone();
-    for (i, a) in s.actuator.get_ref().iter().enumerate() {
+    for (i, a) in actuators.get_ref().iter().enumerate() {
         if let Some(spec) = &a.afc {
             let ad = base
                 .actuators

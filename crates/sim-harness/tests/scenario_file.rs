@@ -51,7 +51,7 @@ fn new_stage_two_mode_piezo_afc_removes_its_three_harmonics() {
         .simulation
         .unwrap();
     let mut s_off = s.clone();
-    s_off.actuator.get_mut()[0].afc = None;
+    s_off.actuator.as_mut().unwrap().get_mut()[0].afc = None;
     assert_eq!(with.harmonic_residuals.len(), 3);
     for [f, a] in &with.harmonic_residuals {
         assert!(*a < 1e-3, "residual at {f} Hz = {a} µm");

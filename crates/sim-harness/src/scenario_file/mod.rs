@@ -11,6 +11,11 @@
 //! line and column, and what was expected. Unknown keys are errors (typos do not pass
 //! silently).
 
+pub mod coupled;
+pub mod dual_stage;
+pub mod hysteresis;
+pub mod overrides;
+
 use core::fmt;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -31,8 +36,9 @@ pub struct Scenario {
     /// Length of the window at the end of the run over which RMS/MAX and the harmonic
     /// residuals are evaluated, s (default: the last 20 % of the run).
     pub evaluate_last_s: Option<f64>,
-    /// The actuators (`[[actuator]]`), at least one; their outputs add.
-    pub actuator: Spanned<Vec<Actuator>>,
+    /// The actuators (`[[actuator]]`); their outputs add. At least one, unless the file
+    /// describes its stage with one of the paper sections below instead.
+    pub actuator: Option<Spanned<Vec<Actuator>>>,
     /// A bank shared by all actuators (the AFC-DISO paper's "previous" scheme): fed by `e`,
     /// its output added to the error at every controller input. θ `auto` = eq. (15).
     pub afc: Option<Spanned<AfcSpec>>,
@@ -45,6 +51,15 @@ pub struct Scenario {
     pub noise: Option<Noise>,
     /// Frequency band of the `max |S|` report.
     pub analysis: Option<Analysis>,
+    /// A piezo stage with Coleman-Hodgdon hysteresis, its inverse compensator and RLS
+    /// identification (the hysteresis paper), instead of `[[actuator]]`.
+    pub hysteresis: Option<Spanned<hysteresis::HysteresisSection>>,
+    /// A linear-motor + piezo dual-stage actuator under 2-DOF DCF control with PTOS mode
+    /// switching (the DCF paper), instead of `[[actuator]]`.
+    pub dual_stage: Option<Spanned<dual_stage::DualStageSection>>,
+    /// A coupled 2-axis (2×2) stage with feedback, FIR decoupler and MIIC learning (the MIIC
+    /// paper), instead of `[[actuator]]`.
+    pub coupled: Option<Spanned<coupled::CoupledSection>>,
     /// Directory of the file (set by [`parse_file`]; CSV references are relative to it).
     #[serde(skip)]
     pub base_dir: PathBuf,

@@ -1,0 +1,97 @@
+//! `nanoservo run` and `nanoservo export` for scenario files that describe their stage with a
+//! paper section (`[hysteresis]`, `[dual_stage]`, `[coupled]`) instead of `[[actuator]]`.
+//!
+//! Each section has one module with its design (shared with the paper reproduction, which
+//! loads `scenarios/<paper>.toml` through [`crate::paper_files`]), its `run` and its `export`.
+
+pub mod coupled;
+pub mod dual_stage;
+pub mod hysteresis;
+
+use crate::export::{Convention, Format};
+use crate::scenario_file::{Scenario, ScenarioError};
+use std::path::Path;
+
+/// What `run` produced for a section scenario.
+#[derive(Clone, Debug)]
+pub struct SectionOutput {
+    /// `--json` output.
+    pub json: serde_json::Value,
+    /// The human-readable summary.
+    pub text: String,
+    /// Files for `--out DIR` (name, bytes): figures, CSV traces, `report.json`.
+    pub files: Vec<(String, Vec<u8>)>,
+}
+
+impl SectionOutput {
+    /// Writes [`Self::files`] into `dir`, all or nothing ([`crate::staging`]).
+    pub fn write(&self, dir: &Path) -> Result<(), String> {
+        crate::staging::write_staged(dir, |tmp| {
+            for (name, bytes) in &self.files {
+                std::fs::write(tmp.join(name), bytes)
+                    .map_err(|e| format!("cannot write {name}: {e}"))?;
+            }
+            Ok(())
+        })
+    }
+}
+
+fn sections_present(s: &Scenario) -> usize {
+    usize::from(s.hysteresis.is_some())
+        + usize::from(s.dual_stage.is_some())
+        + usize::from(s.coupled.is_some())
+        + usize::from(s.actuator.is_some())
+}
+
+fn one_stage(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
+    if sections_present(s) > 1 {
+        return Err(ScenarioError {
+            file: file.to_string(),
+            at: None,
+            message: "expected one stage description: [[actuator]], [hysteresis], [dual_stage] \
+                      or [coupled], not several"
+                .into(),
+        });
+    }
+    Ok(())
+}
+
+/// `run` for a section scenario; `None` when the file uses `[[actuator]]` (or nothing).
+pub fn run(s: &Scenario, file: &str, src: &str) -> Option<Result<SectionOutput, ScenarioError>> {
+    if let Err(e) = one_stage(s, file) {
+        return Some(Err(e));
+    }
+    if let Some(h) = &s.hysteresis {
+        return Some(hysteresis::run(s, h, file, src));
+    }
+    if let Some(d) = &s.dual_stage {
+        return Some(dual_stage::run(s, d, file, src));
+    }
+    if let Some(c) = &s.coupled {
+        return Some(coupled::run(s, c, file, src));
+    }
+    None
+}
+
+/// `export` for a section scenario; `None` when the file uses `[[actuator]]` (or nothing).
+pub fn export(
+    s: &Scenario,
+    file: &str,
+    src: &str,
+    format: Format,
+    convention: Convention,
+) -> Option<Result<String, ScenarioError>> {
+    if let Err(e) = one_stage(s, file) {
+        return Some(Err(e));
+    }
+    if let Some(h) = &s.hysteresis {
+        return Some(hysteresis::export(s, h, file, src, format, convention));
+    }
+    if let Some(d) = &s.dual_stage {
+        return Some(dual_stage::export(s, d, file, src, format, convention));
+    }
+    if let Some(c) = &s.coupled {
+        return Some(coupled::export(s, c, file, src, format, convention));
+    }
+    None
+}
