@@ -19,7 +19,7 @@ fn file() -> std::path::PathBuf {
 fn afc_diso_toml_matches_the_paper_presets() {
     let (s, _) = parse_file(&file()).unwrap();
     assert_eq!(*s.sample_rate_hz.get_ref(), 1.0 / preset::TS);
-    let acts = s.actuator.get_ref();
+    let acts = s.actuator.as_ref().unwrap().get_ref();
     let tables: [&[(f64, f64, f64)]; 2] =
         [&preset::LOWER_PIEZO_TABLE1, &preset::UPPER_PIEZO_TABLE2];
     let ctl = [
