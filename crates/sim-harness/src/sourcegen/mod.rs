@@ -6,6 +6,11 @@
 //! fail if the checked-in copy differs; `UPDATE_GENERATED=1 cargo test -p sim-harness --test
 //! 'sourcegen*'` rewrites them.
 
+pub mod afc_diso;
+pub mod dcf;
+pub mod hysteresis;
+pub mod miic;
+
 use std::path::{Path, PathBuf};
 
 /// First lines of every generated file.

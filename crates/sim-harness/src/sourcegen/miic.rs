@@ -1,0 +1,1 @@
+//! Generated data of the MIIC paper (diso_plant::presets::miic), from its scenario file.
