@@ -78,7 +78,8 @@ impl<F: Float> ChParams<F> {
 }
 
 /// One row of Table I: the reference the parameters were identified for, `(α, β, γ)`, and the
-/// linear gain `K` (µm/V) of eq. (8).
+/// linear gain `K` (µm/V) of eq. (8). The rows are [`TABLE_I`], generated from the paper's
+/// scenario file `scenarios/hysteresis.toml`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TableISet {
     /// The row label as printed.
@@ -101,44 +102,10 @@ impl TableISet {
     }
 }
 
-/// Table I of the hysteresis paper, in the printed order.
-pub const TABLE_I: [TableISet; 5] = [
-    TableISet {
-        name: "2.5 um @ 5.0 Hz",
-        amplitude_um: 2.5,
-        frequency_hz: Some(5.0),
-        theta: [3.26e-2, 1.36e-1, 5.96e-3],
-        k: 0.141,
-    },
-    TableISet {
-        name: "5.0 um @ 2.5 Hz",
-        amplitude_um: 5.0,
-        frequency_hz: Some(2.5),
-        theta: [1.91e-2, 1.49e-1, 4.05e-3],
-        k: 0.156,
-    },
-    TableISet {
-        name: "5.0 um @ 5.0 Hz",
-        amplitude_um: 5.0,
-        frequency_hz: Some(5.0),
-        theta: [2.10e-2, 1.47e-1, 4.29e-3],
-        k: 0.155,
-    },
-    TableISet {
-        name: "7.5 um @ 5.0 Hz",
-        amplitude_um: 7.5,
-        frequency_hz: Some(5.0),
-        theta: [1.59e-2, 1.55e-1, 3.55e-3],
-        k: 0.165,
-    },
-    TableISet {
-        name: "Filtered PRBS",
-        amplitude_um: 5.0,
-        frequency_hz: None,
-        theta: [3.32e-2, 1.36e-1, 6.15e-3],
-        k: 0.154,
-    },
-];
+// `TABLE_I`: generated from `scenarios/hysteresis.toml` (its `[[hysteresis.set]]` entries) by
+// `sim-harness` (`src/sourcegen/hysteresis.rs`); `UPDATE_GENERATED=1 cargo test -p sim-harness
+// --test sourcegen_hysteresis` rewrites it, and that test fails when it is out of date.
+include!("table_i.rs");
 
 /// The plant of eq. (1) (with `x = w`, eq. (9)): state `w` (µm) and the last input `u` (V).
 ///

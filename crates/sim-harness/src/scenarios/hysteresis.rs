@@ -1,13 +1,24 @@
 //! Reproduction of the hysteresis paper (Eielsen, Gravdahl, Pettersen, Rev. Sci. Instrum. 83,
 //! 085001, 2012) at 50 kHz: Tables I–III, the online identification of Appendix A and the
-//! adaptive loop.
+//! adaptive loop; and the design/simulation code that `nanoservo run` uses for any
+//! `[hysteresis]` scenario ([`crate::sections::hysteresis`]).
+//!
+//! # Setup
+//! The whole setup (Table I, the sample rate, the references, the identification and
+//! adaptive-loop settings, the realistic extras, run lengths) is `scenarios/hysteresis.toml`,
+//! read through [`crate::paper_files::load`] and validated into a
+//! [`Setup`] by
+//! [`crate::scenario_file::hysteresis::validate`]. Only the paper's *reported* results
+//! ([`PAPER_TABLE2`], [`PAPER_TABLE3`], [`PAPER_PRBS_CASE`]) and the evaluation criteria
+//! ([`ID_CRITERION`], [`RECOVERY_UM`]) are in this module. [`paper`] is a generated mirror of a
+//! few file values for code that needs constants (the reliability tests).
 //!
 //! # What is simulated
-//! The plant is the Coleman-Hodgdon model (1) with a Table I parameter set
-//! ([`hysteresis::ChPlant`], input linearly interpolated per step, Bogacki–Shampine RK3), and
-//! `x = w` (eq. (9)); "realistic" runs add a 1.5 kHz mechanical mode (ζ = 0.05, unit DC gain,
-//! exact ZOH) after the hysteresis and 5 nm rms white sensor noise. Every run goes through
-//! [`crate::sim::simulate`].
+//! The plant is the Coleman-Hodgdon model (1) with a parameter set ([`hysteresis::ChPlant`],
+//! input linearly interpolated per step, Bogacki–Shampine RK3), and `x = w` (eq. (9));
+//! "realistic" runs add a mechanical mode (`[hysteresis.realistic]`: 1.5 kHz, ζ = 0.05, unit DC
+//! gain, exact ZOH) after the hysteresis and white sensor noise (5 nm rms). Every run goes
+//! through [`crate::sim::simulate`], via [`simulate_stage`].
 //!
 //! - **Linear feed-forward** (eq. (11)): `u = r/K̂` with `K̂` the least-squares gain of the
 //!   stationary loop (eq. (12) solved non-recursively, [`hysteresis::fit_gain`]), iterated to
@@ -20,65 +31,112 @@
 //!   `e(k) = r(k−1) − x(k)`, the error of the command whose response is measured (otherwise one
 //!   tick of reference motion, 2 nm for 5 µm at 5 Hz, would hide the exactness of the matched
 //!   compensator).
-//! - **Stationary error** is `max |e|` over the last period after 8 periods (triangles) or
-//!   6 PRBS periods; the loop contracts by `e^{−2aU}` per period, so 8 periods leave < 1e-4 of
-//!   the start-up transient.
+//! - **Stationary error** is `max |e|` over the last reference period after
+//!   `hysteresis.stationary_periods` (8) periods, for the triangles and the PRBS alike; the
+//!   loop contracts by `e^{−2aU}` per period, so 8 periods leave < 1e-4 of the start-up
+//!   transient.
 //! - **Where the paper's compensated residuals come from.** With a plant that *is* the model
 //!   the compensator is exact (matched column, ~1e-10 µm). The residual of Table II is model
-//!   mismatch; we reproduce it by compensating each row's plant with a *neighbouring* Table I
-//!   set, chosen by a computed rule: the other triangle set closest in the relative parameter
-//!   distance `max_i |θ_i/θ'_i − 1|` (for the PRBS plant, the triangle set closest to it).
-//! - **Identification** runs on linear feed-forward of the 5 µm @ 5 Hz triangle with the
-//!   plant's Table I gain, filtered regressors at 2.5 kHz, λ = 0.1 /s, from the generic start
-//!   `θ̂(0) = (1e-2, 1e-1, 1.5e-3)` (not derived from any Table I set) with
-//!   `P(0) = 1e-4·I` (normalization dominant: `n_s² ≈ 1e-4·|φ|² ≫ 1` at the start) and
-//!   `R0 = 10 ‖P(0)‖`. The adaptive loop uses λ = 0.2 /s, the fast end of the range in which
-//!   the covariance does not freeze (with λ = 0.1 /s it recovers in about 34 s instead of 18 s).
+//!   mismatch; we reproduce it by compensating each row's plant with a *neighbouring* set,
+//!   chosen by a computed rule ([`neighbour`]): the other set of the file closest in the
+//!   relative parameter distance `max_i |θ_i/θ'_i − 1|`.
+//! - **Identification** (`[hysteresis.identification]`) runs on linear feed-forward of the
+//!   5 µm @ 5 Hz triangle with the set's Table I gain, filtered regressors at 2.5 kHz,
+//!   λ = 0.1 /s, from the generic start `θ̂(0) = (1e-2, 1e-1, 1.5e-3)` (not derived from any
+//!   Table I set) with `P(0) = 1e-4·I` (normalization dominant: `n_s² ≈ 1e-4·|φ|² ≫ 1` at the
+//!   start) and `R0 = 10 ‖P(0)‖`. The adaptive loop uses λ = 0.2 /s, the fast end of the range
+//!   in which the covariance does not freeze (with λ = 0.1 /s it recovers in about 34 s
+//!   instead of 18 s).
 //! - **PRBS start-up.** The PRBS period starts at −4.7 µm while the plant starts at rest, so
 //!   the first tick is a large jump; it is a transient that the loop contracts away before the
-//!   measured (sixth) period.
+//!   measured period.
 
 pub mod output;
+pub mod paper;
 pub mod signals;
 
 use crate::report::{num, Table};
+use crate::scenario_file::hysteresis::{
+    self as schema, IdentificationSettings, ParamSet, RealisticSettings, RunSettings, SetReference,
+    Setup,
+};
+use crate::scenario_file::ScenarioError;
 use crate::scenarios::ReproductionOutput;
 use crate::sim::{simulate, Controller, ModalPlant, Plant, Trace};
 use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
 use diso_plant::{ModalSum, ModalZohPlant, Mode};
 use hysteresis::{
     extremal_gain, fit_gain, ChParams, ChPlant, FilteredRegressor, GainEstimator, Rls, RlsConfig,
-    TABLE_I,
 };
 use serde::Serialize;
-use signals::{prbs_period, Gauss, SmoothedTriangle, BLEND_FRACTION, FS_HZ, TS};
+use signals::{prbs_period, Gauss, SmoothedTriangle};
 
-/// Regressor filter cut-off, Hz (Appendix A).
-pub const REGRESSOR_FC_HZ: f64 = 2500.0;
-/// Forgetting factor of the identification runs, 1/s.
-pub const ID_LAMBDA: f64 = 0.1;
-/// Generic start of the identification, `(α, β, γ)`.
-pub const ID_THETA0: [f64; 3] = [1e-2, 1e-1, 1.5e-3];
-/// `P(0)` diagonal of the identification.
-pub const ID_P0: [f64; 3] = [1e-4, 1e-4, 1e-4];
-/// Sensor noise of the noisy/realistic runs, µm rms.
-pub const NOISE_UM: f64 = 5e-3;
-/// Frequency of the mechanical mode of the realistic runs, Hz.
-pub const MODE_HZ: f64 = 1500.0;
-/// Damping ratio of that mode.
-pub const MODE_ZETA: f64 = 0.05;
+pub use paper::{
+    ADAPTIVE_LAMBDA, ID_LAMBDA, ID_P0, ID_THETA0, REGRESSOR_FC_HZ, STATIONARY_PERIODS,
+};
 
-/// Table II of the paper: (linear feed-forward error, compensated error), µm, rows as
-/// [`TABLE_I`].
-pub const PAPER_TABLE2: [(f64, f64); 5] = [
-    (0.20, 0.016),
-    (0.54, 0.055),
-    (0.54, 0.045),
-    (0.93, 0.053),
-    (0.71, 0.30),
+/// Table II of the paper: (reference, linear feed-forward error µm, compensated error µm).
+pub const PAPER_TABLE2: [(&str, f64, f64); 5] = [
+    ("2.5 um @ 5.0 Hz", 0.20, 0.016),
+    ("5.0 um @ 2.5 Hz", 0.54, 0.055),
+    ("5.0 um @ 5.0 Hz", 0.54, 0.045),
+    ("7.5 um @ 5.0 Hz", 0.93, 0.053),
+    ("Filtered PRBS", 0.71, 0.30),
 ];
-/// Table III of the paper: (plant/reference row, compensator row, error µm).
-pub const PAPER_TABLE3: [(usize, usize, f64); 2] = [(0, 3, 0.28), (3, 0, 0.67)];
+/// Table III of the paper: (plant/reference set, compensator set, error µm).
+pub const PAPER_TABLE3: [(&str, &str, f64); 2] = [
+    ("2.5 um @ 5.0 Hz", "7.5 um @ 5.0 Hz", 0.28),
+    ("7.5 um @ 5.0 Hz", "2.5 um @ 5.0 Hz", 0.67),
+];
+/// The paper's PRBS result read as a mismatch case (Section IV.B, Table II): the filtered PRBS
+/// compensated with the 5.0 µm @ 5.0 Hz set, (plant set, compensator set, error µm,
+/// reduction %).
+pub const PAPER_PRBS_CASE: (&str, &str, f64, f64) =
+    ("Filtered PRBS", "5.0 um @ 5.0 Hz", 0.30, 59.0);
+/// The identification criterion: `max_i |θ̂_i/θ_i − 1|` below 1 %.
+pub const ID_CRITERION: f64 = 0.01;
+/// The adaptive loop's recovery criterion: per-period `max |e|` below 0.01 µm.
+pub const RECOVERY_UM: f64 = 0.01;
+
+/// The paper's setup: `scenarios/hysteresis.toml`, validated.
+pub fn paper_setup() -> Result<Setup, String> {
+    paper_setup_with(&[]).map_err(|e| e.to_string())
+}
+
+/// The paper's setup with `overrides` (dotted paths, e.g. `hysteresis.triangle.blend`).
+pub fn paper_setup_with(overrides: &[(String, toml::Value)]) -> Result<Setup, ScenarioError> {
+    let (s, src) = crate::paper_files::load("hysteresis.toml", overrides)?;
+    let file = "scenarios/hysteresis.toml";
+    let section = s.hysteresis.as_ref().ok_or_else(|| ScenarioError {
+        file: file.to_string(),
+        at: None,
+        message: "expected a [hysteresis] section".into(),
+    })?;
+    schema::validate(&s, section, file, &src)
+}
+
+fn get<'a, T>(v: &'a Option<T>, table: &str) -> Result<&'a T, String> {
+    v.as_ref()
+        .ok_or_else(|| format!("the scenario has no {table}; the reproduction needs it"))
+}
+
+fn stationary_periods(s: &Setup) -> Result<usize, String> {
+    s.stationary_periods
+        .ok_or_else(|| "the scenario has no hysteresis.stationary_periods".to_string())
+}
+
+fn set(s: &Setup, i: usize) -> Result<&ParamSet, String> {
+    s.sets.get(i).ok_or_else(|| format!("no parameter set {i}"))
+}
+
+fn params(s: &Setup, i: usize) -> Result<ChParams<f64>, String> {
+    Ok(set(s, i)?.params)
+}
+
+fn index(s: &Setup, name: &str) -> Result<usize, String> {
+    s.index(name)
+        .ok_or_else(|| format!("the scenario has no set named `{name}`"))
+}
 
 // ---------------------------------------------------------------------------------------------
 // Plant and controllers
@@ -107,12 +165,13 @@ impl HysteresisPlant {
             log_true: None,
         }
     }
-    /// Adds the [`MODE_HZ`] mechanical mode (unit DC gain) after the hysteresis.
-    pub fn with_mode(mut self) -> Result<Self, String> {
-        let w = std::f64::consts::TAU * MODE_HZ;
-        let g = ModalSum::new(vec![Mode::new(w * w, MODE_ZETA, w)]).map_err(|e| e.to_string())?;
+    /// Adds a mechanical mode of `mode_hz` (Hz) and damping ratio `zeta` with unit DC gain
+    /// after the hysteresis, discretized by exact ZOH at sample time `ts` (s).
+    pub fn with_mode(mut self, mode_hz: f64, zeta: f64, ts: f64) -> Result<Self, String> {
+        let w = std::f64::consts::TAU * mode_hz;
+        let g = ModalSum::new(vec![Mode::new(w * w, zeta, w)]).map_err(|e| e.to_string())?;
         self.mode = Some(ModalPlant::new(
-            ModalZohPlant::new(&g, TS).map_err(|e| e.to_string())?,
+            ModalZohPlant::new(&g, ts).map_err(|e| e.to_string())?,
         ));
         Ok(self)
     }
@@ -183,18 +242,19 @@ pub struct Identifier {
 }
 
 impl Identifier {
-    /// The identification settings of this reproduction with forgetting factor `lambda`.
-    pub fn new(lambda: f64) -> Result<Self, String> {
-        let norm0 = ID_P0.iter().map(|v| v * v).sum::<f64>().sqrt();
+    /// The identification settings `id` (regressor cut-off, `θ̂(0)`, `P(0)`, `R0`) with
+    /// forgetting factor `lambda` (1/s) at sample time `ts` (s).
+    pub fn new(id: &IdentificationSettings, lambda: f64, ts: f64) -> Result<Self, String> {
         Ok(Self {
-            regressor: FilteredRegressor::new(REGRESSOR_FC_HZ, TS).map_err(|e| e.to_string())?,
+            regressor: FilteredRegressor::new(id.regressor_cutoff_hz, ts)
+                .map_err(|e| e.to_string())?,
             rls: Rls::new(
-                ID_THETA0,
-                ID_P0,
+                id.theta0,
+                id.p0,
                 RlsConfig {
                     lambda,
-                    r0: 10.0 * norm0,
-                    dt: TS,
+                    r0: id.r0,
+                    dt: ts,
                 },
             )
             .map_err(|e| e.to_string())?,
@@ -282,12 +342,14 @@ impl Controller for FfController {
 pub struct Periodic(pub Vec<f64>);
 
 impl Periodic {
-    /// The smoothed triangle of `amp` µm at `freq` Hz.
-    pub fn triangle(amp: f64, freq: f64, blend: f64) -> Self {
+    /// The smoothed triangle of `amp` µm at `freq` Hz with smoothing `blend`, sampled at
+    /// `fs_hz`.
+    pub fn triangle(amp: f64, freq: f64, blend: f64, fs_hz: f64) -> Self {
         let tri = SmoothedTriangle { amp, freq, blend };
+        let ts = 1.0 / fs_hz;
         Self(
-            (0..tri.period_samples())
-                .map(|k| tri.value(k as f64 * TS))
+            (0..tri.period_samples(fs_hz))
+                .map(|k| tri.value(k as f64 * ts))
                 .collect(),
         )
     }
@@ -309,12 +371,13 @@ impl Periodic {
     }
 }
 
-/// Runs `periods` periods of `reference`; returns the trace.
+/// Runs `periods` periods of `reference` at sample time `ts` (s); returns the trace.
 pub fn run(
     plant: &mut HysteresisPlant,
     ctrl: &mut FfController,
     reference: &Periodic,
     periods: usize,
+    ts: f64,
 ) -> Trace {
     simulate(
         plant,
@@ -322,7 +385,7 @@ pub fn run(
         1,
         |k, r| r[0] = reference.at(k),
         periods * reference.len(),
-        TS,
+        ts,
     )
 }
 
@@ -334,83 +397,236 @@ pub fn last_max_abs_error(tr: &Trace, n: usize) -> f64 {
         .fold(0.0, |m, v| m.max(v.abs()))
 }
 
+/// One simulated stage: the trace and, for realistic runs, the noise-free displacement.
+#[derive(Clone, Debug)]
+pub struct StageRun {
+    /// The recorded loop (`e(k) = r(k−1) − x(k)` on the measured `x`).
+    pub trace: Trace,
+    /// Realistic runs: the noise-free displacement after the command of tick `k`, µm.
+    pub x_true: Option<Vec<f64>>,
+}
+
+impl StageRun {
+    /// Stationary error over the last `n` ticks, µm: `max |e|` of the trace, or for realistic
+    /// runs `max |r(k) − x_true(k)|` (the noise-free displacement after the command of tick
+    /// `k`).
+    pub fn stationary_error(&self, n: usize) -> f64 {
+        let tr = &self.trace;
+        match &self.x_true {
+            None => last_max_abs_error(tr, n),
+            Some(x_true) => {
+                let start = tr.len().saturating_sub(n);
+                (start..tr.len())
+                    .filter_map(|k| Some((tr.r[0][k] - x_true.get(k)?).abs()))
+                    .fold(0.0, f64::max)
+            }
+        }
+    }
+}
+
+/// The one simulation of a `[hysteresis]` stage: plant `plant` (with the mechanical mode and
+/// sensor noise of `realistic`, if given) under feed-forward `ff`, `ticks` ticks of
+/// `reference`.
+pub fn simulate_stage(
+    setup: &Setup,
+    plant: ChParams<f64>,
+    ff: Feedforward,
+    reference: &Periodic,
+    ticks: usize,
+    realistic: Option<&RealisticSettings>,
+) -> Result<StageRun, String> {
+    let mut p = HysteresisPlant::new(plant);
+    if let Some(x) = realistic {
+        p = p
+            .with_mode(x.mode_hz, x.mode_zeta, setup.ts)?
+            .with_noise(x.noise_um, x.noise_seed);
+        p.log_true = Some(Vec::with_capacity(ticks));
+    }
+    let mut c = FfController::new(ff);
+    let trace = simulate(
+        &mut p,
+        &mut c,
+        1,
+        |k, r| r[0] = reference.at(k),
+        ticks,
+        setup.ts,
+    );
+    Ok(StageRun {
+        trace,
+        x_true: p.log_true.take(),
+    })
+}
+
 /// The least-squares gain of the stationary loop under linear feed-forward, iterated to its
 /// fixed point from `k0`: `K̂ = Σ x(k+1) u(k) / Σ u(k)²` over the last period.
-pub fn ls_gain(params: ChParams<f64>, reference: &Periodic, k0: f64) -> f64 {
+pub fn ls_gain(
+    setup: &Setup,
+    params: ChParams<f64>,
+    reference: &Periodic,
+    k0: f64,
+) -> Result<f64, String> {
+    let periods = stationary_periods(setup)?;
     let mut k = k0;
     for _ in 0..6 {
-        let mut p = HysteresisPlant::new(params);
-        let mut c = FfController::new(Feedforward::Linear { k });
-        let tr = run(&mut p, &mut c, reference, STATIONARY_PERIODS + 1);
         let n = reference.len();
+        let tr = simulate_stage(
+            setup,
+            params,
+            Feedforward::Linear { k },
+            reference,
+            (periods + 1) * n,
+            None,
+        )?
+        .trace;
         let len = tr.len();
         let u = &tr.u[0][len - n - 1..len - 1];
         let x = &tr.y[0][len - n..];
         match fit_gain(u, x) {
-            Some(kn) if (kn - k).abs() < 1e-12 * k => return kn,
+            Some(kn) if (kn - k).abs() < 1e-12 * k => return Ok(kn),
             Some(kn) => k = kn,
-            None => return k,
+            None => return Ok(k),
         }
     }
-    k
+    Ok(k)
 }
 
-/// Periods simulated before the stationary period is measured.
-pub const STATIONARY_PERIODS: usize = 8;
-
 /// Stationary max error (µm) with linear feed-forward gain `k`.
-pub fn linear_error(params: ChParams<f64>, reference: &Periodic, k: f64) -> (f64, Trace) {
-    let mut p = HysteresisPlant::new(params);
-    let mut c = FfController::new(Feedforward::Linear { k });
-    let tr = run(&mut p, &mut c, reference, STATIONARY_PERIODS);
-    (last_max_abs_error(&tr, reference.len()), tr)
+pub fn linear_error(
+    setup: &Setup,
+    params: ChParams<f64>,
+    reference: &Periodic,
+    k: f64,
+) -> Result<(f64, Trace), String> {
+    let periods = stationary_periods(setup)?;
+    let r = simulate_stage(
+        setup,
+        params,
+        Feedforward::Linear { k },
+        reference,
+        periods * reference.len(),
+        None,
+    )?;
+    Ok((r.stationary_error(reference.len()), r.trace))
 }
 
 /// Stationary max error (µm) of the compensator with `comp_params` on a plant with `plant`.
 pub fn compensated_error(
+    setup: &Setup,
     plant: ChParams<f64>,
     comp_params: ChParams<f64>,
     reference: &Periodic,
-) -> (f64, Trace) {
-    let mut p = HysteresisPlant::new(plant);
+) -> Result<(f64, Trace), String> {
+    let periods = stationary_periods(setup)?;
     let comp = HysteresisCompensator::new(comp_params.coefficients(), 0.0);
-    let mut c = FfController::new(Feedforward::Compensated(comp));
-    let tr = run(&mut p, &mut c, reference, STATIONARY_PERIODS);
-    (last_max_abs_error(&tr, reference.len()), tr)
+    let r = simulate_stage(
+        setup,
+        plant,
+        Feedforward::Compensated(comp),
+        reference,
+        periods * reference.len(),
+        None,
+    )?;
+    Ok((r.stationary_error(reference.len()), r.trace))
 }
 
-fn params(i: usize) -> Result<ChParams<f64>, String> {
-    TABLE_I
-        .get(i)
-        .ok_or_else(|| format!("no Table I row {i}"))?
-        .params()
-        .map_err(|e| e.to_string())
-}
-
-/// The neighbouring Table I set of row `i` (see the module docs): the other Table I row with
+/// The neighbouring set of set `i` (see the module docs): the other set of the scenario with
 /// the smallest relative parameter distance `max_j |θ_j/θ'_j − 1|`.
-pub fn neighbour(i: usize) -> usize {
-    let th = |k: usize| TABLE_I.get(k).map_or([1.0; 3], |s| s.theta);
+pub fn neighbour(setup: &Setup, i: usize) -> usize {
+    let th = |k: usize| setup.sets.get(k).map_or([1.0; 3], |s| s.params.theta());
     let dist = |a: [f64; 3], b: [f64; 3]| {
         a.iter()
             .zip(b)
             .fold(0.0_f64, |m, (x, y)| m.max((x / y - 1.0).abs()))
     };
-    (0..TABLE_I.len())
+    (0..setup.sets.len())
         .filter(|&k| k != i)
         .min_by(|&a, &b| dist(th(i), th(a)).total_cmp(&dist(th(i), th(b))))
         .unwrap_or(0)
 }
 
-/// The reference of Table I row `i` (triangles with the given blend; the PRBS for row 4).
-pub fn reference(i: usize, blend: f64) -> Result<Periodic, String> {
-    let s = TABLE_I
-        .get(i)
-        .ok_or_else(|| format!("no Table I row {i}"))?;
-    match s.frequency_hz {
-        Some(f) => Ok(Periodic::triangle(s.amplitude_um, f, blend)),
-        None => Ok(Periodic(prbs_period()?)),
+/// The reference of set `i`: its smoothed triangle (blend of the setup) or the PRBS period.
+pub fn set_reference(setup: &Setup, i: usize) -> Result<Periodic, String> {
+    match set(setup, i)?.reference {
+        SetReference::Triangle {
+            amplitude_um,
+            frequency_hz,
+        } => Ok(Periodic::triangle(
+            amplitude_um,
+            frequency_hz,
+            setup.blend,
+            setup.fs_hz,
+        )),
+        SetReference::Prbs => Ok(Periodic(prbs_period(
+            get(&setup.prbs, "[hysteresis.prbs]")?,
+            setup.ts,
+        )?)),
     }
+}
+
+/// The reference of set `i` of the paper file (`scenarios/hysteresis.toml`) with the triangle
+/// smoothing `blend` instead of the file's.
+pub fn reference(i: usize, blend: f64) -> Result<Periodic, String> {
+    let mut s = paper_setup()?;
+    s.blend = blend;
+    set_reference(&s, i)
+}
+
+/// The file-name tag of a set's figures and CSV traces: `tri{A}um{f}hz` (`.` as `p`) or
+/// `prbs`.
+pub fn figure_tag(s: &ParamSet) -> String {
+    match s.reference {
+        SetReference::Triangle {
+            amplitude_um,
+            frequency_hz,
+        } => format!("tri{amplitude_um}um{frequency_hz}hz").replace('.', "p"),
+        SetReference::Prbs => "prbs".to_string(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The stage of `nanoservo run`
+
+/// What `nanoservo run` designs for a `[hysteresis]` stage.
+#[derive(Clone, Debug)]
+pub struct StageDesign {
+    /// Plant set index.
+    pub plant: usize,
+    /// Compensator set index (`None`: linear feed-forward).
+    pub compensator: Option<usize>,
+    /// The feed-forward law at rest.
+    pub feedforward: Feedforward,
+    /// Linear feed-forward only: the least-squares gain `K̂` of the plant on the run's set
+    /// reference, µm/V.
+    pub linear_gain: Option<f64>,
+    /// The set reference of the run (one period).
+    pub reference: Periodic,
+}
+
+/// Designs the `[hysteresis.run]` stage: the compensator of its set, or linear feed-forward
+/// with the least-squares gain of the plant on the run's set reference.
+pub fn design_stage(setup: &Setup, run: &RunSettings) -> Result<StageDesign, String> {
+    let reference = set_reference(setup, run.reference)?;
+    let plant = set(setup, run.plant)?;
+    let (feedforward, linear_gain) = match run.compensator {
+        Some(j) => (
+            Feedforward::Compensated(HysteresisCompensator::new(
+                params(setup, j)?.coefficients(),
+                0.0,
+            )),
+            None,
+        ),
+        None => {
+            let k = ls_gain(setup, plant.params, &reference, plant.k)?;
+            (Feedforward::Linear { k }, Some(k))
+        }
+    };
+    Ok(StageDesign {
+        plant: run.plant,
+        compensator: run.compensator,
+        feedforward,
+        linear_gain,
+        reference,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -434,7 +650,7 @@ pub struct Table2Row {
     /// `100 (1 − mismatch/linear)`, %.
     pub reduction_pct: f64,
     #[serde(skip)]
-    /// Table I row used by the compensator in the mismatch column.
+    /// Set used by the compensator in the mismatch column.
     pub mismatch_set: usize,
     #[serde(skip)]
     /// The linear feed-forward gain used, µm/V.
@@ -463,38 +679,41 @@ pub struct KRow {
     pub closed_form: f64,
     /// Least-squares gain of the simulated stationary loop, µm/V.
     pub least_squares: f64,
-    /// The online estimate of eq. (12) after [`ONLINE_K_SECONDS`] of linear feed-forward with
-    /// `u = r/K̂(t)`, from `K̂(0) = 0.1` µm/V, µm/V.
+    /// The online estimate of eq. (12) after `hysteresis.gain_estimator.duration_s` of linear
+    /// feed-forward with `u = r/K̂(t)` from `K̂(0) = k0`, µm/V.
     pub online: f64,
 }
 
-/// Length of the online-K run, s.
-pub const ONLINE_K_SECONDS: f64 = 40.0;
-/// Forgetting factor of the online K estimator, 1/s (N = 1: the covariance settles where
-/// `n_s²/m² = λ`, so λ = 0.5 adapts at about 0.5/s while averaging over 2 s ≫ one period).
-pub const ONLINE_K_LAMBDA: f64 = 0.5;
-
-/// Eq. (12) online: linear feed-forward whose gain is the running RLS estimate (the paper's
-/// "adapting the gain coefficient K"). Returns `K̂` at the end of the run, µm/V.
-pub fn online_gain(i: usize, blend: f64) -> Result<f64, String> {
-    let r = reference(i, blend)?;
-    let mut plant = HysteresisPlant::new(params(i)?);
-    let mut c = FfController::new(Feedforward::Linear { k: 0.1 });
+/// Eq. (12) online (`[hysteresis.gain_estimator]`): linear feed-forward whose gain is the
+/// running RLS estimate (the paper's "adapting the gain coefficient K") on set `i`. Returns
+/// `K̂` at the end of the run, µm/V.
+pub fn online_gain(setup: &Setup, i: usize) -> Result<f64, String> {
+    let g = get(&setup.gain_estimator, "[hysteresis.gain_estimator]")?;
+    let r = set_reference(setup, i)?;
+    let mut plant = HysteresisPlant::new(params(setup, i)?);
+    let mut c = FfController::new(Feedforward::Linear { k: g.k0 });
     c.gain = Some(
         GainEstimator::new(
-            0.1,
-            1e-3,
+            g.k0,
+            g.p0,
             RlsConfig {
-                lambda: ONLINE_K_LAMBDA,
-                r0: 1.0,
-                dt: TS,
+                lambda: g.lambda,
+                r0: g.r0,
+                dt: setup.ts,
             },
         )
         .map_err(|e| e.to_string())?,
     );
-    let periods = (ONLINE_K_SECONDS * FS_HZ / r.len() as f64).ceil() as usize;
+    let periods = (g.duration_s * setup.fs_hz / r.len() as f64).ceil() as usize;
     for _ in 0..periods {
-        let _ = simulate(&mut plant, &mut c, 1, |k, v| v[0] = r.at(k), r.len(), TS);
+        let _ = simulate(
+            &mut plant,
+            &mut c,
+            1,
+            |k, v| v[0] = r.at(k),
+            r.len(),
+            setup.ts,
+        );
     }
     Ok(c.gain.map_or(f64::NAN, |g| g.gain()))
 }
@@ -506,14 +725,15 @@ pub struct IdentificationResult {
     pub time_to_1pct_s: Option<f64>,
     /// Final `max_i |θ̂_i/θ_i − 1|`, noise-free.
     pub final_rel_error: f64,
-    /// Same for the mean estimate over the last 10 s with 5 nm sensor noise.
+    /// Same for the mean estimate over the last `average_last_s` with sensor noise.
     pub final_rel_error_noise: f64,
 }
 
 /// Adaptive-loop results.
 #[derive(Clone, Debug, Serialize)]
 pub struct AdaptiveResult {
-    /// Time from the plant switch after which the per-period max error stays below 0.01 µm, s.
+    /// Time from the plant switch after which the per-period max error stays below
+    /// [`RECOVERY_UM`], s.
     pub recovery_time_s: Option<f64>,
     /// Max error over the last period, µm.
     pub final_error_um: f64,
@@ -533,11 +753,11 @@ pub struct Report {
     /// The adaptive loop.
     pub adaptive: AdaptiveResult,
     #[serde(skip)]
-    /// Realistic mismatch (5 µm @ 5 Hz, mode + noise + neighbouring set): (linear, compensated).
+    /// Realistic mismatch (`[hysteresis.realistic]`: mode + noise + neighbouring set):
+    /// (linear, compensated), µm.
     pub realistic: (f64, f64),
     #[serde(skip)]
-    /// The PRBS compensated with the 5.0 µm @ 5.0 Hz set (the issue's mismatch case):
-    /// (error µm, reduction %).
+    /// [`PAPER_PRBS_CASE`]: (error µm, reduction %).
     pub prbs_with_5um_set: (f64, f64),
 }
 
@@ -546,26 +766,29 @@ pub type NamedTraces = Vec<(String, Trace)>;
 /// `(t s, max |e| µm)` per period.
 pub type ErrorSeries = Vec<(f64, f64)>;
 
-/// Table II (and the traces of row 2 and the PRBS for the figures).
-pub fn table2(blend: f64) -> Result<(Vec<Table2Row>, NamedTraces), String> {
+/// Table II (and the traces of the `figure_sets` for the figures).
+pub fn table2(setup: &Setup) -> Result<(Vec<Table2Row>, NamedTraces), String> {
     let mut rows = Vec::new();
     let mut traces = Vec::new();
-    for (i, s) in TABLE_I.iter().enumerate() {
-        let p = params(i)?;
-        let r = reference(i, blend)?;
-        let k = ls_gain(p, &r, s.k);
-        let (lin, tr_lin) = linear_error(p, &r, k);
-        let (matched, _) = compensated_error(p, p, &r);
-        let j = neighbour(i);
-        let (mis, tr_comp) = compensated_error(p, params(j)?, &r);
-        let (pl, pc) = PAPER_TABLE2.get(i).copied().unwrap_or((f64::NAN, f64::NAN));
-        if i == 2 || i == 4 {
-            let tag = if i == 2 { "tri5um5hz" } else { "prbs" };
+    for (i, s) in setup.sets.iter().enumerate() {
+        let p = s.params;
+        let r = set_reference(setup, i)?;
+        let k = ls_gain(setup, p, &r, s.k)?;
+        let (lin, tr_lin) = linear_error(setup, p, &r, k)?;
+        let (matched, _) = compensated_error(setup, p, p, &r)?;
+        let j = neighbour(setup, i);
+        let (mis, tr_comp) = compensated_error(setup, p, params(setup, j)?, &r)?;
+        let (pl, pc) = PAPER_TABLE2
+            .iter()
+            .find(|row| row.0 == s.name)
+            .map_or((f64::NAN, f64::NAN), |row| (row.1, row.2));
+        if setup.figure_sets.contains(&i) {
+            let tag = figure_tag(s);
             traces.push((format!("{tag}_linear"), tr_lin));
             traces.push((format!("{tag}_compensated"), tr_comp));
         }
         rows.push(Table2Row {
-            reference: s.name.to_string(),
+            reference: s.name.clone(),
             paper_linear_um: pl,
             linear_um: lin,
             paper_compensated_um: pc,
@@ -579,18 +802,16 @@ pub fn table2(blend: f64) -> Result<(Vec<Table2Row>, NamedTraces), String> {
     Ok((rows, traces))
 }
 
-/// Table III.
-pub fn table3() -> Result<Vec<Table3Row>, String> {
+/// Table III ([`PAPER_TABLE3`]'s cases on the file's sets).
+pub fn table3(setup: &Setup) -> Result<Vec<Table3Row>, String> {
     PAPER_TABLE3
         .iter()
-        .map(|&(i, j, paper)| {
-            let r = reference(i, BLEND_FRACTION)?;
-            let (e, _) = compensated_error(params(i)?, params(j)?, &r);
+        .map(|&(plant, comp, paper)| {
+            let (i, j) = (index(setup, plant)?, index(setup, comp)?);
+            let r = set_reference(setup, i)?;
+            let (e, _) = compensated_error(setup, params(setup, i)?, params(setup, j)?, &r)?;
             Ok(Table3Row {
-                case: format!(
-                    "{} using parameters of {}",
-                    TABLE_I[i].name, TABLE_I[j].name
-                ),
+                case: format!("{plant} using parameters of {comp}"),
                 paper_um: paper,
                 ours_um: e,
             })
@@ -598,50 +819,67 @@ pub fn table3() -> Result<Vec<Table3Row>, String> {
         .collect()
 }
 
-/// Table I gains: closed form (at the smoothed peak) and least squares.
-pub fn k_rows(blend: f64) -> Result<Vec<KRow>, String> {
-    (0..4)
-        .map(|i| {
-            let s = &TABLE_I[i];
-            let p = params(i)?;
-            let peak = s.amplitude_um * (1.0 - 1.5 * blend);
-            let cf = extremal_gain(p.coefficients(), peak).ok_or("no closed-form gain")?;
-            let r = reference(i, blend)?;
+/// Table I gains of the triangle sets: closed form (at the smoothed peak), least squares and
+/// eq. (12) online.
+pub fn k_rows(setup: &Setup) -> Result<Vec<KRow>, String> {
+    setup
+        .sets
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| match s.reference {
+            SetReference::Triangle { amplitude_um, .. } => Some((i, s, amplitude_um)),
+            SetReference::Prbs => None,
+        })
+        .map(|(i, s, amp)| {
+            let peak = amp * (1.0 - 1.5 * setup.blend);
+            let cf = extremal_gain(s.params.coefficients(), peak).ok_or("no closed-form gain")?;
+            let r = set_reference(setup, i)?;
             Ok(KRow {
-                reference: s.name.to_string(),
+                reference: s.name.clone(),
                 paper: s.k,
                 closed_form: cf,
-                least_squares: ls_gain(p, &r, s.k),
-                online: online_gain(i, blend)?,
+                least_squares: ls_gain(setup, s.params, &r, s.k)?,
+                online: online_gain(setup, i)?,
             })
         })
         .collect()
 }
 
-/// Identification run: linear feed-forward of row `row`'s reference on its plant for
-/// `seconds`, RLS with `lambda`; returns the per-period `(t, max rel error, θ̂)`.
+/// Identification run: linear feed-forward `u = r/K` of set `row` (its Table I gain) on its
+/// plant for `seconds`, RLS of `[hysteresis.identification]` with forgetting factor `lambda`,
+/// optional sensor noise `noise` µm rms; returns the per-period `(t, max rel error, θ̂)`.
 pub fn identify(
+    setup: &Setup,
     row: usize,
     lambda: f64,
     seconds: f64,
     noise: Option<f64>,
 ) -> Result<Vec<(f64, f64, [f64; 3])>, String> {
-    let p = params(row)?;
-    let r = reference(row, BLEND_FRACTION)?;
+    let id = get(&setup.identification, "[hysteresis.identification]")?;
+    let s = set(setup, row)?;
+    let p = s.params;
+    let r = set_reference(setup, row)?;
     let mut plant = HysteresisPlant::new(p);
-    if let Some(s) = noise {
-        plant = plant.with_noise(s, 0x5eed);
+    if let Some(sigma) = noise {
+        plant = plant.with_noise(sigma, id.noise_seed);
     }
-    let mut c = FfController::new(Feedforward::Linear { k: TABLE_I[row].k });
-    c.id = Some(Identifier::new(lambda)?);
-    let periods = (seconds * FS_HZ / r.len() as f64).ceil() as usize;
+    let mut c = FfController::new(Feedforward::Linear { k: s.k });
+    c.id = Some(Identifier::new(id, lambda, setup.ts)?);
+    let periods = (seconds * setup.fs_hz / r.len() as f64).ceil() as usize;
     let mut out = Vec::with_capacity(periods);
     for n in 0..periods {
         // one period per call; plant and controller keep their state between calls
-        let _ = simulate(&mut plant, &mut c, 1, |k, v| v[0] = r.at(k), r.len(), TS);
+        let _ = simulate(
+            &mut plant,
+            &mut c,
+            1,
+            |k, v| v[0] = r.at(k),
+            r.len(),
+            setup.ts,
+        );
         let th = c.id.as_ref().map_or([0.0; 3], |i| i.rls.theta());
         out.push((
-            (n + 1) as f64 * r.len() as f64 * TS,
+            (n + 1) as f64 * r.len() as f64 * setup.ts,
             p.max_rel_error(th),
             th,
         ));
@@ -659,14 +897,17 @@ pub fn settle_time(series: &[(f64, f64)], thr: f64) -> Option<f64> {
     }
 }
 
-/// Identification results (noise-free and with 5 nm noise, 60 s each).
-pub fn identification() -> Result<IdentificationResult, String> {
-    let clean = identify(2, ID_LAMBDA, 60.0, None)?;
+/// Identification results of `[hysteresis.identification]` (noise-free, and with its sensor
+/// noise: mean estimate over the last `average_last_s`).
+pub fn identification(setup: &Setup) -> Result<IdentificationResult, String> {
+    let id = get(&setup.identification, "[hysteresis.identification]")?;
+    let clean = identify(setup, id.set, id.lambda, id.duration_s, None)?;
     let series: Vec<(f64, f64)> = clean.iter().map(|(t, e, _)| (*t, *e)).collect();
-    let noisy = identify(2, ID_LAMBDA, 60.0, Some(NOISE_UM))?;
+    let noisy = identify(setup, id.set, id.lambda, id.duration_s, Some(id.noise_um))?;
+    let from = id.duration_s - id.average_last_s;
     let tail: Vec<&[f64; 3]> = noisy
         .iter()
-        .filter(|(t, _, _)| *t > 50.0)
+        .filter(|(t, _, _)| *t > from)
         .map(|(_, _, th)| th)
         .collect();
     let n = tail.len().max(1) as f64;
@@ -677,51 +918,52 @@ pub fn identification() -> Result<IdentificationResult, String> {
         }
     }
     Ok(IdentificationResult {
-        time_to_1pct_s: settle_time(&series, 0.01),
+        time_to_1pct_s: settle_time(&series, ID_CRITERION),
         final_rel_error: series.last().map_or(f64::NAN, |s| s.1),
-        final_rel_error_noise: params(2)?.max_rel_error(mean),
+        final_rel_error_noise: params(setup, id.set)?.max_rel_error(mean),
     })
 }
 
-/// Forgetting factor of the adaptive loop, 1/s (the fastest of the range 0.05–0.2 in which
-/// the covariance does not run into its bound: tracking speed is what the adaptive loop needs).
-pub const ADAPTIVE_LAMBDA: f64 = 0.2;
-/// Adaptive loop length before the switch, s.
-pub const ADAPTIVE_SWITCH_S: f64 = 40.0;
-/// Adaptive loop length after the switch, s.
-pub const ADAPTIVE_AFTER_S: f64 = 40.0;
-
-/// The adaptive loop: 5 µm @ 5 Hz triangle, plant with the 2.5 µm set switching to the 7.5 µm
-/// set at [`ADAPTIVE_SWITCH_S`]; identification and compensator from the generic start.
-/// Returns the result and the per-period `(t, max |e|)`.
-pub fn adaptive() -> Result<(AdaptiveResult, ErrorSeries), String> {
-    let r = reference(2, BLEND_FRACTION)?;
-    let mut plant = HysteresisPlant::new(params(0)?);
-    let [a, b, g] = ID_THETA0;
+/// The adaptive loop of `[hysteresis.adaptive]`: the reference set's triangle, the plant
+/// switching sets at `switch_s`; identification and compensator from `θ̂(0)` of
+/// `[hysteresis.identification]`. Returns the result and the per-period `(t, max |e|)`.
+pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> {
+    let ad = get(&setup.adaptive, "[hysteresis.adaptive]")?;
+    let id = get(&setup.identification, "[hysteresis.identification]")?;
+    let r = set_reference(setup, ad.reference)?;
+    let mut plant = HysteresisPlant::new(params(setup, ad.plant)?);
+    let [a, b, g] = id.theta0;
     let start = ChCoefficients::from_ch(a, b, g).map_err(|e| e.to_string())?;
     let mut c = FfController::new(Feedforward::Compensated(HysteresisCompensator::new(
         start, 0.0,
     )));
-    c.id = Some(Identifier::new(ADAPTIVE_LAMBDA)?);
+    c.id = Some(Identifier::new(id, ad.lambda, setup.ts)?);
     c.adapt = true;
-    let per = r.len() as f64 * TS;
-    let n_before = (ADAPTIVE_SWITCH_S / per).round() as usize;
-    let n_after = (ADAPTIVE_AFTER_S / per).round() as usize;
+    let per = r.len() as f64 * setup.ts;
+    let n_before = (ad.switch_s / per).round() as usize;
+    let n_after = (ad.after_s / per).round() as usize;
     let mut series = Vec::new();
     for n in 0..n_before + n_after {
         if n == n_before {
-            plant.switch_params(params(3)?);
+            plant.switch_params(params(setup, ad.switch_to)?);
         }
-        let tr = simulate(&mut plant, &mut c, 1, |k, v| v[0] = r.at(k), r.len(), TS);
+        let tr = simulate(
+            &mut plant,
+            &mut c,
+            1,
+            |k, v| v[0] = r.at(k),
+            r.len(),
+            setup.ts,
+        );
         series.push(((n + 1) as f64 * per, last_max_abs_error(&tr, r.len())));
     }
     let after: Vec<(f64, f64)> = series
         .iter()
         .skip(n_before)
-        .map(|(t, e)| (t - ADAPTIVE_SWITCH_S, *e))
+        .map(|(t, e)| (t - ad.switch_s, *e))
         .collect();
     // the first period after the switch starts at 0 s: report time from the switch
-    let rec = settle_time(&after, 0.01).map(|t| t - per);
+    let rec = settle_time(&after, RECOVERY_UM).map(|t| t - per);
     Ok((
         AdaptiveResult {
             recovery_time_s: rec,
@@ -731,59 +973,58 @@ pub fn adaptive() -> Result<(AdaptiveResult, ErrorSeries), String> {
     ))
 }
 
-/// Realistic mismatch: 5 µm @ 5 Hz on the 5 µm set with the mechanical mode and 5 nm noise,
-/// linear feed-forward vs compensation with the neighbouring set; errors on the noise-free
-/// displacement (µm).
-pub fn realistic() -> Result<(f64, f64), String> {
-    let i = 2;
-    let r = reference(i, BLEND_FRACTION)?;
-    let p = params(i)?;
-    let k = ls_gain(p, &r, TABLE_I[i].k);
+/// Realistic mismatch (`[hysteresis.realistic]`): its set with the mechanical mode and sensor
+/// noise, linear feed-forward (least-squares gain) vs compensation with the neighbouring set;
+/// errors on the noise-free displacement (µm).
+pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
+    let x = get(&setup.realistic, "[hysteresis.realistic]")?;
+    let periods = stationary_periods(setup)?;
+    let i = x.set;
+    let r = set_reference(setup, i)?;
+    let s = set(setup, i)?;
+    let k = ls_gain(setup, s.params, &r, s.k)?;
     let true_err = |ff: Feedforward| -> Result<f64, String> {
-        let mut plant = HysteresisPlant::new(p)
-            .with_mode()?
-            .with_noise(NOISE_UM, 11);
-        plant.log_true = Some(Vec::with_capacity(STATIONARY_PERIODS * r.len()));
-        let mut c = FfController::new(ff);
-        let tr = run(&mut plant, &mut c, &r, STATIONARY_PERIODS);
-        let x_true = plant.log_true.unwrap_or_default();
-        // x_true[k] is the displacement after the command of tick k: compare with r(k)
-        let n = r.len();
-        let start = tr.len().saturating_sub(n);
-        Ok((start..tr.len())
-            .filter_map(|k| Some((tr.r[0][k] - x_true.get(k)?).abs()))
-            .fold(0.0, f64::max))
+        Ok(
+            simulate_stage(setup, s.params, ff, &r, periods * r.len(), Some(x))?
+                .stationary_error(r.len()),
+        )
     };
-    let comp = HysteresisCompensator::new(params(neighbour(i))?.coefficients(), 0.0);
+    let comp = HysteresisCompensator::new(params(setup, neighbour(setup, i))?.coefficients(), 0.0);
     Ok((
         true_err(Feedforward::Linear { k })?,
         true_err(Feedforward::Compensated(comp))?,
     ))
 }
 
-/// The PRBS row compensated with Table I set `j`: (stationary max error µm, reduction % against
-/// linear feed-forward).
-pub fn prbs_with_set(j: usize) -> Result<(f64, f64), String> {
-    let p = params(4)?;
-    let r = reference(4, BLEND_FRACTION)?;
-    let (lin, _) = linear_error(p, &r, ls_gain(p, &r, TABLE_I[4].k));
-    let (e, _) = compensated_error(p, params(j)?, &r);
+/// Plant set `plant` compensated with set `j`: (stationary max error µm, reduction % against
+/// linear feed-forward with the least-squares gain).
+pub fn prbs_with_set(setup: &Setup, plant: usize, j: usize) -> Result<(f64, f64), String> {
+    let s = set(setup, plant)?;
+    let r = set_reference(setup, plant)?;
+    let (lin, _) = linear_error(setup, s.params, &r, ls_gain(setup, s.params, &r, s.k)?)?;
+    let (e, _) = compensated_error(setup, s.params, params(setup, j)?, &r)?;
     Ok((e, 100.0 * (1.0 - e / lin)))
 }
 
+/// [`PAPER_PRBS_CASE`] on the file's sets: (error µm, reduction %).
+pub fn prbs_case(setup: &Setup) -> Result<(f64, f64), String> {
+    let (plant, comp, _, _) = PAPER_PRBS_CASE;
+    prbs_with_set(setup, index(setup, plant)?, index(setup, comp)?)
+}
+
 /// Computes the whole report (and the traces for the figures).
-pub fn reproduce() -> Result<(Report, NamedTraces, ErrorSeries), String> {
-    let (t2, traces) = table2(BLEND_FRACTION)?;
-    let (adaptive, series) = adaptive()?;
+pub fn reproduce(setup: &Setup) -> Result<(Report, NamedTraces, ErrorSeries), String> {
+    let (t2, traces) = table2(setup)?;
+    let (adaptive, series) = adaptive(setup)?;
     Ok((
         Report {
             table2: t2,
-            table3: table3()?,
-            k_closed_form: k_rows(BLEND_FRACTION)?,
-            identification: identification()?,
+            table3: table3(setup)?,
+            k_closed_form: k_rows(setup)?,
+            identification: identification(setup)?,
             adaptive,
-            realistic: realistic()?,
-            prbs_with_5um_set: prbs_with_set(2)?,
+            realistic: realistic(setup)?,
+            prbs_with_5um_set: prbs_case(setup)?,
         },
         traces,
         series,
@@ -791,7 +1032,7 @@ pub fn reproduce() -> Result<(Report, NamedTraces, ErrorSeries), String> {
 }
 
 /// The human-readable report.
-pub fn render(r: &Report) -> String {
+pub fn render(r: &Report, setup: &Setup) -> String {
     let mut out = String::new();
     let mut t = Table::new([
         "Table II reference",
@@ -803,7 +1044,10 @@ pub fn render(r: &Report) -> String {
         "mismatch set",
         "reduction %",
     ])
-    .title("Table II: maximum stationary error [um] (50 kHz, RK3)");
+    .title(format!(
+        "Table II: maximum stationary error [um] ({} kHz, RK3)",
+        setup.fs_hz / 1000.0
+    ));
     for row in &r.table2 {
         t.row([
             row.reference.clone(),
@@ -812,7 +1056,10 @@ pub fn render(r: &Report) -> String {
             num(row.paper_compensated_um, 3),
             format!("{:.1e}", row.compensated_matched_um),
             num(row.compensated_mismatch_um, 3),
-            TABLE_I[row.mismatch_set].name.to_string(),
+            setup
+                .sets
+                .get(row.mismatch_set)
+                .map_or(String::new(), |s| s.name.clone()),
             num(row.reduction_pct, 1),
         ]);
     }
@@ -844,8 +1091,16 @@ pub fn render(r: &Report) -> String {
     out.push_str(&t.render());
     let id = &r.identification;
     let ad = &r.adaptive;
-    let mut t = Table::new(["quantity", "issue target", "ours"])
-        .title("Appendix A identification (5 um @ 5 Hz, lambda = 0.1/s) and adaptive loop");
+    let name = |i: usize| setup.sets.get(i).map_or("?", |s| s.name.as_str());
+    let title = match &setup.identification {
+        Some(x) => format!(
+            "Appendix A identification ({}, lambda = {}/s) and adaptive loop",
+            name(x.set),
+            x.lambda
+        ),
+        None => "Appendix A identification and adaptive loop".into(),
+    };
+    let mut t = Table::new(["quantity", "issue target", "ours"]).title(title);
     let opt = |v: Option<f64>| v.map_or("not reached".to_string(), |x| num(x, 1));
     t.row([
         "time to 1 % parameter error [s]".to_string(),
@@ -857,8 +1112,11 @@ pub fn render(r: &Report) -> String {
         "< 0.01".into(),
         format!("{:.1e}", id.final_rel_error),
     ]);
+    let noise = setup.identification.map_or(String::new(), |x| {
+        format!(", {} nm noise", x.noise_um * 1e3)
+    });
     t.row([
-        "final rel. error (bias), 5 nm noise".to_string(),
+        format!("final rel. error (bias){noise}"),
         "< 0.01".into(),
         format!("{:.1e}", id.final_rel_error_noise),
     ]);
@@ -872,17 +1130,25 @@ pub fn render(r: &Report) -> String {
         "< 0.01".into(),
         format!("{:.1e}", ad.final_error_um),
     ]);
+    let (_, comp, pe, pr) = PAPER_PRBS_CASE;
     t.row([
-        "PRBS compensated with the 5.0 um @ 5.0 Hz set: error [um] / reduction [%]".to_string(),
-        "0.30 / 59 (paper)".into(),
+        format!("PRBS compensated with the {comp} set: error [um] / reduction [%]"),
+        format!("{pe:.2} / {pr} (paper)"),
         format!(
             "{} / {}",
             num(r.prbs_with_5um_set.0, 3),
             num(r.prbs_with_5um_set.1, 1)
         ),
     ]);
+    let extras = setup.realistic.map_or(String::new(), |x| {
+        format!(
+            " ({} kHz mode, {} nm noise)",
+            x.mode_hz / 1000.0,
+            x.noise_um * 1e3
+        )
+    });
     t.row([
-        "realistic (1.5 kHz mode, 5 nm noise): linear / compensated [um]".to_string(),
+        format!("realistic{extras}: linear / compensated [um]"),
         "-".into(),
         format!("{} / {}", num(r.realistic.0, 3), num(r.realistic.1, 3)),
     ]);
@@ -891,13 +1157,14 @@ pub fn render(r: &Report) -> String {
     out
 }
 
-/// Registry entry point.
+/// Registry entry point: the paper file's setup, reproduced.
 pub fn run_reproduction(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let (r, traces, series) = reproduce()?;
+    let setup = paper_setup()?;
+    let (r, traces, series) = reproduce(&setup)?;
     let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
-    let mut text = render(&r);
+    let mut text = render(&r, &setup);
     if let Some(dir) = out {
-        let files = output::write(dir, &traces, &series)?;
+        let files = output::write(dir, &setup, &traces, &series)?;
         text.push_str(&format!(
             "wrote {} files to {}\n",
             files.len(),

@@ -2,14 +2,17 @@
 //! the measured displacement at the end of the tick's command, `e = r − x` as recorded by the
 //! controller, see the scenario docs) and SVG analogues of Figs. 3–5 plus the adaptive loop.
 
+use super::{figure_tag, set_reference};
+use crate::scenario_file::hysteresis::{SetReference, Setup};
 use crate::sim::Trace;
 use crate::svg::{Axis, Figure, Panel, Series};
+
+use std::fmt::Write as _;
+use std::path::Path;
 
 /// Points per plotted series (below the SVG writer's decimation threshold, so loops drawn
 /// against a non-monotone x stay in time order).
 const MAX_POINTS: usize = 3000;
-use std::fmt::Write as _;
-use std::path::Path;
 
 /// CSV of the last `n` ticks of a trace (the stationary period) with header `t,r,u,x,e` (s, µm,
 /// V, µm, µm). Row `k` pairs `r(k)`, `u(k)` with the displacement `x(k+1)` they produced and its
@@ -32,10 +35,10 @@ pub fn csv(tr: &Trace, n: usize) -> String {
 }
 
 /// Columns `(t, r, u, x, e)` of a plotted window.
-type Window = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+pub type Window = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// The last `n` samples of `(r, u, x, e)` aligned as in [`csv`], with time from their start.
-fn last_period(tr: &Trace, n: usize) -> Window {
+pub fn last_period(tr: &Trace, n: usize) -> Window {
     let len = tr.len();
     let start = len.saturating_sub(n + 1);
     let stride = (n / (MAX_POINTS / 2)).max(1);
@@ -58,9 +61,14 @@ fn by<'a>(traces: &'a [(String, Trace)], name: &str) -> Result<&'a Trace, String
         .ok_or_else(|| format!("missing trace {name}"))
 }
 
-/// Writes every file into `dir`; returns their names.
+/// Writes every file into `dir`; returns their names. `traces` are the `{tag}_linear` /
+/// `{tag}_compensated` runs of the `figure_sets` of `setup` ([`super::table2`]): each is
+/// written as CSV (its last reference period); the first triangle set gives the Fig. 3/4
+/// analogues, every figure set a time-series figure; `adaptive` is the per-period error of
+/// the adaptive loop.
 pub fn write(
     dir: &Path,
+    setup: &Setup,
     traces: &[(String, Trace)],
     adaptive: &[(f64, f64)],
 ) -> Result<Vec<String>, String> {
@@ -72,20 +80,30 @@ pub fn write(
         files.push(name.to_string());
         Ok(())
     };
-    let tri_n = 10_000; // one 5 Hz period at 50 kHz
-    let prbs_n = 38_750;
+    // (tag, samples per period, set) of every figure set
+    let mut figs = Vec::new();
+    for &i in &setup.figure_sets {
+        let set = setup.sets.get(i).ok_or("figure set out of range")?;
+        figs.push((figure_tag(set), set_reference(setup, i)?.len(), set));
+    }
     for (name, tr) in traces {
-        let n = if name.starts_with("prbs") {
-            prbs_n
-        } else {
-            tri_n
-        };
+        let n = figs
+            .iter()
+            .find(|(tag, _, _)| name.starts_with(&format!("{tag}_")))
+            .map_or(tr.len(), |f| f.1);
         put(&format!("{name}.csv"), &csv(tr, n))?;
     }
     // Fig. 3 analogue: input-output loop, and Fig. 4(c)/(d): reference-to-displacement maps
-    let (_, rl, ul, xl, _) = last_period(by(traces, "tri5um5hz_linear")?, tri_n);
-    let (_, rc, _, xc, _) = last_period(by(traces, "tri5um5hz_compensated")?, tri_n);
-    let fig3 = Figure::new("Fig. 3/4(c,d) analogue: 5 um @ 5 Hz triangle, stationary loop")
+    if let Some((tag, n, set)) = figs
+        .iter()
+        .find(|(_, _, s)| matches!(s.reference, SetReference::Triangle { .. }))
+    {
+        let (_, rl, ul, xl, _) = last_period(by(traces, &format!("{tag}_linear"))?, *n);
+        let (_, rc, _, xc, _) = last_period(by(traces, &format!("{tag}_compensated"))?, *n);
+        let fig3 = Figure::new(&format!(
+            "Fig. 3/4(c,d) analogue: {} triangle, stationary loop",
+            set.name
+        ))
         .panel(
             Panel::new(
                 "input-output map, linear feed-forward",
@@ -103,21 +121,21 @@ pub fn write(
             .with(Series::line("linear feed-forward", rl, xl))
             .with(Series::line("compensated (neighbouring set)", rc, xc)),
         );
-    put("fig3_loop.svg", &fig3.render())?;
-    for (tag, n, title) in [
-        (
-            "tri5um5hz",
-            tri_n,
-            "Fig. 4(a,b) analogue: 5 um @ 5 Hz triangle",
-        ),
-        ("prbs", prbs_n, "Fig. 5 analogue: filtered PRBS"),
-    ] {
-        let mut fig = Figure::new(title);
+        put("fig3_loop.svg", &fig3.render())?;
+    }
+    for (tag, n, set) in &figs {
+        let title = match set.reference {
+            SetReference::Triangle { .. } => {
+                format!("Fig. 4(a,b) analogue: {} triangle", set.name)
+            }
+            SetReference::Prbs => format!("Fig. 5 analogue: {}", set.name),
+        };
+        let mut fig = Figure::new(&title);
         for (mode, label) in [
             ("linear", "linear feed-forward"),
             ("compensated", "hysteresis compensation"),
         ] {
-            let (t, r, _, x, e) = last_period(by(traces, &format!("{tag}_{mode}"))?, n);
+            let (t, r, _, x, e) = last_period(by(traces, &format!("{tag}_{mode}"))?, *n);
             fig = fig
                 .panel(
                     Panel::new(label, Axis::linear("t [s]"), Axis::linear("[um]"))
@@ -135,7 +153,15 @@ pub fn write(
         }
         put(&format!("fig_{tag}_time.svg"), &fig.render())?;
     }
-    let fig = Figure::new("Adaptive loop: plant 2.5 um set -> 7.5 um set").panel(
+    let title = match &setup.adaptive {
+        Some(a) => format!(
+            "Adaptive loop: plant {} set -> {} set",
+            setup.sets.get(a.plant).map_or("?", |s| s.name.as_str()),
+            setup.sets.get(a.switch_to).map_or("?", |s| s.name.as_str())
+        ),
+        None => "Adaptive loop".to_string(),
+    };
+    let fig = Figure::new(&title).panel(
         Panel::new(
             "max |e| per period",
             Axis::linear("t [s]"),
@@ -146,7 +172,7 @@ pub fn write(
             adaptive.iter().map(|p| p.0).collect(),
             adaptive.iter().map(|p| p.1.max(1e-12)).collect(),
         ))
-        .hline(0.01, "0.01 um"),
+        .hline(super::RECOVERY_UM, &format!("{} um", super::RECOVERY_UM)),
     );
     put("fig_adaptive.svg", &fig.render())?;
     Ok(files)

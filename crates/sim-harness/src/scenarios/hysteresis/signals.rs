@@ -1,15 +1,10 @@
 //! Reference signals of Section IV.A of the hysteresis paper and a deterministic noise source.
 
+use crate::scenario_file::hysteresis::PrbsSettings;
 use afc_core::{Biquad, Df2tState};
 use diso_plant::{c2d, Tf};
 
-/// Sample rate of the experiments, Hz (Section IV.A).
-pub const FS_HZ: f64 = 50_000.0;
-/// Sample time, s.
-pub const TS: f64 = 1.0 / FS_HZ;
-/// Default half-width of the smoothed window around each triangle extremum, as a fraction of
-/// the period: ±2.5 % around each of the two extrema is the paper's "10 % of the signal".
-pub const BLEND_FRACTION: f64 = 0.025;
+pub use super::paper::{BLEND_FRACTION, FS_HZ, TS};
 
 /// A triangle wave of amplitude `amp` (µm) and frequency `freq` (Hz), starting at 0 going up,
 /// with the windows `±blend·T` around each extremum replaced by the even quartic (the quintic
@@ -57,43 +52,44 @@ impl SmoothedTriangle {
         self.amp * (1.0 - 1.5 * self.blend)
     }
 
-    /// Samples per period at [`FS_HZ`] (rounded).
-    pub fn period_samples(&self) -> usize {
-        (FS_HZ / self.freq).round() as usize
+    /// Samples per period at the sample rate `fs_hz` (rounded).
+    pub fn period_samples(&self, fs_hz: f64) -> usize {
+        (fs_hz / self.freq).round() as usize
     }
 }
 
-/// Bits of the 5-stage maximal-length register (31 bits per period).
-pub const PRBS_BITS: usize = 31;
-/// PRBS clock, Hz ("bandwidth of 40 Hz").
-pub const PRBS_CLOCK_HZ: f64 = 40.0;
-/// Samples per PRBS bit at [`FS_HZ`]: 1250, so one period is 31 × 1250 = 38 750 samples.
-pub const PRBS_SAMPLES_PER_BIT: usize = 1250;
-/// PRBS range, µm (±).
-pub const PRBS_AMP_UM: f64 = 5.0;
-/// Cut-off of the second-order Butterworth smoothing filter, Hz.
-pub const PRBS_FILTER_HZ: f64 = 10.0;
-
-/// One stationary period (38 750 samples) of the filtered PRBS reference, µm: the
-/// `x^5 + x^3 + 1` register (seed all ones) at ±5 µm, held 1250 samples per bit, through the
-/// 10 Hz second-order Butterworth discretized by Tustin (pre-warped at 10 Hz), run for three
-/// periods so the returned one is the periodic steady state.
-pub fn prbs_period() -> Result<Vec<f64>, String> {
-    let mut reg: u8 = 0b1_1111;
-    let mut bits = Vec::with_capacity(PRBS_BITS);
-    for _ in 0..PRBS_BITS {
+/// One stationary period of the filtered PRBS reference (µm) of `[hysteresis.prbs]` at sample
+/// time `ts` (s): the Fibonacci LFSR `x^n + Σ x^t + 1` (taps `t`, bit `n − t` of the register
+/// fed back), `2^n − 1` bits of `±amplitude` held `samples_per_bit` samples each, through the
+/// second-order Butterworth at `filter_hz` discretized by Tustin (pre-warped at `filter_hz`),
+/// run for `settle_periods + 1` periods so the returned one is the periodic steady state. The
+/// paper's: `x^5 + x^3 + 1`, all ones, 1250 samples per bit (40 Hz at 50 kHz), 38 750 samples.
+pub fn prbs_period(p: &PrbsSettings, ts: f64) -> Result<Vec<f64>, String> {
+    let n_bits = (1usize << p.order) - 1;
+    let mask: u32 = (1u32 << p.order) - 1;
+    let mut reg: u32 = p.seed & mask;
+    let mut bits = Vec::with_capacity(n_bits);
+    for _ in 0..n_bits {
         let out = reg & 1;
-        bits.push(if out == 1 { PRBS_AMP_UM } else { -PRBS_AMP_UM });
-        let fb = (reg ^ (reg >> 2)) & 1; // taps 5 and 3
-        reg = (reg >> 1) | (fb << 4);
+        bits.push(if out == 1 {
+            p.amplitude_um
+        } else {
+            -p.amplitude_um
+        });
+        let fb = p
+            .taps
+            .iter()
+            .fold(0, |acc, &t| acc ^ (reg >> (p.order - t)))
+            & 1;
+        reg = (reg >> 1) | (fb << (p.order - 1));
     }
-    let wn = std::f64::consts::TAU * PRBS_FILTER_HZ;
+    let wn = std::f64::consts::TAU * p.filter_hz;
     let g = Tf::new(
         vec![wn * wn],
         vec![1.0, std::f64::consts::SQRT_2 * wn, wn * wn],
     )
     .map_err(|e| e.to_string())?;
-    let d = c2d::tustin_tf(&g, TS, Some(PRBS_FILTER_HZ)).map_err(|e| e.to_string())?;
+    let d = c2d::tustin_tf(&g, ts, Some(p.filter_hz)).map_err(|e| e.to_string())?;
     let coef = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
     let (n, m) = (d.num(), d.den());
     let bq = Biquad::new(
@@ -102,13 +98,13 @@ pub fn prbs_period() -> Result<Vec<f64>, String> {
     )
     .map_err(|e| e.to_string())?;
     let mut st = Df2tState::default();
-    let len = PRBS_BITS * PRBS_SAMPLES_PER_BIT;
+    let len = n_bits * p.samples_per_bit;
     let mut out = vec![0.0; len];
-    for pass in 0..3 {
+    for pass in 0..=p.settle_periods {
         for (k, o) in out.iter_mut().enumerate() {
-            let x = bits[k / PRBS_SAMPLES_PER_BIT];
+            let x = bits[k / p.samples_per_bit];
             let y = bq.process(&mut st, x);
-            if pass == 2 {
+            if pass == p.settle_periods {
                 *o = y;
             }
         }
@@ -173,17 +169,18 @@ mod tests {
         let lin = 5.0 - 100.0 * (t_end - 0.05);
         assert!((tri.value(t_end) - lin).abs() < 1e-9);
         assert!((lin - 4.5).abs() < 1e-12);
-        let n = tri.period_samples();
+        let n = tri.period_samples(FS_HZ);
         let max = (0..n)
             .map(|k| tri.value(k as f64 * TS))
             .fold(f64::MIN, f64::max);
         assert!((max - 4.8125).abs() < 1e-9);
     }
 
-    /// The PRBS period: 38 750 samples, within the ±5 µm range, 16 of 31 bits high.
+    /// The PRBS period of the paper file: 38 750 samples, within the ±5 µm range.
     #[test]
     fn prbs_period_length_and_range() {
-        let p = prbs_period().unwrap();
+        let s = super::super::paper_setup().unwrap();
+        let p = prbs_period(s.prbs.as_ref().unwrap(), s.ts).unwrap();
         assert_eq!(p.len(), 38_750);
         let max = p.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         // second-order Butterworth step overshoot is 4.32 % of the 10 µm step: ≤ 5.432 µm
