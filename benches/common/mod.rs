@@ -5,11 +5,12 @@
 #![allow(dead_code)]
 
 use afc_core::afc::{AfcBank, AfcChannel};
-use afc_core::diso::{ActuatorChain, DisoController, Injection, LOWER_STROKE_UM, UPPER_STROKE_UM};
+use afc_core::diso::{ActuatorChain, DisoController, Injection};
 use afc_core::{Biquad, Iir, SosCascade};
 use diso_plant::notch::matched_notch;
 use diso_plant::presets::afc_diso as preset;
 use num_traits::Float;
+use preset::{LOWER_STROKE_UM, UPPER_STROKE_UM};
 
 /// Ticks per benchmark iteration.
 pub const BLOCK: usize = 1024;

@@ -46,7 +46,7 @@
 //! sets it from a stroke `S` (µm, peak-to-peak travel) and the actuator's DC gain `|P(0)|`
 //! (µm/V) as `±(S/2)/|P(0)|`: the command is the deviation from a mid-stroke bias, and at DC a
 //! command at the limit displaces the actuator by `±S/2`. (The paper: coarse 120 µm, fine
-//! 20 µm, [`LOWER_STROKE_UM`], [`UPPER_STROKE_UM`].) This is a quasi-static limit: near a
+//! 20 µm, `diso_plant::presets::afc_diso::{LOWER_STROKE_UM, UPPER_STROKE_UM}`.) This is a quasi-static limit: near a
 //! resonance the displacement per volt exceeds `|P(0)|`. A limit on the displacement itself is
 //! the plant model's business (sim-harness).
 //!
@@ -80,20 +80,6 @@ use crate::sos::{SosCascade, SosState};
 use core::fmt;
 use num_complex::Complex;
 use num_traits::Float;
-
-/// Stroke of the lower (coarse) piezo MF-120, µm (Section II of the AFC-DISO paper).
-///
-/// ```
-/// assert_eq!(afc_core::diso::LOWER_STROKE_UM, 120.0);
-/// ```
-pub const LOWER_STROKE_UM: f64 = 120.0;
-
-/// Stroke of the upper (fine) piezo MF-20, µm (Section II of the AFC-DISO paper).
-///
-/// ```
-/// assert_eq!(afc_core::diso::UPPER_STROKE_UM, 20.0);
-/// ```
-pub const UPPER_STROKE_UM: f64 = 20.0;
 
 /// Why a DISO controller or actuator chain could not be constructed.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -6,6 +6,7 @@ mod common;
 use sim_harness::scenarios::afc_diso::closed_loop::{
     self, ClosedLoopResults, SchemeResult, CRITERION_UM, N_TICKS,
 };
+use sim_harness::scenarios::afc_diso::setup::Setup;
 use sim_harness::scenarios::afc_diso::{self, output, AfcDisoReport};
 use std::sync::OnceLock;
 
@@ -172,7 +173,7 @@ fn json_closed_loop_keys_present_and_finite() {
 #[test]
 fn out_dir_gets_csv_and_svg() {
     let dir = std::env::temp_dir().join(format!("nanoservo-afc-out-{}", std::process::id()));
-    let files = output::write(&dir, &all().1).unwrap();
+    let files = output::write(&dir, Setup::paper().unwrap(), &all().1).unwrap();
     for f in [
         "none.csv",
         "previous.csv",

@@ -8,10 +8,11 @@
 
 mod reliability_support;
 
-use afc_core::diso::{ActuatorChain, DisoBanks, DisoController, UPPER_STROKE_UM};
+use afc_core::diso::{ActuatorChain, DisoBanks, DisoController};
 use dcf::design::{DisoPlant, TwoDofDesign};
 use dcf::{DsaController, DsaState};
 use diso_plant::presets::afc_diso as preset;
+use diso_plant::presets::afc_diso::UPPER_STROKE_UM;
 use reliability_support::Loop;
 use sim_harness::metrics::convergence_time;
 use sim_harness::scenarios::afc_diso::closed_loop::{

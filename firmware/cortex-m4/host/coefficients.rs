@@ -41,25 +41,27 @@ fn plant<const M: usize>(g: &ModalSum) -> Result<ZohPlant<M>, String> {
 
 /// The coefficients of the firmware's loop (previous scheme, Table 5, nominal plants).
 pub fn loop_coefficients() -> Result<LoopCoefficients, String> {
-    assert_eq!(
-        (1.0 / preset::TS).round() as u32 / 10,
-        PERIOD,
-        "2 kHz and a 10 Hz reference"
-    );
+    let period = 1.0 / (preset::TS * preset::REFERENCE_HZ);
+    if (period - f64::from(PERIOD)).abs() > 1e-9 {
+        return Err(format!(
+            "the firmware is built for {PERIOD} samples per reference period; \
+             scenarios/afc_diso.toml gives {period}"
+        ));
+    }
     let (lp, up) = (preset::lower_piezo(), preset::upper_piezo());
     Ok(LoopCoefficients {
         lower: ChainCoefficients {
             c_num: preset::C_MLP_NUM,
             c_den: preset::C_MLP_DEN,
             notch: notches(&preset::LOWER_NOTCHES_TABLE3A)?,
-            stroke_um: afc_core::diso::LOWER_STROKE_UM as f32,
+            stroke_um: diso_plant::presets::afc_diso::LOWER_STROKE_UM as f32,
             dc_gain: lp.dc_gain() as f32,
         },
         upper: ChainCoefficients {
             c_num: preset::C_MUP_NUM,
             c_den: preset::C_MUP_DEN,
             notch: notches(&preset::UPPER_NOTCHES_TABLE4A)?,
-            stroke_um: afc_core::diso::UPPER_STROKE_UM as f32,
+            stroke_um: diso_plant::presets::afc_diso::UPPER_STROKE_UM as f32,
             dc_gain: up.dc_gain() as f32,
         },
         shared: BankCoefficients {
@@ -69,5 +71,6 @@ pub fn loop_coefficients() -> Result<LoopCoefficients, String> {
         },
         plant_lp: plant(&lp)?,
         plant_up: plant(&up)?,
+        r_amplitude_um: preset::REFERENCE_AMPLITUDE_UM as f32,
     })
 }

@@ -24,10 +24,9 @@ use afc_core::{Biquad, Iir, SosCascade};
 #[cfg(target_os = "none")]
 use num_traits::Float;
 
-/// Samples per period of the 10 Hz reference at 2 kHz.
+/// Samples per period of the 10 Hz reference at 2 kHz (a size of this fixed-size build;
+/// `host/coefficients.rs` checks it against `scenarios/afc_diso.toml`).
 pub const PERIOD: u32 = 200;
-/// Square-wave amplitude, µm.
-pub const R_AMPLITUDE_UM: f32 = 5.0;
 /// Harmonics evaluated: `10·h` Hz, `h = 1 … 21` (10–210 Hz).
 pub const N_HARMONICS: usize = 21;
 /// Ticks of the DFT window at the end of a run: 1 s = 10 reference periods, so every harmonic
@@ -125,6 +124,8 @@ pub struct LoopCoefficients {
     pub plant_lp: ZohPlant<LOWER_MODES>,
     /// upper piezo, ZOH at 2 kHz
     pub plant_up: ZohPlant<UPPER_MODES>,
+    /// square-wave reference amplitude, µm
+    pub r_amplitude_um: f32,
 }
 
 /// Why the controller could not be built (the afc-core error, as text).
@@ -184,13 +185,13 @@ pub struct LoopResult {
     pub saturated_ticks: u32,
 }
 
-/// The square-wave reference, µm.
+/// The square-wave reference of amplitude `amplitude_um` (µm) at tick `k`, starting at `+`.
 #[inline]
-pub fn square_wave(k: u32) -> f32 {
+pub fn square_wave(k: u32, amplitude_um: f32) -> f32 {
     if k % PERIOD < PERIOD / 2 {
-        R_AMPLITUDE_UM
+        amplitude_um
     } else {
-        -R_AMPLITUDE_UM
+        -amplitude_um
     }
 }
 
@@ -210,7 +211,7 @@ pub fn run(c: &LoopCoefficients, ctl: &Ctl, n_ticks: u32) -> LoopResult {
     let start = n_ticks.saturating_sub(WINDOW);
     for k in 0..n_ticks {
         let y = c.plant_lp.output(&x_lp) + c.plant_up.output(&x_up);
-        let e = square_wave(k) - y;
+        let e = square_wave(k, c.r_amplitude_um) - y;
         let out = ctl.tick(&mut st, e);
         if out.saturated_lp || out.saturated_up {
             saturated += 1;

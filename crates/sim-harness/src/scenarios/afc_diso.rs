@@ -1,5 +1,12 @@
 //! Reproduction of the AFC-DISO paper (Yabui et al., IEEE Access 2024), Sections II–III: the
-//! base (non-AFC) dual-stage loop at `T_s = 0.5 ms`.
+//! base (non-AFC) dual-stage loop at `T_s = 0.5 ms`; Sections IV–V in [`closed_loop`].
+//!
+//! The whole setup (sample rate, plants, controllers, notch specifications, strokes, AFC
+//! banks, reference, duration, analysis band) is read from `scenarios/afc_diso.toml`
+//! ([`setup::Setup`], through [`crate::paper_files::load`] and [`crate::run::design`]); the
+//! paper's *reported* values (Tables 3b/4b, margins, Tables 7–8) stay here as the "paper"
+//! column. [`reproduce_from`] runs the reproduction on any [`setup::Setup`], e.g. the file with
+//! an override.
 //!
 //! # What is computed
 //! 1. The eight notches of Tables 3a/4a, discretized by matched-z with DC gain 1
@@ -36,21 +43,24 @@
 
 pub mod closed_loop;
 pub mod output;
+pub mod setup;
 
 use crate::commands::SectionCoefficients;
 use crate::report::{num, opt_num, Table};
+use crate::run::{iir_realization, ActuatorDesign, DiscretePlant};
 use crate::scenarios::ReproductionOutput;
 use afc_core::{Biquad, Complex, FrequencyResponse};
 use diso_plant::analysis::{margins, sensitivity_peak, Crossing};
-use diso_plant::notch::matched_notch;
 use diso_plant::presets::afc_diso as preset;
 use diso_plant::{DiscreteSs, DiscreteTf, PlantError};
 use serde::Serialize;
+use setup::Setup;
 use std::collections::BTreeMap;
 
-/// Sample time `T_s`, s (Section III).
+/// Sample time `T_s`, s (Section III): the file's `1/sample_rate_hz`, as a constant (through
+/// the generated `diso_plant::presets::afc_diso::TS`; the reproduction uses [`Setup::ts`]).
 pub const TS: f64 = preset::TS;
-/// Sample rate `1/T_s`, Hz.
+/// Sample rate `1/T_s`, Hz (constant copy of the file's `sample_rate_hz`, see [`TS`]).
 pub const FS_HZ: f64 = 1.0 / preset::TS;
 
 /// Values printed in the paper for the base loop (Section III). `None` where not printed.
@@ -80,11 +90,12 @@ pub const PAPER: PaperLoopValues = PaperLoopValues {
     closed_loop_max_pole_magnitude: None,
 };
 
-/// One notch of Tables 3/4: design parameters (Table 3a/4a) and printed coefficients (3b/4b).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One notch of Tables 3/4: design parameters (Table 3a/4a, from the file) and printed
+/// coefficients (3b/4b, the paper's results).
+#[derive(Clone, Debug, PartialEq)]
 pub struct NotchSpec {
     /// `N_lp1` … `N_up4`
-    pub name: &'static str,
+    pub name: String,
     /// centre frequency `ω/2π`, Hz (numerator and denominator share it)
     pub f0_hz: f64,
     /// numerator damping `ζ_n`
@@ -99,45 +110,49 @@ pub struct NotchSpec {
     pub known_typo: Option<&'static str>,
 }
 
-const fn notch(
-    name: &'static str,
-    (f0_hz, zeta_num, zeta_den): (f64, f64, f64),
-    printed: [f64; 5],
-    known_typo: Option<&'static str>,
-) -> NotchSpec {
-    let [na, nb, nc, nd, ne] = printed;
-    NotchSpec {
-        name,
-        f0_hz,
-        zeta_num,
-        zeta_den,
-        paper_b: [na, nb, nc],
-        paper_a: [1.0, nd, ne],
-        known_typo,
-    }
-}
+/// The known misprint of Tables 3b/4b: `(notch, note)`.
+pub const KNOWN_TYPOS: [(&str, &str); 1] = [(
+    "N_up2",
+    "Table 4b prints n_upa2 = 0.600; Table 4a gives 0.596 (paper typo)",
+)];
 
-/// Table 3 (lower piezo) and Table 4 (upper piezo): parameters (3a/4a) and printed
-/// coefficients (3b/4b), all from [`preset`].
-pub const NOTCHES: [NotchSpec; 8] = {
-    let (l, lp) = (preset::LOWER_NOTCHES_TABLE3A, preset::LOWER_NOTCHES_TABLE3B);
-    let (u, up) = (preset::UPPER_NOTCHES_TABLE4A, preset::UPPER_NOTCHES_TABLE4B);
-    [
-        notch("N_lp1", l[0], lp[0], None),
-        notch("N_lp2", l[1], lp[1], None),
-        notch("N_lp3", l[2], lp[2], None),
-        notch("N_lp4", l[3], lp[3], None),
-        notch("N_up1", u[0], up[0], None),
-        notch(
-            "N_up2",
-            u[1],
-            up[1],
-            Some("Table 4b prints n_upa2 = 0.600; Table 4a gives 0.596 (paper typo)"),
-        ),
-        notch("N_up3", u[2], up[2], None),
-        notch("N_up4", u[3], up[3], None),
-    ]
-};
+/// Tables 3 (lower piezo) and 4 (upper piezo): the file's notch specifications (3a/4a) beside
+/// the printed coefficients (3b/4b, [`preset::LOWER_NOTCHES_TABLE3B`],
+/// [`preset::UPPER_NOTCHES_TABLE4B`]), in table order.
+pub fn notch_specs(setup: &Setup) -> Result<Vec<NotchSpec>, String> {
+    let mut out = Vec::new();
+    for (a, prefix, printed) in [
+        (&setup.lower, "N_lp", &preset::LOWER_NOTCHES_TABLE3B),
+        (&setup.upper, "N_up", &preset::UPPER_NOTCHES_TABLE4B),
+    ] {
+        if a.notch_specs.len() != printed.len() {
+            return Err(format!(
+                "`{}` has {} notches in the file, the paper prints {}",
+                a.name,
+                a.notch_specs.len(),
+                printed.len()
+            ));
+        }
+        for (i, (&(f0_hz, zeta_num, zeta_den), p)) in a.notch_specs.iter().zip(printed).enumerate()
+        {
+            let name = format!("{prefix}{}", i + 1);
+            let [na, nb, nc, nd, ne] = *p;
+            out.push(NotchSpec {
+                known_typo: KNOWN_TYPOS
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, t)| *t),
+                name,
+                f0_hz,
+                zeta_num,
+                zeta_den,
+                paper_b: [na, nb, nc],
+                paper_a: [1.0, nd, ne],
+            });
+        }
+    }
+    Ok(out)
+}
 
 /// Our notch against the paper's, one row of the comparison.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -332,12 +347,19 @@ pub fn printed_unit(paper_value: f64) -> f64 {
     }
 }
 
-/// Computes the eight notches and compares them with Tables 3b/4b.
-pub fn notch_comparisons() -> Result<Vec<NotchComparison>, PlantError> {
-    NOTCHES
+/// The eight notches of `setup` ([`crate::run::design`]: matched-z, DC gain 1) against Tables
+/// 3b/4b.
+pub fn notch_comparisons_of(setup: &Setup) -> Result<Vec<NotchComparison>, String> {
+    let specs = notch_specs(setup)?;
+    let designed: Vec<Biquad<f64>> = [&setup.lower, &setup.upper]
+        .into_iter()
+        .map(|a| setup.actuator_design(a).map(|d| d.notches.clone()))
+        .collect::<Result<Vec<_>, _>>()?
+        .concat();
+    Ok(specs
         .iter()
-        .map(|n| {
-            let bq = matched_notch(FS_HZ, n.f0_hz, n.zeta_num, n.zeta_den)?;
+        .zip(&designed)
+        .map(|(n, bq)| {
             let ours = SectionCoefficients {
                 b: bq.b(),
                 a: bq.a(),
@@ -352,8 +374,8 @@ pub fn notch_comparisons() -> Result<Vec<NotchComparison>, PlantError> {
             let max_diff_printed_units = pairs()
                 .map(|(x, y)| (x - y).abs() / printed_unit(*y))
                 .fold(0.0, f64::max);
-            Ok(NotchComparison {
-                name: n.name.to_string(),
+            NotchComparison {
+                name: n.name.clone(),
                 ours,
                 paper: SectionCoefficients {
                     b: n.paper_b,
@@ -362,18 +384,14 @@ pub fn notch_comparisons() -> Result<Vec<NotchComparison>, PlantError> {
                 max_abs_diff,
                 max_diff_printed_units,
                 known_paper_typo: n.known_typo.map(str::to_string),
-            })
+            }
         })
-        .collect()
+        .collect())
 }
 
-/// The notch biquads of one actuator (`"N_lp"` or `"N_up"`), in table order.
-fn notch_sections(prefix: &str) -> Result<Vec<Biquad<f64>>, PlantError> {
-    NOTCHES
-        .iter()
-        .filter(|n| n.name.starts_with(prefix))
-        .map(|n| matched_notch(FS_HZ, n.f0_hz, n.zeta_num, n.zeta_den))
-        .collect()
+/// [`notch_comparisons_of`] the file as written.
+pub fn notch_comparisons() -> Result<Vec<NotchComparison>, String> {
+    notch_comparisons_of(Setup::paper()?)
 }
 
 /// One actuator's branch `P_d · C_m · N` of the base loop, as the parts that define it.
@@ -384,11 +402,12 @@ pub struct Branch {
     /// the same plant mode by mode (`Σ` of these is `plant`); used for the frequency
     /// response, which is much cheaper to evaluate than the state-space resolvent
     pub plant_modes: Vec<DiscreteTf>,
-    /// main controller exactly as printed (ascending `z^-1`); used for the frequency response
+    /// main controller exactly as given (ascending `z^-1`); used for the frequency response
     pub controller: DiscreteTf,
     /// the controller's minimal realization from `afc_core::Iir` sections
+    /// ([`crate::run::iir_realization`])
     pub controller_ss: DiscreteSs,
-    /// the four notch sections (cascade)
+    /// the notch sections (cascade)
     pub notches: Vec<Biquad<f64>>,
 }
 
@@ -408,38 +427,33 @@ impl FrequencyResponse<f64> for Branch {
 }
 
 impl Branch {
+    /// The branch of one designed actuator ([`crate::run::design`]); `num`, `den` are its
+    /// controller as given (realized minimally with the order-4 [`afc_core::Iir`] the
+    /// run-time controller uses).
+    pub fn from_design(d: &ActuatorDesign, num: &[f64], den: &[f64]) -> Result<Self, String> {
+        let DiscretePlant::Modal { modes, .. } = &d.plant else {
+            return Err(format!("`{}`: expected a modal plant", d.name));
+        };
+        let ts = d.plant_ss.ts();
+        let iir = afc_core::Iir::<f64, 4>::new(num, den).map_err(|e| format!("Iir: {e}"))?;
+        Ok(Self {
+            plant: d.plant_ss.clone(),
+            plant_modes: modes.clone(),
+            controller: d.controller_tf.clone(),
+            controller_ss: iir_realization(&iir, ts)?,
+            notches: d.notches.clone(),
+        })
+    }
+
     /// The branch as one state space `P_d · C_m · N` (controller from the minimal realization).
     pub fn to_state_space(&self) -> Result<DiscreteSs, PlantError> {
+        let ts = self.plant.ts();
         let mut k = self.controller_ss.clone();
         for n in &self.notches {
-            k = k.series(&DiscreteSs::from_biquad(n, TS)?)?;
+            k = k.series(&DiscreteSs::from_biquad(n, ts)?)?;
         }
         k.series(&self.plant)
     }
-}
-
-/// Minimal state-space realization of `num/den` (ascending `z^-1`, order ≤ 4) from the
-/// second-order sections of [`afc_core::Iir`], which removes common pole/zero factors (here
-/// the `(1 − z^-1)` of `C_mlp`) before realizing: `gain · Π sections`, one state per pole.
-pub fn minimal_realization(num: &[f64], den: &[f64]) -> Result<DiscreteSs, String> {
-    let iir = afc_core::Iir::<f64, 4>::new(num, den).map_err(|e| format!("Iir: {e}"))?;
-    let mut ss = DiscreteSs::static_gain(iir.gain(), TS).map_err(|e| e.to_string())?;
-    for s in iir.sections() {
-        // A first-order section is stored as a biquad with b2 = a2 = 0: drop the trailing
-        // zeros so it is realized with one state, not two.
-        let trim = |c: [f64; 3]| {
-            let mut v = c.to_vec();
-            while v.len() > 1 && v.last() == Some(&0.0) {
-                v.pop();
-            }
-            v
-        };
-        let tf = DiscreteTf::new(trim(s.b()), trim(s.a()), TS).map_err(|e| e.to_string())?;
-        ss = ss
-            .series(&DiscreteSs::from_tf(&tf))
-            .map_err(|e| e.to_string())?;
-    }
-    Ok(ss)
 }
 
 /// The base loop `L_tp = L_lp + L_up` of Section III.
@@ -458,26 +472,24 @@ impl FrequencyResponse<f64> for BaseLoop {
 }
 
 impl BaseLoop {
-    /// Builds the loop with our readings of the paper (see the module docs).
+    /// The loop of the file as written, with our readings of the paper (module docs).
     pub fn new() -> Result<Self, String> {
-        let e = |e: PlantError| e.to_string();
-        let lower = Branch {
-            plant: preset::lower_piezo().c2d_zoh(TS).map_err(e)?,
-            plant_modes: preset::lower_piezo().c2d_zoh_modes(TS).map_err(e)?,
-            controller: DiscreteTf::new(preset::C_MLP_NUM.to_vec(), preset::C_MLP_DEN.to_vec(), TS)
-                .map_err(e)?,
-            controller_ss: minimal_realization(&preset::C_MLP_NUM, &preset::C_MLP_DEN)?,
-            notches: notch_sections("N_lp").map_err(e)?,
+        Self::from_setup(Setup::paper()?)
+    }
+
+    /// The loop of `setup` (its [`crate::run::design`]).
+    pub fn from_setup(setup: &Setup) -> Result<Self, String> {
+        let branch = |a: &setup::ActuatorSetup| {
+            Branch::from_design(
+                setup.actuator_design(a)?,
+                &a.controller_num,
+                &a.controller_den,
+            )
         };
-        let upper = Branch {
-            plant: preset::upper_piezo().c2d_zoh(TS).map_err(e)?,
-            plant_modes: preset::upper_piezo().c2d_zoh_modes(TS).map_err(e)?,
-            controller: DiscreteTf::new(preset::C_MUP_NUM.to_vec(), preset::C_MUP_DEN.to_vec(), TS)
-                .map_err(e)?,
-            controller_ss: minimal_realization(&preset::C_MUP_NUM, &preset::C_MUP_DEN)?,
-            notches: notch_sections("N_up").map_err(e)?,
-        };
-        Ok(Self { lower, upper })
+        Ok(Self {
+            lower: branch(&setup.lower)?,
+            upper: branch(&setup.upper)?,
+        })
     }
 
     /// `L_tp` as one state space (the two branches in parallel).
@@ -493,21 +505,47 @@ impl BaseLoop {
     }
 }
 
-/// Runs the whole reproduction (Sections II–V).
+/// Runs the whole reproduction (Sections II–V) on the file as written.
 pub fn reproduce() -> Result<AfcDisoReport, String> {
     Ok(reproduce_with_traces()?.0)
 }
 
-/// The whole reproduction and the closed-loop results (traces for `--out`).
+/// Runs the whole reproduction (Sections II–V) on `setup` (e.g. the file with an override).
+pub fn reproduce_from(setup: &Setup) -> Result<AfcDisoReport, String> {
+    Ok(reproduce_with_traces_from(setup)?.0)
+}
+
+/// The whole reproduction and the closed-loop results (traces for `--out`), file as written.
 pub fn reproduce_with_traces() -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), String> {
-    let mut r = reproduce_base()?;
-    let c = closed_loop::reproduce_closed_loop()?;
-    let t5: Vec<f64> = preset::TABLE5.iter().map(|x| x.1).collect();
-    let t6: Vec<f64> = preset::TABLE6_LOWER
-        .iter()
-        .chain(&preset::TABLE6_UPPER)
-        .map(|x| x.1)
-        .collect();
+    reproduce_with_traces_from(Setup::paper()?)
+}
+
+/// θ of a bank in degrees: as the file gives them (Table 5/6), or as designed if `"auto"`.
+fn bank_theta_deg(table: &setup::BankTable, designed: &[afc_core::AfcChannel<f64>]) -> Vec<f64> {
+    table
+        .theta_deg
+        .clone()
+        .unwrap_or_else(|| designed.iter().map(|c| c.theta().to_degrees()).collect())
+}
+
+/// [`reproduce_with_traces`] on `setup`.
+pub fn reproduce_with_traces_from(
+    setup: &Setup,
+) -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), String> {
+    let mut r = reproduce_base_from(setup)?;
+    let c = setup.reproduce_closed_loop()?;
+    let t5 = bank_theta_deg(&setup.shared_bank, &setup.design.shared_afc);
+    let t6: Vec<f64> = [&setup.lower, &setup.upper]
+        .into_iter()
+        .map(|a| -> Result<Vec<f64>, String> {
+            let table = a
+                .bank
+                .as_ref()
+                .ok_or_else(|| format!("`{}` has no [actuator.afc] bank", a.name))?;
+            Ok(bank_theta_deg(table, &setup.actuator_design(a)?.afc))
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .concat();
     r.gain_margin_previous_afc_db = c.gain_margin_previous_afc_db;
     r.theta_table5_rms_error_deg = closed_loop::rms_deg(&c.theta_eq15_deg, &t5);
     r.theta_table6_rms_error_deg = closed_loop::rms_deg(&c.theta_eq20_21_deg, &t6);
@@ -528,7 +566,7 @@ pub fn reproduce_with_traces() -> Result<(AfcDisoReport, closed_loop::ClosedLoop
         .collect();
     r.closed_loop = ClosedLoopDetails {
         schemes: c.schemes.clone(),
-        harmonics_hz: closed_loop::HARMONICS_HZ.to_vec(),
+        harmonics_hz: setup.harmonics_hz.clone(),
         theta_eq15_deg: c.theta_eq15_deg.clone(),
         theta_eq15_zoh_deg: c.theta_eq15_zoh_deg.clone(),
         theta_table5_rms_error_zoh_deg: closed_loop::rms_deg(&c.theta_eq15_zoh_deg, &t5),
@@ -543,12 +581,25 @@ pub fn reproduce_with_traces() -> Result<(AfcDisoReport, closed_loop::ClosedLoop
     Ok((r, c))
 }
 
-/// Sections II–III only (notches, base loop); the closed-loop fields are empty/NaN.
+/// Sections II–III only (notches, base loop) of the file as written; the closed-loop fields
+/// are empty/NaN.
 pub fn reproduce_base() -> Result<AfcDisoReport, String> {
-    let notches = notch_comparisons().map_err(|e| e.to_string())?;
-    let l = BaseLoop::new()?;
-    let m = margins(&l, FS_HZ);
-    let (s_db, s_hz) = sensitivity_peak(&l, FS_HZ, 100.0, 500.0);
+    reproduce_base_from(Setup::paper()?)
+}
+
+/// [`reproduce_base`] on `setup`: `max |S|` over the file's `[analysis] sensitivity_band_hz`
+/// (100–500 Hz, the band of the paper's "< 3 dB").
+pub fn reproduce_base_from(setup: &Setup) -> Result<AfcDisoReport, String> {
+    let notches = notch_comparisons_of(setup)?;
+    let l = BaseLoop::from_setup(setup)?;
+    let fs = setup.fs_hz;
+    let [lo, hi] = setup
+        .scenario
+        .analysis
+        .and_then(|a| a.sensitivity_band_hz)
+        .ok_or_else(|| format!("{}: no [analysis] sensitivity_band_hz", setup::FILE))?;
+    let m = margins(&l, fs);
+    let (s_db, s_hz) = sensitivity_peak(&l, fs, lo, hi);
     let cl = l.closed_loop().map_err(|e| e.to_string())?;
     Ok(AfcDisoReport {
         gain_margin_db: m.gain_margin_db,
@@ -878,13 +929,14 @@ pub fn render_closed_loop(r: &AfcDisoReport) -> String {
 /// Registry entry point: the report as JSON and as text; with `out`, also the CSV traces and
 /// SVG figures written there.
 pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let (r, c) = reproduce_with_traces()?;
+    let setup = Setup::paper()?;
+    let (r, c) = reproduce_with_traces_from(setup)?;
     let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
     let mut text = render(&r);
     text.push('\n');
     text.push_str(&render_closed_loop(&r));
     if let Some(dir) = out {
-        let files = output::write(dir, &c)?;
+        let files = output::write(dir, setup, &c)?;
         text.push_str(&format!(
             "wrote {} files to {}\n",
             files.len(),

@@ -1,65 +1,115 @@
 //! AFC-DISO paper, Sections IV–V: the closed loop with AFC at 2 kHz (Tables 5–8, Figs. 6–14).
 //!
+//! Every setup number comes from `scenarios/afc_diso.toml` through a [`Setup`] (parsed by
+//! [`crate::paper_files::load`], designed by [`crate::run::design`]); the functions here are
+//! methods of it, so an override of the file changes the reproduction.
+//!
 //! # The loop
-//! - Plants: the exact ZOH discretizations of eqs. (1)–(2) (Tables 1–2) at `T_s = 0.5 ms`,
-//!   simulated mode by mode ([`diso_plant::ModalZohPlant`]); the upper piezo optionally
-//!   mass-loaded ([`diso_plant::ModalSum::mass_loaded`], ratio `μ`).
+//! - Plants: the exact ZOH discretizations of the file's modal plants (eqs. (1)–(2), Tables
+//!   1–2) at its sample rate (`T_s = 0.5 ms`), simulated mode by mode
+//!   ([`diso_plant::ModalZohPlant`]); the upper piezo optionally mass-loaded
+//!   ([`diso_plant::ModalSum::mass_loaded`], ratio `μ`).
 //! - Controller: [`afc_core::diso::DisoController`], per actuator `C_m → notch cascade →
 //!   stroke limit`; `C_mlp` eq. (4), `C_mup` eq. (6) read with `−0.33 z^-3`, notches the
-//!   **cascade** of Tables 3a/4a (module [`super`]).
-//! - Reference: 10 Hz square wave, `r(k) = +5 µm` for `k mod 200 < 100`, else `−5 µm`, from
-//!   `k = 0`; `e = r − (y_lp + y_up)`; 60 s = 120 000 ticks, through [`crate::sim::simulate`].
-//! - Schemes: `none`; `previous` — one bank of Table 5 (θ, λ = 2.5e-3) added to the error at
-//!   the common controller input; `proposed` — Table 6 banks (lower θ_al, λ = 3.3e-3; upper
-//!   θ_au, λ = 2.4e-3), each injected **after its main controller, before its notch cascade**
-//!   (papers README: Table 6 at the controller inputs is unstable at 30, 50 and 210 Hz, which
-//!   [`instability_of_controller_input_injection`] checks and reports).
-//! - Stroke limits: coarse 120 µm, fine 20 µm as command limits `±(S/2)/|P(0)|`
-//!   ([`afc_core::diso::ActuatorChain::with_stroke`]); with `r = ±5 µm` they never bind here
+//!   **cascade** of Tables 3a/4a (module [`super`]), as the file gives them.
+//! - Reference: the file's square wave (10 Hz, `r(k) = +5 µm` for `k mod 200 < 100`, else
+//!   `−5 µm`, from `k = 0`; [`crate::run::reference_samples`]); `e = r − (y_lp + y_up)`; the
+//!   file's `duration_s` (60 s = 120 000 ticks), through [`crate::sim::simulate`]; harmonics
+//!   evaluated over the file's `evaluate_last_s` (1 s).
+//! - Schemes: `none`; `previous` — the file's `[afc]` bank (Table 5: θ, λ = 2.5e-3) added to
+//!   the error at the common controller input; `proposed` — its `[actuator.afc]` banks
+//!   (Table 6: lower θ_al, λ = 3.3e-3; upper θ_au, λ = 2.4e-3), each injected **after its main
+//!   controller, before its notch cascade** (papers README: Table 6 at the controller inputs is
+//!   unstable at 30, 50 and 210 Hz, which [`Setup::instability_of_controller_input_injection`]
+//!   checks and reports).
+//! - Stroke limits: the file's strokes (coarse 120 µm, fine 20 µm) as command limits
+//!   `±(S/2)/|P(0)|` (`command_limit_from_stroke`, as
+//!   [`afc_core::diso::ActuatorChain::with_stroke`]); with `r = ±5 µm` they never bind here
 //!   (the report prints the peak commands beside the limits).
 //!
 //! # Eigenvalue stability (μ sweep)
-//! The closed loop as one [`DiscreteSs`]: plants (ZOH), `C_m` (minimal realizations), notch
-//! sections and every AFC channel as its LTI equivalent `F_ai` of eq. (14) (a biquad with poles
-//! on the unit circle at `e^{±jω_iT}`), placed where the scheme injects it, under unity negative
-//! feedback. Stable iff every eigenvalue has `|z| < 1`.
+//! The closed loop as one [`DiscreteSs`]: plants (ZOH), `C_m` (minimal realizations,
+//! [`crate::run::iir_realization`]), notch sections and every AFC channel as its LTI
+//! equivalent `F_ai` of eq. (14) (a biquad with poles on the unit circle at `e^{±jω_iT}`),
+//! placed where the scheme injects it, under unity negative feedback. Stable iff every
+//! eigenvalue has `|z| < 1`.
 
-use super::{minimal_realization, notch_sections, FS_HZ, TS};
+use super::setup::{BankTable, Setup};
+use super::FS_HZ;
 use crate::metrics;
+use crate::run::iir_realization;
 use crate::sim::{self, Controller, Diagonal, ModalPlant, Trace};
 use afc_core::afc::{design, AfcBank, AfcChannel};
 use afc_core::diso::{
     ActuatorChain, AfcArrangement, BankId, DisoBanks, DisoController, DisoState, Injection,
-    LOWER_STROKE_UM, UPPER_STROKE_UM,
 };
 use afc_core::frequency::FnResponse;
-use afc_core::{Complex, FrequencyResponse, Iir, SosCascade};
+use afc_core::{Biquad, Complex, FrequencyResponse, Iir, SosCascade};
 use diso_plant::presets::afc_diso as preset;
 use diso_plant::{ContinuousResponse, DiscreteSs, ModalSum, ModalZohPlant};
 
-/// Samples per period of the 10 Hz reference at 2 kHz.
-pub const PERIOD: usize = 200;
-/// Simulated time, s (Section V: "about 30 s" to converge; we run 60 s).
-pub const DURATION_S: f64 = 60.0;
-/// Ticks simulated.
-pub const N_TICKS: usize = 120_000;
-/// Square-wave amplitude, µm.
-pub const R_AMPLITUDE_UM: f64 = 5.0;
+// The constants below are compile-time copies of the file's values (through the constants
+// generated from it into `diso_plant::presets::afc_diso`) for callers that need a constant
+// (array lengths, other tests); the reproduction itself reads a [`Setup`], and a test checks
+// that `Setup::paper()` has these values.
+
+/// Samples per period of the reference (`sample_rate_hz / reference.frequency_hz` of the
+/// file: the 10 Hz square wave at 2 kHz).
+pub const PERIOD: usize = (FS_HZ / preset::REFERENCE_HZ + 0.5) as usize;
+/// Simulated time, s (the file's `duration_s`; Section V: "about 30 s" to converge).
+pub const DURATION_S: f64 = preset::DURATION_S;
+/// Ticks simulated (`duration_s · fs`).
+pub const N_TICKS: usize = (preset::DURATION_S * FS_HZ + 0.5) as usize;
+/// Square-wave amplitude, µm (the file's `reference.amplitude`).
+pub const R_AMPLITUDE_UM: f64 = preset::REFERENCE_AMPLITUDE_UM;
 /// The compensation criterion of Section IV: every harmonic of `e` below 0.3 µm.
 pub const CRITERION_UM: f64 = 0.3;
-/// The harmonics evaluated: 10, 20, …, 210 Hz (the AFCs cover the odd ones up to 210 Hz).
-pub const HARMONICS_HZ: [f64; 21] = {
-    let mut h = [0.0; 21];
+/// The σ window of Table 7: the last 5 s of each run.
+pub const SIGMA_WINDOW_S: f64 = 5.0;
+
+const fn max_harmonic(tables: [&[(u32, f64)]; 3]) -> usize {
+    let mut m = 1;
+    let mut t = 0;
+    while t < tables.len() {
+        let mut i = 0;
+        while i < tables[t].len() {
+            if tables[t][i].0 as usize > m {
+                m = tables[t][i].0 as usize;
+            }
+            i += 1;
+        }
+        t += 1;
+    }
+    m
+}
+/// The highest AFC harmonic number of the banks (21: 210 Hz).
+const MAX_HARMONIC: usize = max_harmonic([
+    &preset::TABLE5,
+    &preset::TABLE6_LOWER,
+    &preset::TABLE6_UPPER,
+]);
+/// The harmonics evaluated: 10, 20, …, 210 Hz (multiples of the reference up to the highest
+/// AFC harmonic; the AFCs cover the odd ones).
+pub const HARMONICS_HZ: [f64; MAX_HARMONIC] = {
+    let mut h = [0.0; MAX_HARMONIC];
     let mut i = 0;
-    while i < 21 {
-        h[i] = 10.0 * (i + 1) as f64;
+    while i < MAX_HARMONIC {
+        h[i] = preset::REFERENCE_HZ * (i + 1) as f64;
         i += 1;
     }
     h
 };
 
-/// The controller type used for every scheme: 11 shared, 6 lower, 5 upper channels.
-pub type Ctl = DisoController<f64, 11, 6, 5>;
+/// Channels of the shared bank (Table 5).
+pub const NS: usize = preset::TABLE5.len();
+/// Channels of the lower bank (Table 6).
+pub const NL: usize = preset::TABLE6_LOWER.len();
+/// Channels of the upper bank (Table 6).
+pub const NU: usize = preset::TABLE6_UPPER.len();
+
+/// The controller type used for every scheme: 11 shared, 6 lower, 5 upper channels (the bank
+/// sizes of the file; a [`Setup`] with other sizes is rejected by [`Setup::paper_banks`]).
+pub type Ctl = DisoController<f64, NS, NL, NU>;
 
 /// A control scheme of the comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,7 +122,7 @@ pub enum Scheme {
     Proposed,
     /// Proposed scheme, Table 6, injected at each actuator's controller input (reported only).
     ProposedControllerInput,
-    /// Proposed scheme before the notches with our redesign ([`redesigned_banks`]).
+    /// Proposed scheme before the notches with our redesign ([`Setup::redesigned_banks`]).
     ProposedRedesigned,
 }
 
@@ -88,6 +138,17 @@ impl Scheme {
         }
     }
 
+    /// The file's `afc_scheme` that makes `nanoservo run` run this scheme (`None` for the
+    /// variants `run` does not describe: controller-input injection, the redesign).
+    pub fn afc_scheme(self) -> Option<&'static str> {
+        match self {
+            Self::None => Some("none"),
+            Self::Previous => Some("shared"),
+            Self::Proposed => Some("per_actuator"),
+            Self::ProposedControllerInput | Self::ProposedRedesigned => None,
+        }
+    }
+
     fn arrangement(self) -> AfcArrangement {
         match self {
             Self::None => AfcArrangement::None,
@@ -100,122 +161,39 @@ impl Scheme {
     }
 }
 
-fn bank<const N: usize>(table: &[(u32, f64); N], lambda: f64) -> Result<AfcBank<f64, N>, String> {
-    let mut chans = Vec::with_capacity(N);
-    for &(h, deg) in table {
-        chans.push(
-            AfcChannel::from_period(h, PERIOD as u32, lambda, deg.to_radians())
-                .map_err(|e| e.to_string())?,
-        );
-    }
-    let arr: [AfcChannel<f64>; N] = chans
-        .try_into()
-        .map_err(|_| "AFC table length mismatch".to_string())?;
+fn bank<const N: usize>(
+    channels: &[AfcChannel<f64>],
+    what: &str,
+) -> Result<AfcBank<f64, N>, String> {
+    let arr: [AfcChannel<f64>; N] = channels.to_vec().try_into().map_err(|_| {
+        format!(
+            "{what}: the file has {} channels, the reproduction's controller type {N}",
+            channels.len()
+        )
+    })?;
     Ok(AfcBank::new(arr))
 }
 
-/// The paper's banks: Table 5 (shared) and Table 6 (lower, upper).
-pub fn paper_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
-    Ok(DisoBanks {
-        shared: bank(&preset::TABLE5, preset::LAMBDA_TABLE5)?,
-        lower: bank(&preset::TABLE6_LOWER, preset::LAMBDA_TABLE6_LOWER)?,
-        upper: bank(&preset::TABLE6_UPPER, preset::LAMBDA_TABLE6_UPPER)?,
-    })
-}
-
-fn notch_cascade(prefix: &str) -> Result<SosCascade<f64, 4>, String> {
-    let s = notch_sections(prefix).map_err(|e| e.to_string())?;
-    let arr: [afc_core::Biquad<f64>; 4] = s
+fn chain(setup: &Setup, a: &super::setup::ActuatorSetup) -> Result<ActuatorChain<f64>, String> {
+    let d = setup.actuator_design(a)?;
+    let c = Iir::<f64, 4>::new(&a.controller_num, &a.controller_den)
+        .map_err(|e| format!("controller of `{}`: {e}", a.name))?;
+    let n: [Biquad<f64>; 4] = d
+        .notches
+        .clone()
         .try_into()
-        .map_err(|_| "expected four notch sections".to_string())?;
-    SosCascade::new(1.0, arr).map_err(|e| e.to_string())
-}
-
-/// The DISO controller of `scheme` with the paper's tables (or, for
-/// [`Scheme::ProposedRedesigned`], [`redesigned_banks`]).
-pub fn controller(scheme: Scheme) -> Result<Ctl, String> {
-    if scheme == Scheme::ProposedRedesigned {
-        return controller_with(scheme, redesigned_banks()?);
-    }
-    controller_with(scheme, paper_banks()?)
-}
-
-/// Our redesign of the proposed banks for injection before the notches (Table 6 is stable
-/// there but its channels see a path `G = P_x N_x/(1 + L_tp)` of gain 0.001–0.03 µm/V, so with
-/// Table 6's λ their time constants are 100–500 s): same channels (harmonics) as Table 6,
-/// `θ_i = ∠G(e^{jω_iT})` for the simulated (ZOH) plant
-/// ([`DisoController::optimal_thetas_lower`]/`_upper`), and `λ_i = λ_Table6 / |G(e^{jω_iT})|`, so
-/// each channel's learning rate `λ_i|G_i|/2` equals Table 6's `λ/2` with a unit-gain path (as a
-/// previous-scheme channel at low frequency, where `|T| ≈ 1`).
-pub fn redesigned_banks() -> Result<DisoBanks<f64, 11, 6, 5>, String> {
-    let paper = paper_banks()?;
-    let ctl = controller_with(Scheme::Proposed, paper)?;
-    let (pl, pu) = plant_responses(PlantModel::Zoh, 0.0)?;
-    let th_l = ctl.optimal_thetas_lower(FnResponse(&pl), FnResponse(&pu));
-    let th_u = ctl.optimal_thetas_upper(FnResponse(&pl), FnResponse(&pu));
-    let gl = ctl.afc_path(BankId::Lower, FnResponse(&pl), FnResponse(&pu));
-    let gu = ctl.afc_path(BankId::Upper, FnResponse(&pl), FnResponse(&pu));
-    let re = |table: &[(u32, f64)], lambda: f64, th: &[f64], g: &dyn FrequencyResponse<f64>| {
-        table
-            .iter()
-            .zip(th)
-            .map(|(&(h, _), &t)| {
-                let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
-                AfcChannel::from_period(h, PERIOD as u32, lambda / g.freq_response(w).norm(), t)
-                    .map_err(|e| e.to_string())
-            })
-            .collect::<Result<Vec<_>, String>>()
-    };
-    let lower: [AfcChannel<f64>; 6] = re(
-        &preset::TABLE6_LOWER,
-        preset::LAMBDA_TABLE6_LOWER,
-        &th_l,
-        &gl,
-    )?
-    .try_into()
-    .map_err(|_| "length".to_string())?;
-    let upper: [AfcChannel<f64>; 5] = re(
-        &preset::TABLE6_UPPER,
-        preset::LAMBDA_TABLE6_UPPER,
-        &th_u,
-        &gu,
-    )?
-    .try_into()
-    .map_err(|_| "length".to_string())?;
-    Ok(DisoBanks {
-        shared: paper.shared,
-        lower: AfcBank::new(lower),
-        upper: AfcBank::new(upper),
+        .map_err(|_| format!("`{}`: expected four notch sections", a.name))?;
+    let n = SosCascade::new(1.0, n).map_err(|e| e.to_string())?;
+    Ok(match d.limit {
+        Some(l) => ActuatorChain::new(c, n, l),
+        None => ActuatorChain::unlimited(c, n),
     })
-}
-
-/// The DISO controller of `scheme` with the given banks (stroke limits from the nominal
-/// plants' DC gains).
-pub fn controller_with(scheme: Scheme, banks: DisoBanks<f64, 11, 6, 5>) -> Result<Ctl, String> {
-    let e = |x: afc_core::FilterError| x.to_string();
-    let c_lp = Iir::<f64, 4>::new(&preset::C_MLP_NUM, &preset::C_MLP_DEN).map_err(e)?;
-    let c_up = Iir::<f64, 4>::new(&preset::C_MUP_NUM, &preset::C_MUP_DEN).map_err(e)?;
-    let lower = ActuatorChain::with_stroke(
-        c_lp,
-        notch_cascade("N_lp")?,
-        LOWER_STROKE_UM,
-        preset::lower_piezo().dc_gain(),
-    )
-    .map_err(|x| x.to_string())?;
-    let upper = ActuatorChain::with_stroke(
-        c_up,
-        notch_cascade("N_up")?,
-        UPPER_STROKE_UM,
-        preset::upper_piezo().dc_gain(),
-    )
-    .map_err(|x| x.to_string())?;
-    DisoController::new(lower, upper, banks, scheme.arrangement()).map_err(|x| x.to_string())
 }
 
 /// The controller as a [`sim::Controller`]: `e = r − (y_lp + y_up)`, `u = [u_lp, u_up]`.
 pub struct DisoLoop {
     ctl: Ctl,
-    state: DisoState<f64, 11, 6, 5>,
+    state: DisoState<f64, NS, NL, NU>,
     /// Ticks at which either command was clipped.
     pub saturated_ticks: usize,
 }
@@ -248,46 +226,6 @@ impl Controller for DisoLoop {
     }
 }
 
-/// The square-wave reference of Section IV, µm.
-pub fn square_wave(k: usize) -> f64 {
-    if k % PERIOD < PERIOD / 2 {
-        R_AMPLITUDE_UM
-    } else {
-        -R_AMPLITUDE_UM
-    }
-}
-
-/// The two plants (upper mass-loaded by `mu`) as the simulated DISO stage.
-pub fn plant(mu: f64) -> Result<Diagonal<ModalPlant>, String> {
-    let e = |x: diso_plant::PlantError| x.to_string();
-    let lp = ModalZohPlant::new(&preset::lower_piezo(), TS).map_err(e)?;
-    let up =
-        ModalZohPlant::new(&preset::upper_piezo().mass_loaded(mu).map_err(e)?, TS).map_err(e)?;
-    Ok(Diagonal(vec![ModalPlant::new(lp), ModalPlant::new(up)]))
-}
-
-/// One closed-loop run: trace (`r[0]`, `e[0]`, `y = [y_lp, y_up]`, `u = [u_lp, u_up]`) and the
-/// number of ticks with a clipped command.
-pub fn run_with(
-    ctl: Ctl,
-    mu: f64,
-    n_ticks: usize,
-    reference: impl FnMut(usize, &mut [f64]),
-) -> Result<(Trace, usize), String> {
-    let mut p = plant(mu)?;
-    let mut c = DisoLoop::new(ctl);
-    let tr = sim::simulate(&mut p, &mut c, 1, reference, n_ticks, TS);
-    Ok((tr, c.saturated_ticks))
-}
-
-/// The 60 s square-wave run of `scheme` (nominal plant).
-pub fn run_square_wave(ctl: Ctl) -> Result<(Trace, usize), String> {
-    run_with(ctl, 0.0, N_TICKS, |k, r| r[0] = square_wave(k))
-}
-
-// ---------------------------------------------------------------------------------------------
-// LTI analysis
-
 /// Plant frequency responses used for analysis: ZOH (the simulated plant) and the continuous
 /// model evaluated at `s = jω` (no hold delay; the model Table 5 matches best, papers README).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -301,45 +239,10 @@ pub enum PlantModel {
 /// `P_lp`, `P_up(μ)` as frequency responses (rad/sample in), boxed for uniform handling.
 pub type Resp = Box<dyn Fn(f64) -> Complex<f64>>;
 
-/// Frequency responses of the two plants for `model`, upper mass-loaded by `mu`.
-pub fn plant_responses(model: PlantModel, mu: f64) -> Result<(Resp, Resp), String> {
-    let e = |x: diso_plant::PlantError| x.to_string();
-    let lp = preset::lower_piezo();
-    let up = preset::upper_piezo().mass_loaded(mu).map_err(e)?;
-    Ok(match model {
-        PlantModel::Zoh => {
-            let a = ModalZohPlant::<f64>::new(&lp, TS).map_err(e)?;
-            let b = ModalZohPlant::<f64>::new(&up, TS).map_err(e)?;
-            (
-                Box::new(move |w| a.freq_response(w)),
-                Box::new(move |w| b.freq_response(w)),
-            )
-        }
-        PlantModel::Continuous => (
-            Box::new(move |w| lp.response_jw(w / TS)),
-            Box::new(move |w| up.response_jw(w / TS)),
-        ),
-    })
-}
-
-/// The LTI-equivalent open loop `L(e^{jωT})` of `ctl` (its arrangement) with the plant
-/// `model`, upper mass-loaded by `mu`.
-pub fn open_loop(
-    ctl: &Ctl,
-    model: PlantModel,
-    mu: f64,
-) -> Result<impl FrequencyResponse<f64> + '_, String> {
-    let (pl, pu) = plant_responses(model, mu)?;
-    Ok(FnResponse(move |w: f64| {
-        ctl.open_loop(FnResponse(&pl), FnResponse(&pu))
-            .freq_response(w)
-    }))
-}
-
-fn bank_ss<const N: usize>(b: &AfcBank<f64, N>) -> Result<Option<DiscreteSs>, String> {
+fn bank_ss<const N: usize>(b: &AfcBank<f64, N>, ts: f64) -> Result<Option<DiscreteSs>, String> {
     let mut acc: Option<DiscreteSs> = None;
     for ch in b.channels() {
-        let f = DiscreteSs::from_biquad(&ch.lti_equivalent(), TS).map_err(|e| e.to_string())?;
+        let f = DiscreteSs::from_biquad(&ch.lti_equivalent(), ts).map_err(|e| e.to_string())?;
         acc = Some(match acc {
             None => f,
             Some(a) => a.parallel(&f).map_err(|e| e.to_string())?,
@@ -348,170 +251,417 @@ fn bank_ss<const N: usize>(b: &AfcBank<f64, N>) -> Result<Option<DiscreteSs>, St
     Ok(acc)
 }
 
-fn chain_ss(num: &[f64], den: &[f64], notch: &str) -> Result<(DiscreteSs, DiscreteSs), String> {
-    let c = minimal_realization(num, den)?;
-    let mut n = DiscreteSs::static_gain(1.0, TS).map_err(|e| e.to_string())?;
-    for s in notch_sections(notch).map_err(|e| e.to_string())? {
+/// `C_m` (minimal realization, [`iir_realization`]) and the notch cascade of `chain` as
+/// state spaces.
+fn chain_ss(chain: &ActuatorChain<f64>, ts: f64) -> Result<(DiscreteSs, DiscreteSs), String> {
+    let c = iir_realization(chain.controller(), ts)?;
+    let mut n = DiscreteSs::static_gain(chain.notch().gain(), ts).map_err(|e| e.to_string())?;
+    for s in chain.notch().sections() {
         n = n
-            .series(&DiscreteSs::from_biquad(&s, TS).map_err(|e| e.to_string())?)
+            .series(&DiscreteSs::from_biquad(s, ts).map_err(|e| e.to_string())?)
             .map_err(|e| e.to_string())?;
     }
     Ok((c, n))
 }
 
-/// The open loop `e → y_tp` of `ctl` as one state space, AFC channels as their eq. (14)
-/// biquads, upper piezo mass-loaded by `mu` (ZOH plants). Unity negative feedback of it is the
-/// closed loop.
-pub fn open_loop_ss(ctl: &Ctl, mu: f64) -> Result<DiscreteSs, String> {
-    let e = |x: diso_plant::PlantError| x.to_string();
-    let p_lp = preset::lower_piezo().c2d_zoh(TS).map_err(e)?;
-    let p_up = preset::upper_piezo()
-        .mass_loaded(mu)
-        .map_err(e)?
-        .c2d_zoh(TS)
-        .map_err(e)?;
-    let (c_lp, n_lp) = chain_ss(&preset::C_MLP_NUM, &preset::C_MLP_DEN, "N_lp")?;
-    let (c_up, n_up) = chain_ss(&preset::C_MUP_NUM, &preset::C_MUP_DEN, "N_up")?;
-    let one = DiscreteSs::static_gain(1.0, TS).map_err(e)?;
-    let with = |base: &DiscreteSs, f: Option<DiscreteSs>| -> Result<DiscreteSs, String> {
-        match f {
-            None => Ok(base.clone()),
-            Some(f) => base.parallel(&f).map_err(|x| x.to_string()),
-        }
-    };
-    let branch = |pre: &DiscreteSs, c: &DiscreteSs, n: &DiscreteSs, p: &DiscreteSs| {
-        pre.series(c)
-            .and_then(|x| x.series(n))
-            .and_then(|x| x.series(p))
-            .map_err(|x| x.to_string())
-    };
-    let banks = ctl.banks();
-    let l = match ctl.arrangement() {
-        AfcArrangement::None => branch(&one, &c_lp, &n_lp, &p_lp)?
-            .parallel(&branch(&one, &c_up, &n_up, &p_up)?)
-            .map_err(e)?,
-        AfcArrangement::Previous => {
-            let pre = with(&one, bank_ss(&banks.shared)?)?;
-            let ltp = branch(&one, &c_lp, &n_lp, &p_lp)?
-                .parallel(&branch(&one, &c_up, &n_up, &p_up)?)
-                .map_err(e)?;
-            pre.series(&ltp).map_err(e)?
-        }
-        AfcArrangement::Proposed(Injection::ControllerInput) => {
-            branch(&with(&one, bank_ss(&banks.lower)?)?, &c_lp, &n_lp, &p_lp)?
-                .parallel(&branch(
-                    &with(&one, bank_ss(&banks.upper)?)?,
-                    &c_up,
-                    &n_up,
-                    &p_up,
-                )?)
-                .map_err(e)?
-        }
-        AfcArrangement::Proposed(Injection::BeforeNotch) => {
-            branch(&one, &with(&c_lp, bank_ss(&banks.lower)?)?, &n_lp, &p_lp)?
-                .parallel(&branch(
-                    &one,
-                    &with(&c_up, bank_ss(&banks.upper)?)?,
-                    &n_up,
-                    &p_up,
-                )?)
-                .map_err(e)?
-        }
-    };
-    Ok(l)
-}
-
-/// Largest closed-loop eigenvalue magnitude of `ctl` with the upper piezo loaded by `mu`.
-pub fn closed_loop_max_pole(ctl: &Ctl, mu: f64) -> Result<f64, String> {
-    Ok(open_loop_ss(ctl, mu)?
-        .unity_feedback()
-        .map_err(|e| e.to_string())?
-        .max_pole_magnitude())
-}
-
-/// The closed-loop eigenvalues of `ctl` (nominal plant) near each AFC frequency: for each
-/// harmonic of the banks in use, the largest `|z|` among eigenvalues within 0.02 rad of
-/// `e^{±jω_iT}`. Used to say which channels are unstable.
-pub fn unstable_harmonics(ctl: &Ctl) -> Result<Vec<f64>, String> {
-    let cl = open_loop_ss(ctl, 0.0)?
-        .unity_feedback()
-        .map_err(|e| e.to_string())?;
-    let eig = cl.eigenvalues();
-    let mut out = Vec::new();
-    for z in eig.iter().filter(|z| z.norm() >= 1.0) {
-        let f = z.arg().abs() / core::f64::consts::TAU * FS_HZ;
-        let h = (f / 10.0).round() * 10.0;
-        if (f - h).abs() < 2.0 && !out.contains(&h) {
-            out.push(h);
-        }
-    }
-    out.sort_by(f64::total_cmp);
-    Ok(out)
-}
-
 /// μ range of the robustness sweep.
 pub const MU_MAX: f64 = 1.5;
 
-/// The added-mass ratio at which `scheme`'s closed loop first becomes unstable in
-/// `[0, MU_MAX]` (grid of 0.05, bisection to 1e-4), `None` if stable throughout.
-pub fn instability_mass_ratio(ctl: &Ctl) -> Result<Option<f64>, String> {
-    let mut err = None;
-    let r = metrics::first_instability(
-        |mu| match closed_loop_max_pole(ctl, mu) {
-            Ok(m) => m >= 1.0,
-            Err(e) => {
-                err = Some(e);
-                true
+/// The μ values of the Table 8 analogue (`max |S|` vs added mass).
+pub const MU_TABLE8: [f64; 4] = [0.0, 0.1, 0.2, 0.3];
+
+impl Setup {
+    /// The file's banks: `[afc]` (Table 5, shared) and the `[actuator.afc]` banks (Table 6,
+    /// lower, upper), as designed by [`crate::run::design`].
+    pub fn paper_banks(&self) -> Result<DisoBanks<f64, NS, NL, NU>, String> {
+        let own = |a: &super::setup::ActuatorSetup| -> Result<&[AfcChannel<f64>], String> {
+            Ok(&self.actuator_design(a)?.afc)
+        };
+        Ok(DisoBanks {
+            shared: bank(&self.design.shared_afc, "[afc]")?,
+            lower: bank(own(&self.lower)?, "lower [actuator.afc]")?,
+            upper: bank(own(&self.upper)?, "upper [actuator.afc]")?,
+        })
+    }
+
+    /// The DISO controller of `scheme` with the file's banks (or, for
+    /// [`Scheme::ProposedRedesigned`], [`Setup::redesigned_banks`]).
+    pub fn controller(&self, scheme: Scheme) -> Result<Ctl, String> {
+        if scheme == Scheme::ProposedRedesigned {
+            return self.controller_with(scheme, self.redesigned_banks()?);
+        }
+        self.controller_with(scheme, self.paper_banks()?)
+    }
+
+    /// The DISO controller of `scheme` with the given banks: per actuator `C_m` (the file's
+    /// polynomials), the notch cascade and the command limit of [`crate::run::design`]
+    /// (`±(stroke/2)/|P(0)|`).
+    pub fn controller_with(
+        &self,
+        scheme: Scheme,
+        banks: DisoBanks<f64, NS, NL, NU>,
+    ) -> Result<Ctl, String> {
+        DisoController::new(
+            chain(self, &self.lower)?,
+            chain(self, &self.upper)?,
+            banks,
+            scheme.arrangement(),
+        )
+        .map_err(|x| x.to_string())
+    }
+
+    /// Our redesign of the proposed banks for injection before the notches (Table 6 is stable
+    /// there but its channels see a path `G = P_x N_x/(1 + L_tp)` of gain 0.001–0.03 µm/V, so
+    /// with Table 6's λ their time constants are 100–500 s): same channels (harmonics) as
+    /// Table 6, `θ_i = ∠G(e^{jω_iT})` for the simulated (ZOH) plant
+    /// ([`DisoController::optimal_thetas_lower`]/`_upper`), and `λ_i = λ_Table6 / |G(e^{jω_iT})|`,
+    /// so each channel's learning rate `λ_i|G_i|/2` equals Table 6's `λ/2` with a unit-gain path
+    /// (as a previous-scheme channel at low frequency, where `|T| ≈ 1`).
+    pub fn redesigned_banks(&self) -> Result<DisoBanks<f64, NS, NL, NU>, String> {
+        let paper = self.paper_banks()?;
+        let ctl = self.controller_with(Scheme::Proposed, paper)?;
+        let (pl, pu) = self.plant_responses(PlantModel::Zoh, 0.0)?;
+        let th_l = ctl.optimal_thetas_lower(FnResponse(&pl), FnResponse(&pu));
+        let th_u = ctl.optimal_thetas_upper(FnResponse(&pl), FnResponse(&pu));
+        let gl = ctl.afc_path(BankId::Lower, FnResponse(&pl), FnResponse(&pu));
+        let gu = ctl.afc_path(BankId::Upper, FnResponse(&pl), FnResponse(&pu));
+        let re = |table: &BankTable, th: &[f64], g: &dyn FrequencyResponse<f64>| {
+            table
+                .harmonics
+                .iter()
+                .zip(&table.lambda)
+                .zip(th)
+                .map(|((&h, &lambda), &t)| {
+                    let w = self.omega_t(h);
+                    AfcChannel::from_period(
+                        h,
+                        self.period as u32,
+                        lambda / g.freq_response(w).norm(),
+                        t,
+                    )
+                    .map_err(|e| e.to_string())
+                })
+                .collect::<Result<Vec<_>, String>>()
+        };
+        Ok(DisoBanks {
+            shared: paper.shared,
+            lower: bank(&re(self.lower_bank()?, &th_l, &gl)?, "lower redesign")?,
+            upper: bank(&re(self.upper_bank()?, &th_u, &gu)?, "upper redesign")?,
+        })
+    }
+
+    /// The two plants (upper mass-loaded by `mu`) as the simulated DISO stage (exact modal
+    /// ZOH at the file's sample rate).
+    pub fn plant(&self, mu: f64) -> Result<Diagonal<ModalPlant>, String> {
+        let e = |x: diso_plant::PlantError| x.to_string();
+        let lp = ModalZohPlant::new(&self.lower.model, self.ts).map_err(e)?;
+        let up = ModalZohPlant::new(&self.upper_loaded(mu)?, self.ts).map_err(e)?;
+        Ok(Diagonal(vec![ModalPlant::new(lp), ModalPlant::new(up)]))
+    }
+
+    /// One closed-loop run: trace (`r[0]`, `e[0]`, `y = [y_lp, y_up]`, `u = [u_lp, u_up]`) and
+    /// the number of ticks with a clipped command.
+    pub fn run_with(
+        &self,
+        ctl: Ctl,
+        mu: f64,
+        n_ticks: usize,
+        reference: impl FnMut(usize, &mut [f64]),
+    ) -> Result<(Trace, usize), String> {
+        let mut p = self.plant(mu)?;
+        let mut c = DisoLoop::new(ctl);
+        let tr = sim::simulate(&mut p, &mut c, 1, reference, n_ticks, self.ts);
+        Ok((tr, c.saturated_ticks))
+    }
+
+    /// The file's run of `ctl`: its reference ([`Setup::reference`]) for `duration_s`,
+    /// nominal plant.
+    pub fn run_reference(&self, ctl: Ctl) -> Result<(Trace, usize), String> {
+        let r = &self.reference;
+        self.run_with(ctl, 0.0, self.n_ticks, |k, v| {
+            v[0] = r.get(k).copied().unwrap_or(0.0);
+        })
+    }
+
+    /// The upper piezo's modal sum loaded by `mu` ([`ModalSum::mass_loaded`]).
+    pub fn upper_loaded(&self, mu: f64) -> Result<ModalSum, String> {
+        self.upper.model.mass_loaded(mu).map_err(|e| e.to_string())
+    }
+
+    /// Frequency responses of the two plants for `model`, upper mass-loaded by `mu`.
+    pub fn plant_responses(&self, model: PlantModel, mu: f64) -> Result<(Resp, Resp), String> {
+        let e = |x: diso_plant::PlantError| x.to_string();
+        let lp = self.lower.model.clone();
+        let up = self.upper_loaded(mu)?;
+        let ts = self.ts;
+        Ok(match model {
+            PlantModel::Zoh => {
+                let a = ModalZohPlant::<f64>::new(&lp, ts).map_err(e)?;
+                let b = ModalZohPlant::<f64>::new(&up, ts).map_err(e)?;
+                (
+                    Box::new(move |w| a.freq_response(w)),
+                    Box::new(move |w| b.freq_response(w)),
+                )
             }
-        },
-        0.0,
-        MU_MAX,
-        30,
-        1e-4,
-    );
-    match err {
-        Some(e) => Err(e),
-        None => Ok(r),
+            PlantModel::Continuous => (
+                Box::new(move |w| lp.response_jw(w / ts)),
+                Box::new(move |w| up.response_jw(w / ts)),
+            ),
+        })
+    }
+
+    /// The LTI-equivalent open loop `L(e^{jωT})` of `ctl` (its arrangement) with the plant
+    /// `model`, upper mass-loaded by `mu`.
+    pub fn open_loop<'a>(
+        &self,
+        ctl: &'a Ctl,
+        model: PlantModel,
+        mu: f64,
+    ) -> Result<impl FrequencyResponse<f64> + 'a, String> {
+        let (pl, pu) = self.plant_responses(model, mu)?;
+        Ok(FnResponse(move |w: f64| {
+            ctl.open_loop(FnResponse(&pl), FnResponse(&pu))
+                .freq_response(w)
+        }))
+    }
+
+    /// The open loop `e → y_tp` of `ctl` as one state space, AFC channels as their eq. (14)
+    /// biquads, upper piezo mass-loaded by `mu` (ZOH plants). Unity negative feedback of it is
+    /// the closed loop.
+    pub fn open_loop_ss(&self, ctl: &Ctl, mu: f64) -> Result<DiscreteSs, String> {
+        let e = |x: diso_plant::PlantError| x.to_string();
+        let ts = self.ts;
+        let p_lp = self.lower.model.c2d_zoh(ts).map_err(e)?;
+        let p_up = self.upper_loaded(mu)?.c2d_zoh(ts).map_err(e)?;
+        let (c_lp, n_lp) = chain_ss(ctl.lower(), ts)?;
+        let (c_up, n_up) = chain_ss(ctl.upper(), ts)?;
+        let one = DiscreteSs::static_gain(1.0, ts).map_err(e)?;
+        let with = |base: &DiscreteSs, f: Option<DiscreteSs>| -> Result<DiscreteSs, String> {
+            match f {
+                None => Ok(base.clone()),
+                Some(f) => base.parallel(&f).map_err(|x| x.to_string()),
+            }
+        };
+        let branch = |pre: &DiscreteSs, c: &DiscreteSs, n: &DiscreteSs, p: &DiscreteSs| {
+            pre.series(c)
+                .and_then(|x| x.series(n))
+                .and_then(|x| x.series(p))
+                .map_err(|x| x.to_string())
+        };
+        let banks = ctl.banks();
+        let l = match ctl.arrangement() {
+            AfcArrangement::None => branch(&one, &c_lp, &n_lp, &p_lp)?
+                .parallel(&branch(&one, &c_up, &n_up, &p_up)?)
+                .map_err(e)?,
+            AfcArrangement::Previous => {
+                let pre = with(&one, bank_ss(&banks.shared, ts)?)?;
+                let ltp = branch(&one, &c_lp, &n_lp, &p_lp)?
+                    .parallel(&branch(&one, &c_up, &n_up, &p_up)?)
+                    .map_err(e)?;
+                pre.series(&ltp).map_err(e)?
+            }
+            AfcArrangement::Proposed(Injection::ControllerInput) => branch(
+                &with(&one, bank_ss(&banks.lower, ts)?)?,
+                &c_lp,
+                &n_lp,
+                &p_lp,
+            )?
+            .parallel(&branch(
+                &with(&one, bank_ss(&banks.upper, ts)?)?,
+                &c_up,
+                &n_up,
+                &p_up,
+            )?)
+            .map_err(e)?,
+            AfcArrangement::Proposed(Injection::BeforeNotch) => branch(
+                &one,
+                &with(&c_lp, bank_ss(&banks.lower, ts)?)?,
+                &n_lp,
+                &p_lp,
+            )?
+            .parallel(&branch(
+                &one,
+                &with(&c_up, bank_ss(&banks.upper, ts)?)?,
+                &n_up,
+                &p_up,
+            )?)
+            .map_err(e)?,
+        };
+        Ok(l)
+    }
+
+    /// Largest closed-loop eigenvalue magnitude of `ctl` with the upper piezo loaded by `mu`.
+    pub fn closed_loop_max_pole(&self, ctl: &Ctl, mu: f64) -> Result<f64, String> {
+        Ok(self
+            .open_loop_ss(ctl, mu)?
+            .unity_feedback()
+            .map_err(|e| e.to_string())?
+            .max_pole_magnitude())
+    }
+
+    /// The harmonics of the reference (Hz) near which `ctl`'s closed loop (nominal plant) has
+    /// an eigenvalue with `|z| ≥ 1` (within 2 Hz of a multiple of the reference frequency):
+    /// which channels are unstable.
+    pub fn unstable_harmonics(&self, ctl: &Ctl) -> Result<Vec<f64>, String> {
+        let cl = self
+            .open_loop_ss(ctl, 0.0)?
+            .unity_feedback()
+            .map_err(|e| e.to_string())?;
+        let f_ref = self.reference_hz;
+        let mut out = Vec::new();
+        for z in cl.eigenvalues().iter().filter(|z| z.norm() >= 1.0) {
+            let f = z.arg().abs() / core::f64::consts::TAU * self.fs_hz;
+            let h = (f / f_ref).round() * f_ref;
+            if (f - h).abs() < 2.0 && !out.contains(&h) {
+                out.push(h);
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        Ok(out)
+    }
+
+    /// The added-mass ratio at which `ctl`'s closed loop first becomes unstable in
+    /// `[0, MU_MAX]` (grid of 0.05, bisection to 1e-4), `None` if stable throughout.
+    pub fn instability_mass_ratio(&self, ctl: &Ctl) -> Result<Option<f64>, String> {
+        let mut err = None;
+        let r = metrics::first_instability(
+            |mu| match self.closed_loop_max_pole(ctl, mu) {
+                Ok(m) => m >= 1.0,
+                Err(e) => {
+                    err = Some(e);
+                    true
+                }
+            },
+            0.0,
+            MU_MAX,
+            30,
+            1e-4,
+        );
+        match err {
+            Some(e) => Err(e),
+            None => Ok(r),
+        }
+    }
+
+    /// `θ` design by eq. (15) (shared bank), [`afc_core::afc::design::theta_eq15`]:
+    /// `θ_i = −∠T(e^{−jω_iT}) = ∠T(e^{jω_iT})`, `T = L_tp/(1 + L_tp)`, with plant `model`.
+    /// Degrees, at the harmonics of the shared bank (Table 5 order).
+    pub fn theta_eq15_deg(&self, model: PlantModel) -> Result<Vec<f64>, String> {
+        let ctl = self.controller(Scheme::None)?;
+        let l = self.open_loop(&ctl, model, 0.0)?;
+        Ok(self
+            .shared_bank
+            .harmonics
+            .iter()
+            .map(|&h| design::theta_eq15(&l, self.omega_t(h)).to_degrees())
+            .collect())
+    }
+
+    /// `θ` design by eqs. (20)–(21) as printed (per-actuator banks),
+    /// [`afc_core::afc::design::theta_eq20`]: `θ_x = ∠(P_x/(1 + L_x))` with `L_x = P_x C_mx N_x`
+    /// of that actuator alone, plant `model`. Degrees, lower then upper (Table 6 order).
+    pub fn theta_eq20_21_deg(&self, model: PlantModel) -> Result<(Vec<f64>, Vec<f64>), String> {
+        let ctl = self.controller(Scheme::None)?;
+        let (pl, pu) = self.plant_responses(model, 0.0)?;
+        let th = |p: &Resp, chain: &ActuatorChain<f64>, h: u32| {
+            let w = self.omega_t(h);
+            let plant = FnResponse(p);
+            let l_own = FnResponse(|w: f64| p(w) * chain.freq_response(w));
+            design::theta_eq20(&plant, &l_own, w).to_degrees()
+        };
+        Ok((
+            self.lower_bank()?
+                .harmonics
+                .iter()
+                .map(|&h| th(&pl, ctl.lower(), h))
+                .collect(),
+            self.upper_bank()?
+                .harmonics
+                .iter()
+                .map(|&h| th(&pu, ctl.upper(), h))
+                .collect(),
+        ))
+    }
+
+    /// Stepped-sine estimate of eq. (22), `20 log10 |F[e]/F[r]|`, for `ctl` (nominal plant): at
+    /// each frequency (whole Hz, so 1 s holds whole periods) `r = sin(2π f t)` µm for 2 s, the
+    /// DFT ratio over the last second. Returns `(f, estimate dB, analytic |1/(1+L)| dB)`.
+    pub fn sine_sweep(&self, ctl: &Ctl, freqs_hz: &[f64]) -> Result<Vec<(f64, f64, f64)>, String> {
+        let settle = self.fs_hz.round() as usize;
+        let window = settle;
+        let l = self.open_loop(ctl, PlantModel::Zoh, 0.0)?;
+        let mut out = Vec::with_capacity(freqs_hz.len());
+        for &f in freqs_hz {
+            let w = core::f64::consts::TAU * f / self.fs_hz;
+            let (tr, _) = self.run_with(*ctl, 0.0, settle + window, |k, r| {
+                r[0] = (w * k as f64).sin();
+            })?;
+            let est = metrics::gain_db(&tr.r[0][settle..], &tr.e[0][settle..], f, self.fs_hz);
+            let s = 1.0 / (1.0 + l.freq_response(w));
+            out.push((f, est, 20.0 * s.norm().log10()));
+        }
+        Ok(out)
+    }
+
+    /// `max |1/(1+L)|` of `ctl` over 1 Hz … Nyquist with the upper piezo loaded by `mu`, dB
+    /// (Table 8 analogue; the LTI-equivalent AFC included).
+    pub fn max_sensitivity_db(&self, ctl: &Ctl, mu: f64) -> Result<f64, String> {
+        let l = self.open_loop(ctl, PlantModel::Zoh, mu)?;
+        Ok(diso_plant::analysis::sensitivity_peak(&l, self.fs_hz, 1.0, 0.5 * self.fs_hz - 1e-6).0)
+    }
+
+    /// Channels of controller-input injection with Table 6 that are unstable (harmonics, Hz),
+    /// and the closed loop's largest pole magnitude.
+    pub fn instability_of_controller_input_injection(&self) -> Result<(Vec<f64>, f64), String> {
+        let ctl = self.controller(Scheme::ProposedControllerInput)?;
+        Ok((
+            self.unstable_harmonics(&ctl)?,
+            self.closed_loop_max_pole(&ctl, 0.0)?,
+        ))
     }
 }
 
-/// `θ` design by eq. (15) (shared bank), [`afc_core::afc::design::theta_eq15`]:
-/// `θ_i = −∠T(e^{−jω_iT}) = ∠T(e^{jω_iT})`, `T = L_tp/(1 + L_tp)`, with plant `model`.
-/// Degrees, in Table 5 order.
-pub fn theta_eq15_deg(model: PlantModel) -> Result<Vec<f64>, String> {
-    let ctl = controller(Scheme::None)?;
-    let l = open_loop(&ctl, model, 0.0)?;
-    Ok(preset::TABLE5
-        .iter()
-        .map(|&(h, _)| {
-            let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
-            design::theta_eq15(&l, w).to_degrees()
-        })
-        .collect())
+// Free functions on the file as written ([`Setup::paper`]), for callers outside the
+// reproduction (reliability tests, firmware cross-checks).
+
+/// [`Setup::controller`] of the file as written.
+pub fn controller(scheme: Scheme) -> Result<Ctl, String> {
+    Setup::paper()?.controller(scheme)
 }
 
-/// `θ` design by eqs. (20)–(21) as printed (per-actuator banks),
-/// [`afc_core::afc::design::theta_eq20`]: `θ_x = ∠(P_x/(1 + L_x))` with `L_x = P_x C_mx N_x`
-/// of that actuator alone, plant `model`. Degrees, lower then upper (Table 6 order).
-pub fn theta_eq20_21_deg(model: PlantModel) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let ctl = controller(Scheme::None)?;
-    let (pl, pu) = plant_responses(model, 0.0)?;
-    let th = |p: &Resp, chain: &ActuatorChain<f64>, h: u32| {
-        let w = core::f64::consts::TAU * h as f64 / PERIOD as f64;
-        let plant = FnResponse(p);
-        let l_own = FnResponse(|w: f64| p(w) * chain.freq_response(w));
-        design::theta_eq20(&plant, &l_own, w).to_degrees()
-    };
-    Ok((
-        preset::TABLE6_LOWER
-            .iter()
-            .map(|&(h, _)| th(&pl, ctl.lower(), h))
-            .collect(),
-        preset::TABLE6_UPPER
-            .iter()
-            .map(|&(h, _)| th(&pu, ctl.upper(), h))
-            .collect(),
-    ))
+/// [`Setup::plant`] of the file as written.
+pub fn plant(mu: f64) -> Result<Diagonal<ModalPlant>, String> {
+    Setup::paper()?.plant(mu)
+}
+
+/// [`Setup::run_with`] of the file as written.
+pub fn run_with(
+    ctl: Ctl,
+    mu: f64,
+    n_ticks: usize,
+    reference: impl FnMut(usize, &mut [f64]),
+) -> Result<(Trace, usize), String> {
+    Setup::paper()?.run_with(ctl, mu, n_ticks, reference)
+}
+
+/// [`Setup::run_reference`] of the file as written (the 60 s square-wave run, nominal plant).
+pub fn run_square_wave(ctl: Ctl) -> Result<(Trace, usize), String> {
+    Setup::paper()?.run_reference(ctl)
+}
+
+/// The square-wave reference of Section IV at tick `k`, µm (`+R_AMPLITUDE_UM` for
+/// `k mod PERIOD < PERIOD/2`, from `k = 0`; equal to the file's [`Setup::reference`], tested).
+pub fn square_wave(k: usize) -> f64 {
+    if k % PERIOD < PERIOD / 2 {
+        R_AMPLITUDE_UM
+    } else {
+        -R_AMPLITUDE_UM
+    }
+}
+
+/// Ticks per second at the file's rate (for window lengths).
+fn ticks(setup: &Setup, seconds: f64) -> usize {
+    (seconds * setup.fs_hz).round() as usize
 }
 
 /// RMS of the angle differences (wrapped to ±180°), degrees.
@@ -524,47 +674,6 @@ pub fn rms_deg(ours: &[f64], paper: &[f64]) -> f64 {
         .sum::<f64>()
         / n)
         .sqrt()
-}
-
-/// Stepped-sine estimate of eq. (22), `20 log10 |F[e]/F[r]|`, for `ctl` (nominal plant): at
-/// each frequency (whole Hz, so 1 s holds whole periods) `r = sin(2π f t)` µm for 2 s, the DFT
-/// ratio over the last second. Returns `(f, estimate dB, analytic |1/(1+L)| dB)`.
-pub fn sine_sweep(ctl: &Ctl, freqs_hz: &[f64]) -> Result<Vec<(f64, f64, f64)>, String> {
-    let settle = 2000;
-    let window = 2000;
-    let l = open_loop(ctl, PlantModel::Zoh, 0.0)?;
-    let mut out = Vec::with_capacity(freqs_hz.len());
-    for &f in freqs_hz {
-        let w = core::f64::consts::TAU * f / FS_HZ;
-        let (tr, _) = run_with(*ctl, 0.0, settle + window, |k, r| {
-            r[0] = (w * k as f64).sin();
-        })?;
-        let est = metrics::gain_db(&tr.r[0][settle..], &tr.e[0][settle..], f, FS_HZ);
-        let s = 1.0 / (1.0 + l.freq_response(w));
-        out.push((f, est, 20.0 * s.norm().log10()));
-    }
-    Ok(out)
-}
-
-/// `max |1/(1+L)|` of `ctl` over 1 Hz … Nyquist with the upper piezo loaded by `mu`, dB
-/// (Table 8 analogue; the LTI-equivalent AFC included).
-pub fn max_sensitivity_db(ctl: &Ctl, mu: f64) -> Result<f64, String> {
-    let l = open_loop(ctl, PlantModel::Zoh, mu)?;
-    Ok(diso_plant::analysis::sensitivity_peak(&l, FS_HZ, 1.0, 0.5 * FS_HZ - 1e-6).0)
-}
-
-/// The upper piezo's modal sum loaded by `mu` (re-exported for figures).
-pub fn upper_loaded(mu: f64) -> Result<ModalSum, String> {
-    preset::upper_piezo()
-        .mass_loaded(mu)
-        .map_err(|e| e.to_string())
-}
-
-/// Channels of controller-input injection with Table 6 that are unstable (harmonics, Hz), and
-/// the closed loop's largest pole magnitude.
-pub fn instability_of_controller_input_injection() -> Result<(Vec<f64>, f64), String> {
-    let ctl = controller(Scheme::ProposedControllerInput)?;
-    Ok((unstable_harmonics(&ctl)?, closed_loop_max_pole(&ctl, 0.0)?))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -654,87 +763,99 @@ pub const SCHEMES: [Scheme; 4] = [
     Scheme::ProposedRedesigned,
 ];
 
-/// Runs Sections IV–V (3×60 s + the redesign + sweeps): a second or two in release.
-pub fn reproduce_closed_loop() -> Result<ClosedLoopResults, String> {
-    let mut schemes = Vec::new();
-    let mut traces = Vec::new();
-    for s in SCHEMES {
-        let ctl = controller(s)?;
-        let (tr, saturated_ticks) = run_square_wave(ctl)?;
-        let n = tr.len();
-        let last1 = &tr.e[0][n - 2000..];
-        let harmonics_um: Vec<f64> = HARMONICS_HZ
-            .iter()
-            .map(|&f| metrics::harmonic_amplitude(last1, f, FS_HZ))
-            .collect();
-        let w5 = n - 10_000;
-        let ytp: Vec<f64> = (w5..n).map(|k| tr.y[0][k] + tr.y[1][k]).collect();
-        let l = open_loop(&ctl, PlantModel::Zoh, 0.0)?;
-        let m = diso_plant::analysis::margins(&l, FS_HZ);
-        let mut s_vs_mu = Vec::new();
-        for mu in [0.0, 0.1, 0.2, 0.3] {
-            let stable = closed_loop_max_pole(&ctl, mu)? < 1.0;
-            s_vs_mu.push((
-                mu,
-                stable.then(|| max_sensitivity_db(&ctl, mu)).transpose()?,
-            ));
+impl Setup {
+    /// Runs Sections IV–V (the [`SCHEMES`] over the file's run + the redesign + sweeps): a
+    /// second or two in release.
+    pub fn reproduce_closed_loop(&self) -> Result<ClosedLoopResults, String> {
+        let fs = self.fs_hz;
+        let mut schemes = Vec::new();
+        let mut traces = Vec::new();
+        for s in SCHEMES {
+            let ctl = self.controller(s)?;
+            let (tr, saturated_ticks) = self.run_reference(ctl)?;
+            let n = tr.len();
+            let eval = &tr.e[0][n - self.evaluate_ticks.min(n)..];
+            let harmonics_um: Vec<f64> = self
+                .harmonics_hz
+                .iter()
+                .map(|&f| metrics::harmonic_amplitude(eval, f, fs))
+                .collect();
+            let w5 = n - ticks(self, SIGMA_WINDOW_S).min(n);
+            let ytp: Vec<f64> = (w5..n).map(|k| tr.y[0][k] + tr.y[1][k]).collect();
+            let l = self.open_loop(&ctl, PlantModel::Zoh, 0.0)?;
+            let m = diso_plant::analysis::margins(&l, fs);
+            let mut s_vs_mu = Vec::new();
+            for mu in MU_TABLE8 {
+                let stable = self.closed_loop_max_pole(&ctl, mu)? < 1.0;
+                s_vs_mu.push((
+                    mu,
+                    stable
+                        .then(|| self.max_sensitivity_db(&ctl, mu))
+                        .transpose()?,
+                ));
+            }
+            let peak = |u: &[f64]| u.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            schemes.push(SchemeResult {
+                name: s.name(),
+                max_residual_harmonic_um: harmonics_um.iter().copied().fold(0.0, f64::max),
+                harmonics_um,
+                sigma_um: Sigma {
+                    lp: metrics::std_dev(&tr.y[0][w5..]),
+                    up: metrics::std_dev(&tr.y[1][w5..]),
+                    tp: metrics::std_dev(&ytp),
+                },
+                convergence_time_s: metrics::convergence_time(
+                    &tr.e[0],
+                    fs,
+                    &self.harmonics_hz,
+                    CRITERION_UM,
+                    self.evaluate_ticks,
+                    self.period,
+                ),
+                closed_loop_max_pole_magnitude: self.closed_loop_max_pole(&ctl, 0.0)?,
+                instability_mass_ratio: self.instability_mass_ratio(&ctl)?,
+                gain_margin_db: m.gain_margin_db,
+                phase_margin_deg: m.phase_margin_deg,
+                phase_margin_main_crossover_deg: lowest_crossing(&m).map(|c| c.margin),
+                main_gain_crossover_hz: lowest_crossing(&m).map(|c| c.freq_hz),
+                max_sensitivity_db_vs_mu: s_vs_mu,
+                peak_command_v: [peak(&tr.u[0]), peak(&tr.u[1])],
+                command_limit_v: [
+                    ctl.lower().limit().map_or(f64::INFINITY, |l| l.limits().1),
+                    ctl.upper().limit().map_or(f64::INFINITY, |l| l.limits().1),
+                ],
+                saturated_ticks,
+            });
+            traces.push(tr);
         }
-        let peak = |u: &[f64]| u.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-        schemes.push(SchemeResult {
-            name: s.name(),
-            max_residual_harmonic_um: harmonics_um.iter().copied().fold(0.0, f64::max),
-            harmonics_um,
-            sigma_um: Sigma {
-                lp: metrics::std_dev(&tr.y[0][w5..]),
-                up: metrics::std_dev(&tr.y[1][w5..]),
-                tp: metrics::std_dev(&ytp),
-            },
-            convergence_time_s: metrics::convergence_time(
-                &tr.e[0],
-                FS_HZ,
-                &HARMONICS_HZ,
-                CRITERION_UM,
-                2000,
-                PERIOD,
-            ),
-            closed_loop_max_pole_magnitude: closed_loop_max_pole(&ctl, 0.0)?,
-            instability_mass_ratio: instability_mass_ratio(&ctl)?,
-            gain_margin_db: m.gain_margin_db,
-            phase_margin_deg: m.phase_margin_deg,
-            phase_margin_main_crossover_deg: lowest_crossing(&m).map(|c| c.margin),
-            main_gain_crossover_hz: lowest_crossing(&m).map(|c| c.freq_hz),
-            max_sensitivity_db_vs_mu: s_vs_mu,
-            peak_command_v: [peak(&tr.u[0]), peak(&tr.u[1])],
-            command_limit_v: [
-                ctl.lower().limit().map_or(f64::INFINITY, |l| l.limits().1),
-                ctl.upper().limit().map_or(f64::INFINITY, |l| l.limits().1),
-            ],
-            saturated_ticks,
-        });
-        traces.push(tr);
+        let (l20, u20) = self.theta_eq20_21_deg(PlantModel::Continuous)?;
+        let red = self.redesigned_banks()?;
+        let (ci_h, ci_pole) = self.instability_of_controller_input_injection()?;
+        let freqs: Vec<f64> = (2..=50).map(|i| 10.0 * i as f64).collect();
+        Ok(ClosedLoopResults {
+            gain_margin_previous_afc_db: schemes
+                .iter()
+                .find(|s| s.name == "previous")
+                .map_or(f64::NAN, |s| s.gain_margin_db),
+            schemes,
+            traces,
+            theta_eq15_deg: self.theta_eq15_deg(PlantModel::Continuous)?,
+            theta_eq15_zoh_deg: self.theta_eq15_deg(PlantModel::Zoh)?,
+            theta_eq20_21_deg: l20.into_iter().chain(u20).collect(),
+            theta_redesign_deg: thetas_deg(red.lower.channels())
+                .into_iter()
+                .chain(thetas_deg(red.upper.channels()))
+                .collect(),
+            controller_input_unstable_hz: ci_h,
+            controller_input_max_pole: ci_pole,
+            sweep: self.sine_sweep(&self.controller(Scheme::None)?, &freqs)?,
+        })
     }
-    let (l20, u20) = theta_eq20_21_deg(PlantModel::Continuous)?;
-    let red = redesigned_banks()?;
-    let (ci_h, ci_pole) = instability_of_controller_input_injection()?;
-    let freqs: Vec<f64> = (2..=50).map(|i| 10.0 * i as f64).collect();
-    Ok(ClosedLoopResults {
-        gain_margin_previous_afc_db: schemes
-            .iter()
-            .find(|s| s.name == "previous")
-            .map_or(f64::NAN, |s| s.gain_margin_db),
-        schemes,
-        traces,
-        theta_eq15_deg: theta_eq15_deg(PlantModel::Continuous)?,
-        theta_eq15_zoh_deg: theta_eq15_deg(PlantModel::Zoh)?,
-        theta_eq20_21_deg: l20.into_iter().chain(u20).collect(),
-        theta_redesign_deg: thetas_deg(red.lower.channels())
-            .into_iter()
-            .chain(thetas_deg(red.upper.channels()))
-            .collect(),
-        controller_input_unstable_hz: ci_h,
-        controller_input_max_pole: ci_pole,
-        sweep: sine_sweep(&controller(Scheme::None)?, &freqs)?,
-    })
+}
+
+/// [`Setup::reproduce_closed_loop`] of the file as written.
+pub fn reproduce_closed_loop() -> Result<ClosedLoopResults, String> {
+    Setup::paper()?.reproduce_closed_loop()
 }
 
 /// The gain crossover with the lowest frequency.

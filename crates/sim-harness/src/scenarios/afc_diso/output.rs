@@ -5,7 +5,7 @@
 //! exactly `t,r,e,y_lp,y_up,u_lp,u_up` (s, µm, µm, µm, µm, V, V), one row per tick (120 000).
 
 use super::closed_loop::{self, ClosedLoopResults, PlantModel, Scheme};
-use super::FS_HZ;
+use super::setup::Setup;
 use crate::metrics;
 use crate::sim::Trace;
 use crate::svg::{Axis, Figure, Panel, Series};
@@ -50,11 +50,11 @@ fn db(c: Complex<f64>) -> f64 {
 /// A named loop response `L(ωT)`.
 type LoopFn<'a> = Box<dyn Fn(f64) -> Complex<f64> + 'a>;
 
-fn bode_panels(title: &str, loops: &[(&str, LoopFn<'_>)], with_s: bool) -> Vec<Panel> {
+fn bode_panels(fs_hz: f64, title: &str, loops: &[(&str, LoopFn<'_>)], with_s: bool) -> Vec<Panel> {
     let f = log_freqs(1.0, 999.0, 1500);
     let w: Vec<f64> = f
         .iter()
-        .map(|v| core::f64::consts::TAU * v / FS_HZ)
+        .map(|v| core::f64::consts::TAU * v / fs_hz)
         .collect();
     let mut mag = Panel::new(
         &format!("{title}: open-loop gain"),
@@ -102,7 +102,7 @@ fn time_axis(tr: &Trace) -> Vec<f64> {
     (0..tr.len()).map(|k| tr.t(k)).collect()
 }
 
-fn spectrum_panel(title: &str, traces: &[(&str, &Trace)]) -> Panel {
+fn spectrum_panel(setup: &Setup, title: &str, traces: &[(&str, &Trace)]) -> Panel {
     let mut p = Panel::new(
         title,
         Axis::linear("frequency [Hz]").range(0.0, 220.0),
@@ -111,22 +111,25 @@ fn spectrum_panel(title: &str, traces: &[(&str, &Trace)]) -> Panel {
     .hline(closed_loop::CRITERION_UM, "0.3 µm criterion");
     for (name, tr) in traces {
         let n = tr.len();
-        let e = &tr.e[0][n - 2000..];
-        let a: Vec<f64> = closed_loop::HARMONICS_HZ
+        let e = &tr.e[0][n - setup.evaluate_ticks.min(n)..];
+        let a: Vec<f64> = setup
+            .harmonics_hz
             .iter()
-            .map(|&f| metrics::harmonic_amplitude(e, f, FS_HZ).max(1e-4))
+            .map(|&f| metrics::harmonic_amplitude(e, f, setup.fs_hz).max(1e-4))
             .collect();
         p.push(Series::markers(
             &format!("e, {name}"),
-            closed_loop::HARMONICS_HZ.to_vec(),
+            setup.harmonics_hz.clone(),
             a,
         ));
     }
     p
 }
 
-/// Writes the CSV traces and the SVG figures into `dir` (created if missing).
-pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
+/// Writes the CSV traces and the SVG figures of `c` (computed from `setup`) into `dir`
+/// (created if missing).
+pub fn write(dir: &Path, setup: &Setup, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
+    let fs_hz = setup.fs_hz;
     std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
     let mut written = Vec::new();
     let mut put = |name: &str, text: &str| -> Result<(), String> {
@@ -147,16 +150,17 @@ pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
     }
 
     // Fig. 5: base loop.
-    let none = closed_loop::controller(Scheme::None)?;
-    let prev = closed_loop::controller(Scheme::Previous)?;
-    let prop = closed_loop::controller(Scheme::Proposed)?;
-    let red = closed_loop::controller(Scheme::ProposedRedesigned)?;
-    let (pl, pu) = closed_loop::plant_responses(PlantModel::Zoh, 0.0)?;
+    let none = setup.controller(Scheme::None)?;
+    let prev = setup.controller(Scheme::Previous)?;
+    let prop = setup.controller(Scheme::Proposed)?;
+    let red = setup.controller(Scheme::ProposedRedesigned)?;
+    let (pl, pu) = setup.plant_responses(PlantModel::Zoh, 0.0)?;
     let l_lp = |w: f64| pl(w) * none.lower().freq_response(w);
     let l_up = |w: f64| pu(w) * none.upper().freq_response(w);
-    let l_none = closed_loop::open_loop(&none, PlantModel::Zoh, 0.0)?;
+    let l_none = setup.open_loop(&none, PlantModel::Zoh, 0.0)?;
     let mut fig = Figure::new("Fig. 5 analogue: base loop L_lp, L_up, L_tp and S_tp (ZOH plants)");
     for p in bode_panels(
+        fs_hz,
         "base loop",
         &[
             ("L_lp", Box::new(l_lp)),
@@ -170,10 +174,11 @@ pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
     put("fig05_base_loop.svg", &fig.render())?;
 
     // Fig. 8 / 10: open loops with AFC.
-    let l_prev = closed_loop::open_loop(&prev, PlantModel::Zoh, 0.0)?;
+    let l_prev = setup.open_loop(&prev, PlantModel::Zoh, 0.0)?;
     let mut fig =
         Figure::new("Fig. 8 analogue: previous scheme, L_tpa = (1 + ΣF_ai) L_tp (Table 5)");
     for p in bode_panels(
+        fs_hz,
         "previous",
         &[
             ("L_tp", Box::new(|w| l_none.freq_response(w))),
@@ -184,12 +189,13 @@ pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
         fig = fig.panel(p);
     }
     put("fig08_previous_open_loop.svg", &fig.render())?;
-    let l_prop = closed_loop::open_loop(&prop, PlantModel::Zoh, 0.0)?;
-    let l_red = closed_loop::open_loop(&red, PlantModel::Zoh, 0.0)?;
+    let l_prop = setup.open_loop(&prop, PlantModel::Zoh, 0.0)?;
+    let l_red = setup.open_loop(&red, PlantModel::Zoh, 0.0)?;
     let mut fig = Figure::new(
         "Fig. 10 analogue: proposed scheme (AFC before the notches), Table 6 and redesign",
     );
     for p in bode_panels(
+        fs_hz,
         "proposed",
         &[
             ("L_tp", Box::new(|w| l_none.freq_response(w))),
@@ -205,23 +211,33 @@ pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
     // Fig. 6: time response and spectrum without AFC.
     let tr = by(Scheme::None)?;
     let t = time_axis(tr);
-    let (a, b) = (tr.len() - 2000, tr.len() - 1600);
+    // two reference periods at the start of the evaluation window
+    let a = tr.len() - setup.evaluate_ticks.min(tr.len());
+    let b = (a + 2 * setup.period).min(tr.len());
     let ytp: Vec<f64> = (0..tr.len()).map(|k| tr.y[0][k] + tr.y[1][k]).collect();
-    let fig = Figure::new("Fig. 6 analogue: no AFC, 10 Hz square wave ±5 µm")
-        .panel(
-            Panel::new(
-                "r, y_p, e (59.0-59.2 s)",
-                Axis::linear("time [s]"),
-                Axis::linear("displacement [µm]"),
-            )
-            .with(Series::line("r", t[a..b].to_vec(), tr.r[0][a..b].to_vec()))
-            .with(Series::line("y_p", t[a..b].to_vec(), ytp[a..b].to_vec()))
-            .with(Series::line("e", t[a..b].to_vec(), tr.e[0][a..b].to_vec())),
+    let fig = Figure::new(&format!(
+        "Fig. 6 analogue: no AFC, {} Hz square wave ±{} µm",
+        setup.reference_hz, setup.reference_amplitude_um
+    ))
+    .panel(
+        Panel::new(
+            &format!(
+                "r, y_p, e ({:.1}-{:.1} s)",
+                a as f64 / fs_hz,
+                b as f64 / fs_hz
+            ),
+            Axis::linear("time [s]"),
+            Axis::linear("displacement [µm]"),
         )
-        .panel(spectrum_panel(
-            "amplitude spectrum of e, last 1 s",
-            &[("no AFC", tr)],
-        ));
+        .with(Series::line("r", t[a..b].to_vec(), tr.r[0][a..b].to_vec()))
+        .with(Series::line("y_p", t[a..b].to_vec(), ytp[a..b].to_vec()))
+        .with(Series::line("e", t[a..b].to_vec(), tr.e[0][a..b].to_vec())),
+    )
+    .panel(spectrum_panel(
+        setup,
+        "amplitude spectrum of e, last 1 s",
+        &[("no AFC", tr)],
+    ));
     put("fig06_no_afc.svg", &fig.render())?;
 
     // Fig. 11: e over time and spectrum with AFC.
@@ -242,6 +258,7 @@ pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
         );
     }
     fig = fig.panel(spectrum_panel(
+        setup,
         "amplitude spectrum of e, last 1 s",
         &[
             ("no AFC", by(Scheme::None)?),
@@ -294,12 +311,12 @@ pub fn write(dir: &Path, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
             Axis::log("frequency [Hz]"),
             Axis::linear("gain [dB]").range(-60.0, 25.0),
         );
-        for mu in [0.0, 0.1, 0.2, 0.3] {
-            let l = closed_loop::open_loop(ctl, PlantModel::Zoh, mu)?;
-            let stable = closed_loop::closed_loop_max_pole(ctl, mu)? < 1.0;
+        for mu in closed_loop::MU_TABLE8 {
+            let l = setup.open_loop(ctl, PlantModel::Zoh, mu)?;
+            let stable = setup.closed_loop_max_pole(ctl, mu)? < 1.0;
             let y: Vec<f64> = f
                 .iter()
-                .map(|&v| db(1.0 / (1.0 + l.freq_response(core::f64::consts::TAU * v / FS_HZ))))
+                .map(|&v| db(1.0 / (1.0 + l.freq_response(core::f64::consts::TAU * v / fs_hz))))
                 .collect();
             let label = format!("μ = {mu}{}", if stable { "" } else { " (unstable)" });
             p.push(Series::line(&label, f.clone(), y));
