@@ -137,10 +137,10 @@ impl DisoPlant {
     /// ```
     pub fn paper() -> Self {
         Self {
-            k1: 1.5e7,
-            k2: 3.0e6,
-            a: 1810.0,
-            b: 1.0e6,
+            k1: PAPER_K1,
+            k2: PAPER_K2,
+            a: PAPER_A,
+            b: PAPER_B,
         }
     }
 
@@ -437,7 +437,8 @@ pub struct Loops {
     pub gamma: Complex<f64>,
     /// `T_yr = N Q`, eqs. (12), (35)
     pub tyr: Complex<f64>,
-    /// `T_yd = (X − NR) Ñ W`, eq. (13), with `W = [0.05/(0.0008 s + 1); 0]`
+    /// `T_yd = (X − NR) Ñ W`, eq. (13), with `W = [0.05/(0.0008 s + 1); 0]` (the design's
+    /// [`ShockFilter`])
     pub tyd: Complex<f64>,
 }
 
@@ -452,22 +453,15 @@ pub struct TwoDofDesign {
     beta: f64,
     gamma: f64,
     dcf: Dcf,
+    /// the disturbance filter `W` of `T_yd`
+    shock: ShockFilter,
     /// `d_i(s) = s² + p1_i s + p0_i` of block i under state feedback
     d_coef: [[f64; 2]; 2],
 }
 
-/// Gains of the paper, eq. (20) and Section III-B: `F₁`, `F₂`, `L₁`, `L₂`.
-pub const PAPER_F1: [f64; 2] = [0.0024, 2.2e-5];
-/// `F₂ = −[0.286 3.7e-4]` (as printed).
-pub const PAPER_F2: [f64; 2] = [-0.286, -3.7e-4];
-/// `L = [L₁; L₂] = [3037, 3.8e6, 243, −3.6e5]ᵀ`.
-pub const PAPER_L: [f64; 4] = [3037.0, 3.8e6, 243.0, -3.6e5];
-/// `η = 6.4e-4` s (Section III-B, step 2).
-pub const PAPER_ETA: f64 = 6.4e-4;
-/// `β = 0.8`.
-pub const PAPER_BETA: f64 = 0.8;
-/// `γ = 0.5`.
-pub const PAPER_GAMMA: f64 = 0.5;
+// The paper's setup (plant, gains, η, β, γ, limits, thresholds, shock, Section IV values),
+// generated from `scenarios/dcf.toml` by `sim-harness` (`src/sourcegen/dcf.rs`).
+include!("paper_data.rs");
 
 impl TwoDofDesign {
     /// The paper's design (plant of Section III-A, gains of eq. (20), η = 6.4e-4, β = 0.8,
@@ -531,8 +525,23 @@ impl TwoDofDesign {
             beta,
             gamma,
             dcf,
+            shock: ShockFilter::paper(),
             d_coef,
         })
+    }
+
+    /// The same design with the disturbance filter `W` of `T_yd` (eq. (13)) set to `w`
+    /// (default [`ShockFilter::paper`]).
+    pub fn with_shock_filter(&self, w: ShockFilter) -> Self {
+        Self {
+            shock: w,
+            ..self.clone()
+        }
+    }
+
+    /// The disturbance filter `W` of `T_yd`.
+    pub fn shock_filter(&self) -> ShockFilter {
+        self.shock
     }
 
     /// The same design with another `γ`.
@@ -638,7 +647,7 @@ impl TwoDofDesign {
         let (g1, g2) = (self.plant.g1(s), self.plant.g2(s));
         let ol1 = g1 * k2[(0, 0)];
         let ol2 = g2 * k2[(1, 0)];
-        let w = Complex::new(0.05, 0.0) / (s * 0.0008 + 1.0);
+        let w = self.shock.response(s);
         let xnr = fa.x[(0, 0)] - (fa.n.clone() * &rm)[(0, 0)];
         Loops {
             tyr: (fa.n.clone() * &qm)[(0, 0)],
@@ -880,9 +889,35 @@ impl TwoDofDesign {
 
     /// The run-time coefficients: [`Self::controller_state_space`] discretized by Tustin
     /// (trapezoidal rule, no pre-warp) at `ts` s, in the split form of
-    /// [`crate::runtime::RawCoefficients`], with the input limits `ū₁ = 1 V`, `ū₂ = 5 V`.
+    /// [`crate::runtime::RawCoefficients`], with the paper's input limits
+    /// ([`PAPER_U_MAX`]: `ū₁ = 1 V`, `ū₂ = 5 V`) and PTOS gains `[h₁ h₂] = F₁` (Section III-C).
     pub fn runtime_coefficients(&self, ts: f64) -> Result<RawCoefficients, DcfError> {
+        let f1 = [self.f_mat[(0, 0)], self.f_mat[(0, 1)]];
+        self.runtime_coefficients_with(ts, PAPER_U_MAX, f1)
+    }
+
+    /// [`Self::runtime_coefficients`] with the input limits `u_max = [ū₁, ū₂]` (V, > 0) and
+    /// the PTOS gains `ptos_h = [h₁, h₂]` (eqs. (38)–(41); the PTOS saturates at `ū₁`).
+    ///
+    /// ```
+    /// use dcf::design::{TwoDofDesign, PAPER_F1, PAPER_U_MAX};
+    /// let d = TwoDofDesign::paper()?;
+    /// let raw = d.runtime_coefficients_with(2e-4, PAPER_U_MAX, PAPER_F1)?;
+    /// assert_eq!(raw, d.runtime_coefficients(2e-4)?);
+    /// assert!(d.runtime_coefficients_with(2e-4, [0.0, 5.0], PAPER_F1).is_err());
+    /// # Ok::<(), dcf::design::DcfError>(())
+    /// ```
+    pub fn runtime_coefficients_with(
+        &self,
+        ts: f64,
+        u_max: [f64; 2],
+        ptos_h: [f64; 2],
+    ) -> Result<RawCoefficients, DcfError> {
         param("ts > 0", ts, ts > 0.0)?;
+        param("u_max[0] > 0 V", u_max[0], u_max[0] > 0.0)?;
+        param("u_max[1] > 0 V", u_max[1], u_max[1] > 0.0)?;
+        param("PTOS h1 > 0", ptos_h[0], ptos_h[0] > 0.0)?;
+        param("PTOS h2 > 0", ptos_h[1], ptos_h[1] > 0.0)?;
         let sys = self.controller_state_space()?;
         let n = STATES;
         let id = DMatrix::<f64>::identity(n, n);
@@ -912,8 +947,8 @@ impl TwoDofDesign {
             }
         }
         raw.c_y = [1.0, 0.0, 1.0, 0.0];
-        raw.u_max = [1.0, 5.0];
-        raw.ptos = [self.f_mat[(0, 0)], self.f_mat[(0, 1)], self.plant.k1, 1.0];
+        raw.u_max = u_max;
+        raw.ptos = [ptos_h[0], ptos_h[1], self.plant.k1, u_max[0]];
         Ok(raw)
     }
 
@@ -975,7 +1010,7 @@ pub fn peak_abs(
 }
 
 /// Exact simulation of the DSA plant with the shock filter of Section III-A (`W = 0.05/(0.0008
-/// s + 1)` into the LM input): one 5-state system `[y₁, ẏ₁, y₂, ẏ₂, w]` (µm, µm/s, V), inputs
+/// s + 1)` into the LM input, or another [`ShockFilter`]): one 5-state system `[y₁, ẏ₁, y₂, ẏ₂, w]` (µm, µm/s, V), inputs
 /// `[u₁, u₂, d]`, advanced by its matrix exponential ([`diso_plant::c2d::zoh`]) over
 /// `substeps` sub-steps per tick `ts`. Exact for commands held over the tick; the shock
 /// `d(t)` is held over each sub-step at its mid-point value.
@@ -989,10 +1024,92 @@ pub struct ExactPlant {
     t: f64,
 }
 
-/// Time constant of the shock filter `W`, s.
-pub const SHOCK_TAU_S: f64 = 0.0008;
-/// Gain of the shock filter `W`, V.
-pub const SHOCK_GAIN: f64 = 0.05;
+/// The shock filter `W = gain/(τ s + 1)` of Section III-A, through which the shock `d` enters
+/// the LM input (V per unit of `d`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShockFilter {
+    /// Gain, V per unit of `d`.
+    pub gain: f64,
+    /// Time constant `τ`, s.
+    pub tau_s: f64,
+}
+
+impl ShockFilter {
+    /// The paper's `W = 0.05/(0.0008 s + 1)` ([`SHOCK_GAIN`], [`SHOCK_TAU_S`]).
+    ///
+    /// ```
+    /// let w = dcf::design::ShockFilter::paper();
+    /// assert_eq!((w.gain, w.tau_s), (0.05, 0.0008));
+    /// ```
+    pub fn paper() -> Self {
+        Self {
+            gain: SHOCK_GAIN,
+            tau_s: SHOCK_TAU_S,
+        }
+    }
+
+    /// A filter with `gain` (finite) and `tau_s > 0` s.
+    ///
+    /// ```
+    /// use dcf::design::{DcfError, ShockFilter};
+    /// assert!(matches!(ShockFilter::new(0.05, 0.0), Err(DcfError::InvalidParameter { .. })));
+    /// ```
+    pub fn new(gain: f64, tau_s: f64) -> Result<Self, DcfError> {
+        param("shock filter gain finite", gain, true)?;
+        param("shock filter tau > 0 s", tau_s, tau_s > 0.0)?;
+        Ok(Self { gain, tau_s })
+    }
+
+    /// `W(s)` at complex `s` (rad/s).
+    pub fn response(&self, s: Complex<f64>) -> Complex<f64> {
+        Complex::new(self.gain, 0.0) / (s * self.tau_s + 1.0)
+    }
+}
+
+/// The half-sine shock of Section III-A: `d(t) = sin(ω (t − t₀))` for
+/// `t ∈ [t₀, t₀ + duration]`, else 0 (dimensionless).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfSineShock {
+    /// `ω`, rad/s (the paper's 314: a half period of 10 ms).
+    pub omega_rad_s: f64,
+    /// Duration, s (the paper's 0.01).
+    pub duration_s: f64,
+}
+
+impl HalfSineShock {
+    /// The paper's `sin(314 (t − t₀))` over 10 ms ([`SHOCK_OMEGA_RAD_S`], [`SHOCK_DURATION_S`]).
+    pub fn paper() -> Self {
+        Self {
+            omega_rad_s: SHOCK_OMEGA_RAD_S,
+            duration_s: SHOCK_DURATION_S,
+        }
+    }
+
+    /// A half-sine with `omega_rad_s > 0` and `duration_s > 0`.
+    pub fn new(omega_rad_s: f64, duration_s: f64) -> Result<Self, DcfError> {
+        param("shock omega > 0 rad/s", omega_rad_s, omega_rad_s > 0.0)?;
+        param("shock duration > 0 s", duration_s, duration_s > 0.0)?;
+        Ok(Self {
+            omega_rad_s,
+            duration_s,
+        })
+    }
+
+    /// `d(t)` for a shock starting at `t0` s.
+    ///
+    /// ```
+    /// let d = dcf::design::HalfSineShock::paper();
+    /// assert_eq!(d.value(0.1, 0.05), 0.0);
+    /// assert!((d.value(0.1, 0.105) - (314.0f64 * 0.005).sin()).abs() < 1e-12);
+    /// ```
+    pub fn value(&self, t0: f64, t: f64) -> f64 {
+        if t >= t0 && t <= t0 + self.duration_s {
+            (self.omega_rad_s * (t - t0)).sin()
+        } else {
+            0.0
+        }
+    }
+}
 
 impl ExactPlant {
     /// The plant `p` from rest at `t = 0`.
@@ -1006,9 +1123,19 @@ impl ExactPlant {
     /// # Ok::<(), dcf::design::DcfError>(())
     /// ```
     pub fn new(p: &DisoPlant, ts: f64, substeps: usize) -> Result<Self, DcfError> {
+        Self::with_shock_filter(p, ts, substeps, ShockFilter::paper())
+    }
+
+    /// The plant `p` from rest, with the shock filter `w` instead of the paper's.
+    pub fn with_shock_filter(
+        p: &DisoPlant,
+        ts: f64,
+        substeps: usize,
+        w: ShockFilter,
+    ) -> Result<Self, DcfError> {
         param("ts > 0", ts, ts > 0.0)?;
         param("substeps >= 1", substeps as f64, substeps >= 1)?;
-        let tau = SHOCK_TAU_S;
+        let tau = w.tau_s;
         let a = DMatrix::from_row_slice(
             5,
             5,
@@ -1058,7 +1185,7 @@ impl ExactPlant {
                 0.0, //
                 0.0,
                 0.0,
-                SHOCK_GAIN / tau,
+                w.gain / tau,
             ],
         );
         let c = DMatrix::from_row_slice(2, 5, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
@@ -1096,12 +1223,8 @@ impl ExactPlant {
     }
 }
 
-/// The half-sine shock `d(t) = sin(314 (t − t₀))` for `t ∈ [t₀, t₀ + 0.01]`, else 0
-/// (Section III-A; dimensionless, `‖d‖₂ ≤ 0.0707`).
+/// The paper's half-sine shock `d(t) = sin(314 (t − t₀))` for `t ∈ [t₀, t₀ + 0.01]`, else 0
+/// (Section III-A; dimensionless, `‖d‖₂ ≤ 0.0707`): [`HalfSineShock::paper`].
 pub fn half_sine_shock(t0: f64, t: f64) -> f64 {
-    if t >= t0 && t <= t0 + 0.01 {
-        (314.0 * (t - t0)).sin()
-    } else {
-        0.0
-    }
+    HalfSineShock::paper().value(t0, t)
 }

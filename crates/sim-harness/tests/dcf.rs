@@ -150,3 +150,126 @@ fn out_dir_gets_csv_and_svg() {
     assert!(files.len() > 10);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn nanoservo(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap()
+}
+
+/// `nanoservo run scenarios/dcf.toml --json` designs the paper's stage through the same path
+/// as the reproduction (same margins, bit for bit) and simulates the file's 15 µm step: it
+/// settles, stays within the PA stroke and the input limits, switches mode at most once, and
+/// its J equals the reproduction's 15 µm Table 1 row (same design, plant, step, duration).
+#[test]
+fn run_dcf_toml_json_matches_the_reproduction() {
+    let out = nanoservo(&["run", "scenarios/dcf.toml", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = results();
+    let d = &j["design"];
+    assert_eq!(
+        d["dsa_phase_margin_deg"].as_f64().unwrap(),
+        r.dsa_phase_margin_deg
+    );
+    assert_eq!(d["gamma_search"].as_f64(), r.gamma_search);
+    assert_eq!(d["tyr_peak"].as_f64().unwrap(), r.tyr_peak);
+    assert!(d["stable"].as_bool().unwrap());
+    // the slowest closed-loop pole is the LM state-feedback pair s² + k₁F₁[1] s + k₁F₁[0]
+    // (−165 ± 95j rad/s): |z| = exp(−165 T) = 0.96753; ZOH/Tustin move it by < 1e-3
+    let pole = d["sampled_closed_loop_max_pole"].as_f64().unwrap();
+    let lm_re = -0.5 * ::dcf::design::PAPER_K1 * ::dcf::design::PAPER_F1[1];
+    assert!((pole - (lm_re * dcf::TS).exp()).abs() < 1e-3, "{pole}");
+    let s = &j["simulation"];
+    let row = r.steps.iter().find(|s| s.step_um == 15.0).unwrap();
+    assert_eq!(s["j"].as_f64().unwrap(), row.j);
+    assert_eq!(s["settle_ms"].as_f64(), row.settle_ms);
+    assert_eq!(s["u2_peak_v"].as_f64().unwrap(), row.u2_peak_v);
+    assert!(s["pa_within_stroke"].as_bool().unwrap());
+    assert!(s["u1_peak_v"].as_f64().unwrap() <= 1.0);
+    assert!(s["mode_switches"].as_u64().unwrap() <= 1);
+    assert!(s["final_error_um"].as_f64().unwrap() < 0.01);
+}
+
+/// `run` with an override: γ = 0 removes the PA's share of the step (Q₂ = 0), so the 15 µm
+/// step is slower (larger J) and the PA moves less; a reference override changes the step.
+#[test]
+fn overrides_change_the_run_results() {
+    use sim_harness::paper_files;
+    let run = |ov: &[(&str, toml::Value)]| {
+        let ov: Vec<(String, toml::Value)> =
+            ov.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+        let (s, src) = paper_files::load("dcf.toml", &ov).unwrap();
+        sim_harness::sections::run(&s, "scenarios/dcf.toml", &src)
+            .unwrap()
+            .unwrap()
+            .json
+    };
+    let base = run(&[]);
+    let g0 = run(&[("dual_stage.two_dof.gamma", toml::Value::Float(0.0))]);
+    let j = |v: &serde_json::Value| v["simulation"]["j"].as_f64().unwrap();
+    assert!(j(&g0) > 1.2 * j(&base), "{} vs {}", j(&g0), j(&base));
+    assert!(
+        g0["design"]["tyr_peak"].as_f64().unwrap() < base["design"]["tyr_peak"].as_f64().unwrap()
+    );
+    let pa = |v: &serde_json::Value| v["simulation"]["pa_peak_um"].as_f64().unwrap();
+    assert!(pa(&g0) < pa(&base), "{} vs {}", pa(&g0), pa(&base));
+    let small = run(&[("reference.offset", toml::Value::Float(5.0))]);
+    let row = results().steps.iter().find(|s| s.step_um == 5.0).unwrap();
+    assert_eq!(j(&small), row.j);
+}
+
+/// A violated rule is one located line: `β = 1.5` is reported at its key with the rule.
+#[test]
+fn invalid_beta_is_reported_at_its_line() {
+    let (s, src) = sim_harness::paper_files::load(
+        "dcf.toml",
+        &[("dual_stage.two_dof.beta".into(), toml::Value::Float(1.5))],
+    )
+    .unwrap();
+    let e = sim_harness::sections::run(&s, "scenarios/dcf.toml", &src)
+        .unwrap()
+        .unwrap_err();
+    let line = src.lines().position(|l| l.starts_with("beta")).unwrap() + 1;
+    assert_eq!(e.at.map(|a| a.0), Some(line), "{e}");
+    assert!(e.message.contains("0 <= beta <= 1"), "{e}");
+}
+
+/// `export --format json` round-trips into the run-time struct: the parsed coefficients are
+/// the design's bit for bit and build the same controller; C and Rust carry every table with
+/// the realization stated at the top.
+#[test]
+fn export_json_round_trips_into_the_runtime_controller() {
+    use sim_harness::sections::dual_stage::{DualStageExport, REALIZATION};
+    let out = nanoservo(&["export", "scenarios/dcf.toml", "--format", "json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e: DualStageExport = serde_json::from_slice(&out.stdout).unwrap();
+    let d = dcf::load_design(&[]).unwrap();
+    assert_eq!(e.raw, d.raw);
+    assert_eq!((e.enter_um, e.leave_um), (15.0, 20.0));
+    assert_eq!(e.sample_rate_hz, 5000.0);
+    let a = ::dcf::DsaController::<f64>::new(&e.raw, e.enter_um, e.leave_um).unwrap();
+    let b = d.controller(dcf::Stage::Dual).unwrap();
+    assert_eq!(a, b);
+    assert!((e.ptos_linear_region_um - 416.7).abs() < 0.1);
+    for (fmt, marker) in [
+        ("c", "static const float dcf_phi[12][12]"),
+        ("rust", "pub const DCF_PHI: [[f32; 12]; 12]"),
+    ] {
+        let out = nanoservo(&["export", "scenarios/dcf.toml", "--format", fmt]);
+        assert!(out.status.success());
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(text.contains(marker) && text.contains(REALIZATION), "{fmt}");
+        assert!(text.contains("dcf_ptos") || text.contains("DCF_PTOS"));
+    }
+}

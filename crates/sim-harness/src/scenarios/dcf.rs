@@ -2,12 +2,18 @@
 //! the 2-DOF design of Section III-B (margins, Γ, T_yr), the switching control of III-C/D and
 //! the experiments of Section IV (Table 1, Figs. 9–10) in simulation.
 //!
-//! # What is simulated
+//! The whole setup (plant, gains, η, β, γ, limits, thresholds, shock, payload, steps,
+//! durations, metrics) is `scenarios/dcf.toml` ([`PAPER_FILE`], loaded through
+//! [`crate::paper_files::load`]) and is designed by [`crate::sections::dual_stage::design`],
+//! the path `nanoservo run scenarios/dcf.toml` uses. Only the paper's reported results
+//! ([`TABLE1`], the "paper" column of the tables) are here.
+//!
+//! # What is simulated (values of the paper's file)
 //! - **Plant**, exactly: `G₁ = k₁/s²`, `G₂ = k₂/(s² + a s + b)` and the shock filter
 //!   `W = 0.05/(0.0008 s + 1)` into the LM input, as one 5-state continuous system advanced by
-//!   its matrix exponential over [`SUBSTEPS`] sub-steps per tick ([`diso_plant::c2d::zoh`]):
-//!   exact for the held commands; the shock `d(t)` is held over each 10 µs sub-step at its
-//!   mid-point value.
+//!   its matrix exponential over `plant_substeps` sub-steps per tick
+//!   ([`diso_plant::c2d::zoh`]): exact for the held commands; the shock `d(t)` is held over
+//!   each 10 µs sub-step at its mid-point value.
 //! - **Controller** at 5 kHz: [`dcf::DsaController`] (`f64`), the Tustin-discretized
 //!   observer-based 2-DOF controller with the PTOS and the mode switch of Fig. 7, through the
 //!   one simulation loop [`crate::sim::simulate`] (no computational delay).
@@ -17,33 +23,51 @@
 //! - **Shock** (Figs. 8–9): a 5 µm step at 0 and `d = sin(314 (t − t₀))` for 10 ms at
 //!   `t₀ = 0.1 s`; peak `|e|` after `t₀`.
 //! - **Single-stage baseline**: the same controller with the PA off (PTOS on the LM always).
-//! - **Payload**: 1 kg on an LM of moving mass [`LM_MOVING_MASS_KG`] (our assumption: the
-//!   paper does not give it), `k₁ → k₁ m₀/(m₀ + 1)`; the controller is not redesigned.
+//! - **Payload**: 1 kg on an LM of moving mass 5 kg (our assumption: the paper does not give
+//!   it), `k₁ → k₁ m₀/(m₀ + 1)`; the controller is not redesigned.
 
 use crate::report::{num, opt_num, Table};
+use crate::scenario_file::dual_stage::DualStageSetup;
+pub use crate::scenario_file::dual_stage::StageKind as Stage;
 use crate::scenarios::ReproductionOutput;
-use crate::sim::{simulate, Controller, Plant, Trace};
+use crate::sections::dual_stage::{self as section, ms, pair_hz, peak};
+pub use crate::sections::dual_stage::{
+    cost_j, peak_error_after, settling_time, DsaLoop, DsaPlant, DualStageDesign,
+};
+use crate::sim::Trace;
 use crate::svg::{Axis, Figure, Panel, Series};
-use dcf::design::{half_sine_shock, jw, DisoPlant, ExactPlant, TwoDofDesign};
-use dcf::{DsaController, DsaState, Mode};
+use dcf::design::{jw, TwoDofDesign};
+use dcf::Mode;
 use serde::Serialize;
 use std::fmt::Write;
 
-/// Controller sample time (5 kHz, Section IV).
-pub const TS: f64 = 2e-4;
+/// The paper's scenario file (`scenarios/dcf.toml`), the source of the whole setup.
+pub const PAPER_FILE: &str = "dcf.toml";
+
+// The paper's values for callers that need them as constants (tests): generated from
+// `scenarios/dcf.toml` into `dcf::design` (crates/dcf/src/paper_data.rs); the reproduction
+// itself reads the file.
+/// Controller sample time, s (`1/sample_rate_hz`).
+pub const TS: f64 = dcf::design::PAPER_TS_S;
 /// Plant sub-steps per controller tick.
-pub const SUBSTEPS: usize = 20;
+pub const SUBSTEPS: usize = dcf::design::PAPER_PLANT_SUBSTEPS;
 /// PA-range threshold of Fig. 7, µm.
-pub const ENTER_UM: f64 = 15.0;
+pub const ENTER_UM: f64 = dcf::design::PAPER_ENTER_UM;
 /// Threshold to fall back to the PTOS (our hysteresis), µm.
-pub const LEAVE_UM: f64 = 20.0;
+pub const LEAVE_UM: f64 = dcf::design::PAPER_LEAVE_UM;
 /// Assumed LM moving mass for the payload case, kg (not given in the paper).
-pub const LM_MOVING_MASS_KG: f64 = 5.0;
+pub const LM_MOVING_MASS_KG: f64 = dcf::design::PAPER_LM_MOVING_MASS_KG;
 /// The payload of Table 1, kg.
-pub const PAYLOAD_KG: f64 = 1.0;
+pub const PAYLOAD_KG: f64 = dcf::design::PAPER_PAYLOAD_KG;
 /// Table 1 steps, µm.
-pub const TABLE1_STEPS_UM: [f64; 5] = [5.0, 15.0, 25.0, 50.0, 100.0];
-/// Table 1 as printed: (step µm, settle ms w/o load, w/ load, J w/o load, J w/ load).
+pub const TABLE1_STEPS_UM: [f64; 5] = dcf::design::PAPER_TABLE1_STEPS_UM;
+/// Shock onset `t₀` of the shock run, s.
+pub const SHOCK_T0: f64 = dcf::design::PAPER_SHOCK_T0_S;
+/// Reference step of the shock run, µm.
+pub const SHOCK_STEP_UM: f64 = dcf::design::PAPER_SHOCK_STEP_UM;
+
+/// Table 1 as printed (the paper's reported results): (step µm, settle ms w/o load, w/ load,
+/// J w/o load, J w/ load).
 pub const TABLE1: [(f64, f64, f64, f64, f64); 5] = [
     (5.0, 15.0, 20.0, 0.13, 0.13),
     (15.0, 14.0, 15.0, 0.98, 0.98),
@@ -51,133 +75,19 @@ pub const TABLE1: [(f64, f64, f64, f64, f64); 5] = [
     (50.0, 24.0, 25.0, 20.42, 20.79),
     (100.0, 25.0, 30.0, 70.37, 71.46),
 ];
-/// Shock onset `t₀`, s.
-pub const SHOCK_T0: f64 = 0.1;
-/// Reference step of the shock run, µm.
-pub const SHOCK_STEP_UM: f64 = 5.0;
 /// CSV header (a contract).
 pub const CSV_HEADER: &str = "t,r,y,y1,y2,u1,u2";
 
-/// The exact DSA plant ([`dcf::design::ExactPlant`]) with an optional shock, as a [`Plant`]:
-/// outputs `[y₁, y₂]` (µm), inputs `[u₁, u₂]` (V).
-#[derive(Clone, Debug)]
-pub struct DsaPlant {
-    plant: ExactPlant,
-    shock_t0: Option<f64>,
-}
-
-impl DsaPlant {
-    /// The plant `p` from rest, with a shock at `shock_t0` s if given.
-    pub fn new(p: &DisoPlant, shock_t0: Option<f64>) -> Result<Self, String> {
-        Ok(Self {
-            plant: ExactPlant::new(p, TS, SUBSTEPS).map_err(|e| e.to_string())?,
-            shock_t0,
-        })
-    }
-}
-
-impl Plant for DsaPlant {
-    fn inputs(&self) -> usize {
-        2
-    }
-    fn outputs(&self) -> usize {
-        2
-    }
-    fn output(&self, y: &mut [f64]) {
-        let [y1, y2] = self.plant.output();
-        if let [a, b, ..] = y {
-            *a = y1;
-            *b = y2;
-        }
-    }
-    fn update(&mut self, u: &[f64]) {
-        let u = [
-            u.first().copied().unwrap_or(0.0),
-            u.get(1).copied().unwrap_or(0.0),
-        ];
-        let t0 = self.shock_t0;
-        self.plant
-            .update(u, |t| t0.map_or(0.0, |t0| half_sine_shock(t0, t)));
-    }
-}
-
-/// [`DsaController`] as a [`Controller`] (measures `y = y₁ + y₂`), recording the mode.
-#[derive(Clone, Debug)]
-pub struct DsaLoop {
-    ctl: DsaController<f64>,
-    st: DsaState<f64>,
-    /// Mode of every tick.
-    pub modes: Vec<Mode>,
-}
-
-impl Controller for DsaLoop {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        let out = self.ctl.tick(&mut self.st, r[0], y[0] + y[1]);
-        e[0] = out.e;
-        u[0] = out.u1;
-        u[1] = out.u2;
-        self.modes.push(out.mode);
-    }
-}
-
-/// Which controller.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    /// Dual stage (Fig. 7).
-    Dual,
-    /// Single stage: PTOS on the LM, PA off.
-    Single,
-}
-
-/// One closed-loop run: a step of `step_um` at 0, optional shock, `duration` s.
-pub fn run_step(
-    design: &TwoDofDesign,
-    plant: &DisoPlant,
-    stage: Stage,
-    step_um: f64,
-    shock_t0: Option<f64>,
-    duration: f64,
-) -> Result<(Trace, Vec<Mode>), String> {
-    let raw = design.runtime_coefficients(TS).map_err(|e| e.to_string())?;
-    let mut ctl = DsaController::new(&raw, ENTER_UM, LEAVE_UM).map_err(|e| e.to_string())?;
-    if stage == Stage::Single {
-        ctl = ctl.single_stage();
-    }
-    let n = (duration / TS).round() as usize;
-    let mut lp = DsaLoop {
-        ctl,
-        st: DsaState::default(),
-        modes: Vec::with_capacity(n),
-    };
-    let mut p = DsaPlant::new(plant, shock_t0)?;
-    let tr = simulate(&mut p, &mut lp, 1, |_, r| r[0] = step_um, n, TS);
-    Ok((tr, lp.modes))
-}
-
-/// `J = Σ e² T` over the first `horizon` s, µm²·s.
-pub fn cost_j(tr: &Trace, horizon: f64) -> f64 {
-    let n = ((horizon / TS).round() as usize).min(tr.len());
-    tr.e[0][..n].iter().map(|e| e * e * TS).sum()
-}
-
-/// First time (s) after which `|e| ≤ band` for the rest of the trace; `None` if the last
-/// sample is outside the band.
-pub fn settling_time(tr: &Trace, band: f64) -> Option<f64> {
-    let e = &tr.e[0];
-    match e.iter().rposition(|v| v.abs() > band) {
-        None => Some(0.0),
-        Some(k) if k + 1 < e.len() => Some(tr.t(k + 1)),
-        Some(_) => None,
-    }
-}
-
-/// Peak `|e|` at or after `t0`, µm.
-pub fn peak_error_after(tr: &Trace, t0: f64) -> f64 {
-    let k0 = (t0 / TS).round() as usize;
-    tr.e[0].iter().skip(k0).fold(0.0, |m, v| m.max(v.abs()))
+/// Loads `scenarios/dcf.toml` (with `overrides`, dotted paths) and designs its stage through
+/// [`crate::sections::dual_stage::design`], the path `nanoservo run` uses.
+pub fn load_design(overrides: &[(String, toml::Value)]) -> Result<DualStageDesign, String> {
+    let (s, src) = crate::paper_files::load(PAPER_FILE, overrides).map_err(|e| e.to_string())?;
+    let file = format!("scenarios/{PAPER_FILE}");
+    let sec = s
+        .dual_stage
+        .as_ref()
+        .ok_or_else(|| format!("{file}: expected a [dual_stage] section"))?;
+    section::design(&s, sec, &file, &src).map_err(|e| e.to_string())
 }
 
 /// One row of the step table (JSON `steps[]`).
@@ -284,80 +194,72 @@ pub struct DcfResults {
     pub payload_moving_mass_kg: f64,
 }
 
-/// s → ms, rounded to 1 ns (the times are multiples of the 0.2 ms tick; this only removes
-/// the binary-fraction noise of `k · 2e-4` from the JSON).
-fn ms(t: Option<f64>) -> Option<f64> {
-    t.map(|v| (1e9 * v).round() / 1e6)
-}
-
-fn peak(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |m, v| m.max(v.abs()))
-}
-
-/// Runs everything; also returns the traces for `--out`.
+/// Runs everything on the paper's file; also returns the traces for `--out`.
 pub fn compute() -> Result<(DcfResults, Vec<(String, Trace)>), String> {
+    compute_from(&load_design(&[])?)
+}
+
+/// Runs everything on a designed stage (its `[dual_stage.experiments]`, `gamma_search` and
+/// `payload` are required).
+pub fn compute_from(dd: &DualStageDesign) -> Result<(DcfResults, Vec<(String, Trace)>), String> {
     let err = |e: dcf::design::DcfError| e.to_string();
-    let d = TwoDofDesign::paper().map_err(err)?;
-    let plant = d.plant();
-    let payload = plant
-        .with_payload(LM_MOVING_MASS_KG, PAYLOAD_KG)
-        .map_err(err)?;
-    let pair_hz = |v: Vec<f64>| {
-        let mut out: Vec<f64> = Vec::new();
-        for f in v {
-            if out.last().is_none_or(|l| (f - l).abs() > 1e-6 * f) {
-                out.push(f);
-            }
-        }
-        out
-    };
-    let sf = pair_hz(d.state_feedback_poles_hz());
-    let mut ob: Vec<f64> = d
-        .dcf()
-        .observer_poles()
-        .iter()
-        .map(|z| z.norm() / core::f64::consts::TAU)
-        .collect();
-    ob.sort_by(f64::total_cmp);
-    let ob = pair_hz(ob);
+    let st = &dd.setup;
+    let ex = st
+        .experiments
+        .as_ref()
+        .ok_or("scenarios/dcf.toml: expected [dual_stage.experiments]")?;
+    let (tyr_max, search_step) = st
+        .gamma_search
+        .ok_or("scenarios/dcf.toml: expected [dual_stage.gamma_search]")?;
+    let (_, moving_mass) = st
+        .payload
+        .ok_or("scenarios/dcf.toml: expected [dual_stage.payload]")?;
+    let payload = dd
+        .payload_plant
+        .ok_or("scenarios/dcf.toml: expected [dual_stage.payload]")?;
+    let d = &dd.design;
+    let plant = dd.plant;
+    let sf = pair_hz(&d.dcf().state_feedback_poles());
+    let ob = pair_hz(&d.dcf().observer_poles());
     let bezout = (0..=2000)
         .map(|i| d.dcf().bezout_residual(jw(5.0 * f64::from(i))))
         .fold(0.0, f64::max);
     let m = d.dsa_margins();
-    let gm_above = m
-        .phase_crossovers
-        .iter()
-        .filter(|c| m.gain_crossover_hz.is_some_and(|fc| c.freq_hz > fc))
-        .map(|c| c.margin)
-        .reduce(f64::min);
-    let md = d.discrete_margins(TS).map_err(err)?;
+    let gm_above = section::gain_margin_above_crossover(&m);
+    let md = d.discrete_margins(st.ts).map_err(err)?;
     let lm = d.lm_margins();
     let gm = d.gamma_margins();
-    let gamma_search = d.gamma_search(1.067, 5.0, 15.0).map_err(err)?;
-    let u2_design = d.u2_step_peak(15.0).map_err(err)?;
+    let gamma_search = d
+        .gamma_search(tyr_max, st.u_max[1], search_step)
+        .map_err(err)?;
+    let u2_design = d.u2_step_peak(search_step).map_err(err)?;
+    let (jh, band) = (st.j_horizon_s, st.settle_band_um);
 
     let mut traces = Vec::new();
     let mut steps = Vec::new();
     let mut u2_15 = 0.0;
-    for (i, &s) in TABLE1_STEPS_UM.iter().enumerate() {
-        let (dsa, _) = run_step(&d, &plant, Stage::Dual, s, None, 0.2)?;
-        let (ss, _) = run_step(&d, &plant, Stage::Single, s, None, 0.2)?;
-        let (pl, _) = run_step(&d, &payload, Stage::Dual, s, None, 0.2)?;
-        if s == 15.0 {
+    for &s in &ex.table1_steps_um {
+        let (dsa, _) = dd.run_step(&plant, Stage::Dual, s, None)?;
+        let (ss, _) = dd.run_step(&plant, Stage::Single, s, None)?;
+        let (pl, _) = dd.run_step(&payload, Stage::Dual, s, None)?;
+        if s == search_step {
             u2_15 = peak(&dsa.u[1]);
         }
-        let paper = TABLE1
-            .get(i)
-            .copied()
-            .unwrap_or((s, f64::NAN, f64::NAN, f64::NAN, f64::NAN));
+        let paper = TABLE1.iter().copied().find(|row| row.0 == s).unwrap_or((
+            s,
+            f64::NAN,
+            f64::NAN,
+            f64::NAN,
+            f64::NAN,
+        ));
         steps.push(StepRow {
             step_um: s,
-            settle_ms: ms(settling_time(&dsa, 1.0)),
-            j: cost_j(&dsa, 0.1),
-            single_stage_settle_ms: ms(settling_time(&ss, 1.0)),
-            single_stage_j: cost_j(&ss, 0.1),
-            j_payload: cost_j(&pl, 0.1),
-            settle_ms_payload: ms(settling_time(&pl, 1.0)),
+            settle_ms: ms(settling_time(&dsa, band)),
+            j: cost_j(&dsa, jh),
+            single_stage_settle_ms: ms(settling_time(&ss, band)),
+            single_stage_j: cost_j(&ss, jh),
+            j_payload: cost_j(&pl, jh),
+            settle_ms_payload: ms(settling_time(&pl, band)),
             u1_peak_v: peak(&dsa.u[0]),
             u2_peak_v: peak(&dsa.u[1]),
             paper_settle_ms: paper.1,
@@ -369,39 +271,33 @@ pub fn compute() -> Result<(DcfResults, Vec<(String, Trace)>), String> {
         traces.push((format!("step_{s}um_payload"), pl));
     }
 
-    let (sh_d, _) = run_step(&d, &plant, Stage::Dual, SHOCK_STEP_UM, Some(SHOCK_T0), 0.2)?;
-    let (sh_s, _) = run_step(
-        &d,
-        &plant,
-        Stage::Single,
-        SHOCK_STEP_UM,
-        Some(SHOCK_T0),
-        0.2,
-    )?;
+    let t0 = ex.shock_t0_s;
+    let (sh_d, _) = dd.run_step(&plant, Stage::Dual, ex.shock_step_um, Some(t0))?;
+    let (sh_s, _) = dd.run_step(&plant, Stage::Single, ex.shock_step_um, Some(t0))?;
     let shock = ShockPeaks {
-        dsa: peak_error_after(&sh_d, SHOCK_T0),
-        single_stage: peak_error_after(&sh_s, SHOCK_T0),
+        dsa: peak_error_after(&sh_d, t0),
+        single_stage: peak_error_after(&sh_s, t0),
     };
     traces.push(("shock_dsa".into(), sh_d));
     traces.push(("shock_single".into(), sh_s));
 
-    let (long, modes) = run_step(&d, &plant, Stage::Dual, 1000.0, None, 0.2)?;
-    let (long_s, _) = run_step(&d, &plant, Stage::Single, 1000.0, None, 0.2)?;
+    let (long, modes) = dd.run_step(&plant, Stage::Dual, ex.long_step_um, None)?;
+    let (long_s, _) = dd.run_step(&plant, Stage::Single, ex.long_step_um, None)?;
     let handover = modes.iter().position(|m| *m == Mode::TwoDof);
     let ptos_ticks: Vec<usize> = (0..handover.unwrap_or(modes.len())).collect();
     let sat = ptos_ticks
         .iter()
-        .filter(|&&k| long.u[0][k].abs() >= 1.0 - 1e-12)
+        .filter(|&&k| long.u[0][k].abs() >= st.u_max[0] - 1e-12)
         .count();
     let step_1000um = LongStep {
-        step_um: 1000.0,
-        settle_ms: ms(settling_time(&long, 1.0)),
-        single_stage_settle_ms: ms(settling_time(&long_s, 1.0)),
+        step_um: ex.long_step_um,
+        settle_ms: ms(settling_time(&long, band)),
+        single_stage_settle_ms: ms(settling_time(&long_s, band)),
         handover_ms: ms(handover.map(|k| long.t(k))),
         ptos_u1_saturated_fraction: sat as f64 / ptos_ticks.len().max(1) as f64,
         u2_peak_v: peak(&long.u[1]),
         final_error_um: long.e[0].last().map_or(f64::NAN, |v| v.abs()),
-        mode_switches: modes.windows(2).filter(|w| w[0] != w[1]).count(),
+        mode_switches: section::mode_switches(&modes),
     };
     traces.push(("step_1000um_dsa".into(), long));
     traces.push(("step_1000um_single".into(), long_s));
@@ -427,14 +323,14 @@ pub fn compute() -> Result<(DcfResults, Vec<(String, Trace)>), String> {
             steps,
             shock_peak_error_um: shock,
             step_1000um,
-            payload_moving_mass_kg: LM_MOVING_MASS_KG,
+            payload_moving_mass_kg: moving_mass,
         },
         traces,
     ))
 }
 
-/// The human-readable report.
-pub fn render(r: &DcfResults) -> String {
+/// The human-readable report (`st`: the setup the results were computed from).
+pub fn render(r: &DcfResults, st: &DualStageSetup) -> String {
     let mut t = Table::new(["quantity", "paper", "ours"])
         .title("DCF paper, Section III-B: design (continuous unless noted)");
     let list = |v: &[f64]| v.iter().map(|f| num(*f, 1)).collect::<Vec<_>>().join(", ");
@@ -495,7 +391,7 @@ pub fn render(r: &DcfResults) -> String {
         ),
     ]);
     t.row([
-        "||T_yr||inf, gamma = 0.5".to_string(),
+        format!("||T_yr||inf, gamma = {}", st.gamma),
         "<= 1.067".into(),
         num(r.tyr_peak, 4),
     ]);
@@ -516,11 +412,24 @@ pub fn render(r: &DcfResults) -> String {
     let mut s = t.render();
     s.push('\n');
     let mut t = Table::new([
-        "step [um]", "settle paper", "settle DSA", "settle SS", "J paper", "J DSA", "J SS",
-        "J load paper", "J load DSA", "dJ load paper %", "dJ load DSA %",
+        "step [um]",
+        "settle paper",
+        "settle DSA",
+        "settle SS",
+        "J paper",
+        "J DSA",
+        "J SS",
+        "J load paper",
+        "J load DSA",
+        "dJ load paper %",
+        "dJ load DSA %",
     ])
     .title(format!(
-        "Table 1 (settle ms, +-1 um; J = int e^2 dt over 0.1 s, um^2 s; load: 1 kg on m0 = {LM_MOVING_MASS_KG} kg)"
+        "Table 1 (settle ms, +-{} um; J = int e^2 dt over {} s, um^2 s; load: {} kg on m0 = {} kg)",
+        st.settle_band_um,
+        st.j_horizon_s,
+        st.payload.map_or(f64::NAN, |p| p.0),
+        r.payload_moving_mass_kg
     ));
     for row in &r.steps {
         t.row([
@@ -539,8 +448,10 @@ pub fn render(r: &DcfResults) -> String {
     }
     s.push_str(&t.render());
     s.push('\n');
-    let mut t = Table::new(["quantity", "paper", "ours"])
-        .title("Shock (Fig. 9) and 1000 um step (Fig. 10)");
+    let mut t = Table::new(["quantity", "paper", "ours"]).title(format!(
+        "Shock (Fig. 9) and {} um step (Fig. 10)",
+        r.step_1000um.step_um
+    ));
     let sp = &r.shock_peak_error_um;
     t.row([
         "shock peak |e| DSA / single stage [um]".to_string(),
@@ -554,12 +465,12 @@ pub fn render(r: &DcfResults) -> String {
     ]);
     let l = &r.step_1000um;
     t.row([
-        "1000 um: hand-over to 2-DOF [ms]".to_string(),
+        format!("{} um: hand-over to 2-DOF [ms]", l.step_um),
         "20".into(),
         opt_num(l.handover_ms, 1),
     ]);
     t.row([
-        "1000 um: settle DSA / SS [ms]".to_string(),
+        format!("{} um: settle DSA / SS [ms]", l.step_um),
         "-".into(),
         format!(
             "{} / {}",
@@ -568,12 +479,12 @@ pub fn render(r: &DcfResults) -> String {
         ),
     ]);
     t.row([
-        "1000 um: PTOS ticks with |u1| = 1 V".to_string(),
+        format!("{} um: PTOS ticks with |u1| = {} V", l.step_um, st.u_max[0]),
         "-".into(),
         format!("{}%", num(100.0 * l.ptos_u1_saturated_fraction, 1)),
     ]);
     t.row([
-        "1000 um: peak |u2| [V] / final |e| [um]".to_string(),
+        format!("{} um: peak |u2| [V] / final |e| [um]", l.step_um),
         "< 5".into(),
         format!("{} / {:.1e}", num(l.u2_peak_v, 2), l.final_error_um),
     ]);
@@ -670,17 +581,32 @@ fn cumulative_j(tr: &Trace) -> Vec<f64> {
     tr.e[0]
         .iter()
         .map(|e| {
-            acc += e * e * TS;
+            acc += e * e * tr.ts;
             acc
         })
         .collect()
 }
 
-/// Writes the CSV traces and the SVG figures (analogues of Figs. 4–6, 9, 10) into `dir`.
+/// Writes the CSV traces and the SVG figures (analogues of Figs. 4–6, 9, 10) of the paper's
+/// file into `dir`.
 pub fn write_outputs(
     dir: &std::path::Path,
     traces: &[(String, Trace)],
 ) -> Result<Vec<String>, String> {
+    write_outputs_for(&load_design(&[])?, dir, traces)
+}
+
+/// [`write_outputs`] for a designed stage (its `[dual_stage.figures]` is required).
+pub fn write_outputs_for(
+    dd: &DualStageDesign,
+    dir: &std::path::Path,
+    traces: &[(String, Trace)],
+) -> Result<Vec<String>, String> {
+    let (etas, betas) = dd
+        .setup
+        .figures
+        .clone()
+        .ok_or("scenarios/dcf.toml: expected [dual_stage.figures]")?;
     std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
     let mut written = Vec::new();
     let mut put = |name: &str, text: &str| -> Result<(), String> {
@@ -692,7 +618,13 @@ pub fn write_outputs(
     for (name, tr) in traces {
         put(&format!("dcf_{name}.csv"), &csv(tr))?;
     }
-    let d = TwoDofDesign::paper().map_err(|e| e.to_string())?;
+    let d = dd.design.clone();
+    let st = &dd.setup;
+    let variant = |eta: f64, beta: f64| {
+        TwoDofDesign::new(d.plant(), st.f1, st.f2, st.l, eta, beta, st.gamma)
+            .map(|x| x.with_shock_filter(dd.shock_filter))
+            .map_err(|e| e.to_string())
+    };
     let f = logf(1.0, 5000.0, 600);
     let ev = |g: &dyn Fn(&dcf::design::Loops) -> afc_core::Complex<f64>,
               dd: &TwoDofDesign|
@@ -701,31 +633,13 @@ pub fn write_outputs(
     };
     // Fig. 4: T_yd for several η, Γ for several β.
     let mut tyd = Vec::new();
-    for eta in [1.28e-3, 6.4e-4, 3.2e-4] {
-        let dd = TwoDofDesign::new(
-            d.plant(),
-            dcf::design::PAPER_F1,
-            dcf::design::PAPER_F2,
-            dcf::design::PAPER_L,
-            eta,
-            0.8,
-            0.5,
-        )
-        .map_err(|e| e.to_string())?;
+    for &eta in &etas {
+        let dd = variant(eta, st.beta)?;
         tyd.push((format!("T_yd, eta = {eta:e}"), ev(&|l| l.tyd, &dd)));
     }
     let mut gam = Vec::new();
-    for beta in [0.5, 0.8, 0.95] {
-        let dd = TwoDofDesign::new(
-            d.plant(),
-            dcf::design::PAPER_F1,
-            dcf::design::PAPER_F2,
-            dcf::design::PAPER_L,
-            6.4e-4,
-            beta,
-            0.5,
-        )
-        .map_err(|e| e.to_string())?;
+    for &beta in &betas {
+        let dd = variant(st.eta_s, beta)?;
         gam.push((format!("Gamma, beta = {beta}"), ev(&|l| l.gamma, &dd)));
     }
     let tyd_ref: Vec<(&str, Vec<_>)> = tyd.iter().map(|(n, v)| (n.as_str(), v.clone())).collect();
@@ -843,10 +757,11 @@ fn dd_t(d: &TwoDofDesign, s: afc_core::Complex<f64>, i: usize) -> afc_core::Comp
 
 /// `nanoservo reproduce dcf`.
 pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let (r, traces) = compute()?;
-    let mut text = render(&r);
+    let dd = load_design(&[])?;
+    let (r, traces) = compute_from(&dd)?;
+    let mut text = render(&r, &dd.setup);
     if let Some(dir) = out {
-        let files = write_outputs(dir, &traces)?;
+        let files = write_outputs_for(&dd, dir, traces.as_slice())?;
         let _ = writeln!(text, "\nwrote {} files into {}", files.len(), dir.display());
     }
     let json = serde_json::to_value(&r).map_err(|e| e.to_string())?;
