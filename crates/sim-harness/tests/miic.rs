@@ -1,6 +1,7 @@
 //! Issue 6 acceptance tests: the MIIC paper reproduction (`nanoservo reproduce miic`).
 //! The whole reproduction runs once (about 2 s in release) and is shared by the tests.
 
+use sim_harness::progress::Progress;
 use sim_harness::scenarios::miic::{self, Config, Results};
 use std::sync::OnceLock;
 
@@ -113,16 +114,35 @@ fn miic_iteration_0_is_the_feedback_only_loop() {
 
 /// With an odd number of raster lines the y harmonics land on x harmonics that carry
 /// reference energy, and MIIC's x axis learns the coupling away too (documented decision
-/// for RASTER_LINES = 4): C3 within 30 % of C4 on the x axis at 0.112 s.
+/// for `lines = 4` in scenarios/miic.toml): C3 within 30 % of C4 on the x axis at 0.112 s.
+/// The 5-line raster is the paper file with one override.
 #[test]
 fn raster_with_odd_line_count_lets_miic_learn_the_coupling() {
     let r = results();
-    let stage =
-        diso_plant::presets::miic::CoupledStage::new(diso_plant::presets::miic::PRIMARY, miic::TS)
-            .unwrap();
-    let traj = miic::raster_trajectory_lines(0.112, 5);
-    let c3 = miic::run_config(&stage, &traj, Config::C3, Some(&r.dfdc.design), 7).unwrap();
-    let c4 = miic::run_config(&stage, &traj, Config::C4, Some(&r.dfdc.design), 7).unwrap();
+    let (s, src) = sim_harness::paper_files::load(
+        "miic.toml",
+        &[(
+            "coupled.paper.raster.reference.lines".into(),
+            toml::Value::Integer(5),
+        )],
+    )
+    .unwrap();
+    let sw = s
+        .coupled
+        .as_ref()
+        .unwrap()
+        .get_ref()
+        .paper
+        .as_ref()
+        .unwrap();
+    let reference = &sw.get_ref().raster.get_ref().reference;
+    assert_eq!(reference.get_ref().lines, Some(5));
+    let setup = miic::Setup::from_scenario(&s, "miic.toml", &src).unwrap();
+    assert_eq!(setup, r.setup);
+    let traj = miic::trajectory(&setup, reference, Some(0.112), None, "miic.toml", &src).unwrap();
+    let hidden = Progress::hidden();
+    let run = |c| miic::run_config(&setup, &traj, c, Some(&r.dfdc.design), 7, &hidden).unwrap();
+    let (c3, c4) = (run(Config::C3), run(Config::C4));
     let (a, b) = (c3.last.rms_nm(0), c4.last.rms_nm(0));
     assert!(a < 1.3 * b, "C3 {a} C4 {b}");
 }
@@ -178,4 +198,133 @@ fn out_dir_gets_figures_and_convergence_csv() {
     // 3 + 4 + 4 cases; Table 1 has 3 learning configs (C3, C4, C4 causal), others 2; 11 trials each
     assert_eq!(csv.lines().count(), 1 + 11 * (3 * 3 + 8 * 2));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn nanoservo(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn run_json(extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["run", "scenarios/miic.toml", "--json"];
+    args.extend_from_slice(extra);
+    let (ok, out, err) = nanoservo(&args);
+    assert!(ok, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// `nanoservo run scenarios/miic.toml --json` designs the paper's stage (the same bandwidth
+/// and DFDC as `reproduce miic`: one design path) and simulates its reference (the 0.112 s
+/// raster): the paper's ordering C4 < C3 < C2 on x, MIIC converging. An override of the
+/// coupling strength (`--set`) changes the result: 4× κ leaves C2's x error larger and the
+/// design still stable.
+#[test]
+fn run_miic_file_json_and_override_changes_the_result() {
+    let r = results();
+    let j = run_json(&[]);
+    assert_eq!(
+        j["axes"]["x"]["bandwidth_hz"].as_f64(),
+        Some(r.bandwidth_hz)
+    );
+    assert_eq!(
+        j["dfdc"]["max_error_db"][0].as_f64(),
+        Some(r.dfdc.max_error_db[0])
+    );
+    assert_eq!(j["closed_loop"]["stable"], true);
+    let x = |j: &serde_json::Value, c: &str| {
+        j["simulation"]["configs"][c]["x"]["rms_nm"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        x(&j, "c4") < x(&j, "c3") && x(&j, "c3") < x(&j, "c2"),
+        "{j}"
+    );
+    assert!(
+        j["simulation"]["configs"]["c4"]["converged_at"]
+            .as_u64()
+            .unwrap()
+            <= 10
+    );
+    // same stage, same reference as Table 2 at 0.112 s (different noise realization): C4 x
+    // within 20 % of the reproduction's
+    let rep = r.raster.iter().find(|c| c.key == "0.112").unwrap();
+    let c4 = rep.run(Config::C4).unwrap().last.rms_nm(0);
+    assert!(
+        (x(&j, "c4") / c4 - 1.0).abs() < 0.2,
+        "{} vs {c4}",
+        x(&j, "c4")
+    );
+    let strong = run_json(&["--set", "coupled.coupling=strong"]);
+    assert_eq!(strong["coupling"], "strong");
+    assert_eq!(strong["closed_loop"]["stable"], true);
+    assert!(x(&strong, "c2") > x(&j, "c2"));
+    assert_ne!(strong["dfdc"]["max_error_db"], j["dfdc"]["max_error_db"]);
+    // a located error for a bad override
+    let (ok, _, err) = nanoservo(&[
+        "run",
+        "scenarios/miic.toml",
+        "--set",
+        "coupled.dfdc.taps=61",
+    ]);
+    assert!(
+        !ok && err.contains("scenarios/miic.toml:") && err.contains("taps = 61"),
+        "{err}"
+    );
+}
+
+/// `export --format json` of the paper file loads back into the export structs; the FIR taps
+/// are exactly the designed ones (f64 round trip) and run in the run-time decoupler with the
+/// exported preview delay like the design; the C header carries the same taps as f32.
+#[test]
+fn export_json_round_trips_fir_taps_and_controller() {
+    use sim_harness::sections::coupled::ExportedCoupled;
+    let r = results();
+    let (ok, out, err) = nanoservo(&[
+        "export",
+        "scenarios/miic.toml",
+        "--format",
+        "json",
+        "--set",
+        "duration_s=0",
+    ]);
+    assert!(ok, "{err}");
+    let e: ExportedCoupled = serde_json::from_str(&out).unwrap();
+    assert_eq!(e.decoupler_x.taps, r.dfdc.design.taps_x);
+    assert_eq!(e.decoupler_y.taps, r.dfdc.design.taps_y);
+    assert_eq!(e.controller, r.setup.controller);
+    assert!(e.feed_forward.is_empty()); // duration_s = 0: nothing learned
+    let p = 1120; // the file's 0.112 s raster
+    assert_eq!(e.decoupler_x.preview_delay_samples, Some(p - 30));
+    let taps: [f64; 60] = e.decoupler_x.taps.clone().try_into().unwrap();
+    let a = ilc::FirDecoupler::<f64, 60, 2000>::with_delay(taps, p - 30).unwrap();
+    let b = ilc::FirDecoupler::<f64, 60, 2000>::period_preview(
+        r.dfdc.design.taps_x.clone().try_into().unwrap(),
+        p,
+    )
+    .unwrap();
+    let (mut sa, mut sb) = (Box::default(), Box::default());
+    for k in 0..3 * p {
+        let v = (k as f64 * 0.01).sin();
+        assert_eq!(a.process(&mut sa, v), b.process(&mut sb, v));
+    }
+    let (ok, c, err) = nanoservo(&[
+        "export",
+        "scenarios/miic.toml",
+        "--format",
+        "c",
+        "--set",
+        "duration_s=0",
+    ]);
+    assert!(ok, "{err}");
+    assert!(c.contains("static const float dfdc_taps[2][60]"));
+    assert!(c.contains(&format!("{:?}f", e.decoupler_x.taps[1] as f32)));
 }

@@ -25,41 +25,50 @@ use afc_core::FrequencyResponse;
 use nalgebra::DMatrix;
 use num_complex::Complex;
 
-/// Sample time, s (Section "Experimental setup": "the sampling frequency is set to 10 kHz").
+/// The paper's numbers, generated from `scenarios/miic.toml` by
+/// `sim-harness/src/sourcegen/miic.rs` (the scenario file is their single source).
+mod data {
+    use super::Coupling;
+    include!("miic_data.rs");
+}
+
+/// Sample time, s (Section "Experimental setup": "the sampling frequency is set to 10 kHz";
+/// `1 / sample_rate_hz` of `scenarios/miic.toml`).
 ///
 /// ```
 /// assert_eq!(diso_plant::presets::miic::TS, 1e-4);
 /// ```
-pub const TS: f64 = 1e-4;
+pub const TS: f64 = data::TS;
 
-/// Gain `k` of eq. (24), µm/V·(rad/s)^2.
-pub const K_EQ24: f64 = -18_684.0;
+/// Gain `k` of eq. (24), µm/V·(rad/s)^2 (`[coupled.plant_xx] gain` of `scenarios/miic.toml`).
+///
+/// ```
+/// assert_eq!(diso_plant::presets::miic::K_EQ24, -18_684.0);
+/// ```
+pub const K_EQ24: f64 = data::K_EQ24;
 
 /// Zeros `z_i` of eq. (24), rad/s, as `(re, im)` (the paper prints `−47.22 ± 978.14`, read
 /// as `± 978.14 j`).
-pub const ZEROS_EQ24: [(f64, f64); 6] = [
-    (7345.7, 0.0),
-    (-3744.3, 0.0),
-    (-47.22, 978.14),
-    (-47.22, -978.14),
-    (-15.02, 0.0),
-    (-1.16, 0.0),
-];
+///
+/// ```
+/// assert_eq!(diso_plant::presets::miic::ZEROS_EQ24[0], (7345.7, 0.0));
+/// ```
+pub const ZEROS_EQ24: [(f64, f64); data::ZEROS_EQ24.len()] = data::ZEROS_EQ24;
 
 /// Poles `p_j` of eq. (24), rad/s, as `(re, im)`.
-pub const POLES_EQ24: [(f64, f64); 8] = [
-    (-34.03, 1327.6),
-    (-34.03, -1327.6),
-    (-337.79, 879.67),
-    (-337.79, -879.67),
-    (-614.65, 110.73),
-    (-614.65, -110.73),
-    (-14.68, 0.0),
-    (-1.1384, 0.0),
-];
+///
+/// ```
+/// assert_eq!(diso_plant::presets::miic::POLES_EQ24[7], (-1.1384, 0.0));
+/// ```
+pub const POLES_EQ24: [(f64, f64); data::POLES_EQ24.len()] = data::POLES_EQ24;
 
-/// The non-minimum-phase zero of eq. (24), rad/s: `a = 7345.7`.
-pub const NMP_ZERO: f64 = 7345.7;
+/// The non-minimum-phase zero of eq. (24), rad/s: `a = 7345.7` (the one zero of
+/// [`ZEROS_EQ24`] in the right half plane).
+///
+/// ```
+/// assert_eq!(diso_plant::presets::miic::NMP_ZERO, 7345.7);
+/// ```
+pub const NMP_ZERO: f64 = data::NMP_ZERO;
 
 fn roots(r: &[(f64, f64)]) -> Vec<Complex<f64>> {
     r.iter().map(|&(re, im)| Complex::new(re, im)).collect()
@@ -78,10 +87,18 @@ pub fn pxx() -> Zpk {
         .unwrap_or_else(|_| unreachable!("eq. (24) is a valid ZPK"))
 }
 
-/// Numerator of `C(s)` of eq. (25), descending powers of `s`.
-pub const C_NUM_EQ25: [f64; 3] = [400.0, 2.655e4, 7.05e8];
+/// Numerator of `C(s)` of eq. (25), descending powers of `s` (V/µm).
+///
+/// ```
+/// assert_eq!(diso_plant::presets::miic::C_NUM_EQ25, [400.0, 2.655e4, 7.05e8]);
+/// ```
+pub const C_NUM_EQ25: [f64; data::C_NUM_EQ25.len()] = data::C_NUM_EQ25;
 /// Denominator of `C(s)` of eq. (25), descending powers of `s`.
-pub const C_DEN_EQ25: [f64; 4] = [1.0, 400.0, 4e6, 0.0];
+///
+/// ```
+/// assert_eq!(diso_plant::presets::miic::C_DEN_EQ25, [1.0, 400.0, 4e6, 0.0]);
+/// ```
+pub const C_DEN_EQ25: [f64; data::C_DEN_EQ25.len()] = data::C_DEN_EQ25;
 
 /// `C_x(s) = C_y(s) = (400 s² + 2.655e4 s + 7.05e8) / (s³ + 400 s² + 4e6 s)`, eq. (25)
 /// (V/µm): a notch on the 211.3 Hz mode (zeros at ω = 1327.6 rad/s, ζ = 0.025), an
@@ -128,12 +145,33 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    /// `D(jω)`, ω in rad/s.
+    /// `D(jω)` for eq. (24), ω in rad/s ([`Self::decoupler_jw_of`] with [`pxx`]).
     pub fn decoupler_jw(&self, omega_rad_s: f64) -> Complex<f64> {
         let s = Complex::new(0.0, omega_rad_s);
         let wz = core::f64::consts::TAU * self.f_zero_hz;
         let wp = core::f64::consts::TAU * self.f_pole_hz;
         (s / wz + 1.0) / (s / wp + 1.0) * (s + NMP_ZERO) / (-s + NMP_ZERO) * self.kappa
+    }
+
+    /// `D(jω)` of this coupling on the direct path `direct` (ω in rad/s): the lead times one
+    /// all-pass `(s + z̄)/(z − s)` per right-half-plane zero `z` of `direct` (for eq. (24)
+    /// the single factor `(a + s)/(a − s)`), times κ. Equals [`Self::decoupler_jw`] for
+    /// [`pxx`].
+    ///
+    /// ```
+    /// use diso_plant::presets::miic;
+    /// let c = miic::PRIMARY.xy;
+    /// assert_eq!(c.decoupler_jw_of(&miic::pxx(), 700.0), c.decoupler_jw(700.0));
+    /// ```
+    pub fn decoupler_jw_of(&self, direct: &Zpk, omega_rad_s: f64) -> Complex<f64> {
+        let s = Complex::new(0.0, omega_rad_s);
+        let wz = core::f64::consts::TAU * self.f_zero_hz;
+        let wp = core::f64::consts::TAU * self.f_pole_hz;
+        let mut d = (s / wz + 1.0) / (s / wp + 1.0);
+        for &z in direct.zeros().iter().filter(|z| z.re > 0.0) {
+            d = d * (s + z.conj()) / (z - s);
+        }
+        d * self.kappa
     }
 
     /// `P_xy = D·P_xx` (or `P_yx = D_y·P_yy`) as a ZPK: the zeros of eq. (24) with `+a`
@@ -162,6 +200,54 @@ impl Coupling {
         poles.push(Complex::new(-wp, 0.0));
         Zpk::new(zeros, poles, -self.kappa * K_EQ24 * wp / wz)
             .unwrap_or_else(|_| unreachable!("real roots keep the ZPK valid"))
+    }
+
+    /// `P_cross = D·P_direct` as a ZPK for any direct path (see [`Self::decoupler_jw_of`]):
+    /// the zeros of `direct` with every right-half-plane zero `z` mirrored to `−z̄`, plus
+    /// `−ω_z`; the poles of `direct` plus `−ω_p`; gain `(−1)^{n_rhp} κ k ω_p/ω_z`. For
+    /// [`pxx`] this is [`Self::coupling_zpk`].
+    ///
+    /// Errors: non-finite κ or lead frequency ([`PlantError::NonFinite`]), a lead frequency
+    /// ≤ 0 ([`PlantError::NonPositiveFrequency`]).
+    ///
+    /// ```
+    /// use diso_plant::presets::miic;
+    /// let c = miic::PRIMARY.yx;
+    /// assert_eq!(c.coupling_zpk_of(&miic::pxx())?, c.coupling_zpk());
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn coupling_zpk_of(&self, direct: &Zpk) -> Result<Zpk, PlantError> {
+        if !self.kappa.is_finite() {
+            return Err(PlantError::NonFinite {
+                what: "kappa",
+                value: self.kappa,
+            });
+        }
+        for (what, v) in [
+            ("f_zero_hz [Hz]", self.f_zero_hz),
+            ("f_pole_hz [Hz]", self.f_pole_hz),
+        ] {
+            if !v.is_finite() {
+                return Err(PlantError::NonFinite { what, value: v });
+            }
+            if v <= 0.0 {
+                return Err(PlantError::NonPositiveFrequency { what, value: v });
+            }
+        }
+        let wz = core::f64::consts::TAU * self.f_zero_hz;
+        let wp = core::f64::consts::TAU * self.f_pole_hz;
+        let mut sign = 1.0;
+        let mut zeros = direct.zeros().to_vec();
+        for z in zeros.iter_mut() {
+            if z.re > 0.0 {
+                *z = -z.conj();
+                sign = -sign;
+            }
+        }
+        zeros.push(Complex::new(-wz, 0.0));
+        let mut poles = direct.poles().to_vec();
+        poles.push(Complex::new(-wp, 0.0));
+        Zpk::new(zeros, poles, sign * self.kappa * direct.gain() * wp / wz)
     }
 }
 
@@ -200,31 +286,21 @@ pub struct CouplingPreset {
 /// ```
 pub const PRIMARY: CouplingPreset = CouplingPreset {
     name: "primary",
-    xy: Coupling {
-        kappa: 8.5e-3,
-        f_zero_hz: 100.0,
-        f_pole_hz: 400.0,
-    },
-    yx: Coupling {
-        kappa: -5.1e-3,
-        f_zero_hz: 100.0,
-        f_pole_hz: 400.0,
-    },
+    xy: data::PRIMARY_XY,
+    yx: data::PRIMARY_YX,
 };
 
-/// A strongly coupled variant of [`PRIMARY`] (4× both κ), for robustness tests.
+/// A strongly coupled variant of [`PRIMARY`] (4× both κ), for robustness tests
+/// (`[coupled.couplings.strong]` of `scenarios/miic.toml`).
+///
+/// ```
+/// use diso_plant::presets::miic;
+/// assert!((miic::STRONG.xy.kappa / miic::PRIMARY.xy.kappa - 4.0).abs() < 1e-12);
+/// ```
 pub const STRONG: CouplingPreset = CouplingPreset {
     name: "strong",
-    xy: Coupling {
-        kappa: 3.4e-2,
-        f_zero_hz: 100.0,
-        f_pole_hz: 400.0,
-    },
-    yx: Coupling {
-        kappa: -2.04e-2,
-        f_zero_hz: 100.0,
-        f_pole_hz: 400.0,
-    },
+    xy: data::STRONG_XY,
+    yx: data::STRONG_YX,
 };
 
 /// One first-order complex block of a [`PartialFractionZoh`]:
@@ -424,6 +500,10 @@ pub struct CoupledStage {
     pub yy: PartialFractionZoh,
     /// The coupling preset it was built from.
     pub preset: CouplingPreset,
+    /// The continuous `P_xx` it was built from.
+    pub pxx: Zpk,
+    /// The continuous `P_yy` it was built from.
+    pub pyy: Zpk,
 }
 
 impl CoupledStage {
@@ -437,13 +517,45 @@ impl CoupledStage {
     /// ```
     pub fn new(preset: CouplingPreset, ts: f64) -> Result<Self, PlantError> {
         let p = pxx();
+        Self::from_models(&p, &p, preset, ts)
+    }
+
+    /// The stage with direct paths `pxx`, `pyy` (V → µm, distinct poles) and `preset`'s
+    /// couplings `P_xy = D_x P_xx`, `P_yx = D_y P_yy` ([`Coupling::coupling_zpk_of`]) at
+    /// sample time `ts`. [`Self::new`] is this with eq. (24) on both axes.
+    ///
+    /// ```
+    /// use diso_plant::presets::miic;
+    /// let p = miic::pxx();
+    /// let a = miic::CoupledStage::from_models(&p, &p, miic::PRIMARY, miic::TS)?;
+    /// assert_eq!(a, miic::CoupledStage::new(miic::PRIMARY, miic::TS)?);
+    /// # Ok::<(), diso_plant::PlantError>(())
+    /// ```
+    pub fn from_models(
+        pxx: &Zpk,
+        pyy: &Zpk,
+        preset: CouplingPreset,
+        ts: f64,
+    ) -> Result<Self, PlantError> {
         Ok(Self {
-            xx: PartialFractionZoh::new(&p, ts)?,
-            xy: PartialFractionZoh::new(&preset.xy.coupling_zpk(), ts)?,
-            yx: PartialFractionZoh::new(&preset.yx.coupling_zpk(), ts)?,
-            yy: PartialFractionZoh::new(&p, ts)?,
+            xx: PartialFractionZoh::new(pxx, ts)?,
+            xy: PartialFractionZoh::new(&preset.xy.coupling_zpk_of(pxx)?, ts)?,
+            yx: PartialFractionZoh::new(&preset.yx.coupling_zpk_of(pyy)?, ts)?,
+            yy: PartialFractionZoh::new(pyy, ts)?,
             preset,
+            pxx: pxx.clone(),
+            pyy: pyy.clone(),
         })
+    }
+
+    /// The true decoupler `D_x(jω) = P_xy/P_xx` (ω in rad/s).
+    pub fn decoupler_x_jw(&self, omega_rad_s: f64) -> Complex<f64> {
+        self.preset.xy.decoupler_jw_of(&self.pxx, omega_rad_s)
+    }
+
+    /// The true decoupler `D_y(jω) = P_yx/P_yy` (ω in rad/s).
+    pub fn decoupler_y_jw(&self, omega_rad_s: f64) -> Complex<f64> {
+        self.preset.yx.decoupler_jw_of(&self.pyy, omega_rad_s)
     }
 
     /// Sample time, s.

@@ -141,6 +141,7 @@ pub fn decoupler_etfe(
 /// The `M`-tap DFDC of eqs. (19)–(23): `h(n) = w(n)·d_i((n − M/2) mod N)`, `n = 0 … M−1`,
 /// `d_i` = IDFT of `d_hat` (eq. 19), `w` the periodic Hann window of length `M`
 /// ([`hann_periodic`]). Approximates `z^{−M/2}·D`. Errors: `N < M`, non-finite values.
+/// [`windowed_fir_taps`] is the same with `M` chosen at run time.
 ///
 /// ```
 /// use ilc::design::dfdc::windowed_fir;
@@ -150,12 +151,27 @@ pub fn decoupler_etfe(
 /// # Ok::<(), ilc::design::DesignError>(())
 /// ```
 pub fn windowed_fir<const M: usize>(d_hat: &[Complex<f64>]) -> Result<[f64; M], DesignError> {
+    let v = windowed_fir_taps(d_hat, M)?;
+    let mut h = [0.0; M];
+    h.copy_from_slice(&v);
+    Ok(h)
+}
+
+/// [`windowed_fir`] with the FIR length `m` given at run time (`m ≥ 1`, `N ≥ m`).
+///
+/// ```
+/// use ilc::design::dfdc::{windowed_fir, windowed_fir_taps};
+/// let d = vec![num_complex::Complex::new(0.5, 0.0); 32];
+/// assert_eq!(windowed_fir_taps(&d, 8)?, windowed_fir::<8>(&d)?);
+/// # Ok::<(), ilc::design::DesignError>(())
+/// ```
+pub fn windowed_fir_taps(d_hat: &[Complex<f64>], m: usize) -> Result<Vec<f64>, DesignError> {
     let n = d_hat.len();
-    if n < M || M == 0 {
+    if n < m || m == 0 {
         return Err(DesignError::TooShort {
             what: "decoupler ETFE (DFT length must be >= the window length M)",
             len: n,
-            min: M.max(1),
+            min: m.max(1),
         });
     }
     if let Some(k) = d_hat
@@ -169,13 +185,12 @@ pub fn windowed_fir<const M: usize>(d_hat: &[Complex<f64>]) -> Result<[f64; M], 
         });
     }
     let di = idft_real(d_hat);
-    let w = hann_periodic(M);
-    let half = M / 2;
-    let mut h = [0.0; M];
-    for (i, (hi, wi)) in h.iter_mut().zip(&w).enumerate() {
-        *hi = wi * di[(i + n - half) % n];
-    }
-    Ok(h)
+    let w = hann_periodic(m);
+    let half = m / 2;
+    Ok(w.iter()
+        .enumerate()
+        .map(|(i, wi)| wi * di[(i + n - half) % n])
+        .collect())
 }
 
 #[cfg(test)]

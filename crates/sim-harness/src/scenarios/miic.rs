@@ -1,8 +1,8 @@
 //! `nanoservo reproduce miic`: the MIIC paper (Feng, Ling, Ming, Xiao, 2017) — the coupled
-//! parallel piezo stage of eq. (24) with the coupling preset
-//! [`diso_plant::presets::miic::PRIMARY`], the baseline feedback of eq. (25), the DFDC of eqs.
-//! (14)–(23) designed from a simulated two-run PRBS experiment (Fig. 3), and MIIC (eq. 12)
-//! on the closed loop; the four configurations of Section "Experimental results":
+//! parallel piezo stage of eq. (24) with the coupling preset `primary`, the baseline feedback
+//! of eq. (25), the DFDC of eqs. (14)–(23) designed from a simulated two-run PRBS experiment
+//! (Fig. 3), and MIIC (eq. 12) on the closed loop; the four configurations of Section
+//! "Experimental results":
 //!
 //! * **C1** open loop: `u = r / P(0)` (DC-calibrated; eq. (24)'s DC gain 0.841 would
 //!   otherwise dominate every C1 error by a 16 % scale error the paper's C1 rows do not show),
@@ -12,75 +12,1214 @@
 //!   ([`ilc::FirDecoupler::period_preview`]); the causal form (`c4_causal`) is reported beside
 //!   it for Table 1.
 //!
-//! Every run: 10 kHz, exact ZOH plant, 2 nm rms Gaussian sensor noise from a seeded
-//! generator on both measurements (fed back, learned from, and in the reported error
-//! `r − y_measured`, as in an experiment). A trial starts from rest, runs whole periods for
-//! at least [`WARMUP_S`] s, then records two periods; RMS and MAX are over the last period.
-//! MIIC runs [`N_ITER`] updates (11 trials, iteration 0 = the feedback-only loop); the tables
-//! report the last trial.
+//! **The whole setup is `scenarios/miic.toml`** (loaded through [`crate::paper_files`]): the
+//! plant, the couplings, the controller, the DFDC experiment, the MIIC settings, the noise,
+//! the trajectories and their periods. [`Setup::from_scenario`] builds the design from a
+//! parsed `[coupled]` file — the same path `nanoservo run`/`export` use
+//! ([`crate::sections::coupled`]). Only the paper's *reported* numbers (`PAPER_*`) are here.
+//!
+//! Every run (values of the paper file): 10 kHz, exact ZOH plant, 2 nm rms Gaussian sensor
+//! noise from a seeded generator on both measurements (fed back, learned from, and in the
+//! reported error `r − y_measured`, as in an experiment). A trial starts from rest, runs
+//! whole periods for at least `duration_s` (2 s), then records two periods; RMS and MAX are
+//! over the last period. MIIC runs `coupled.miic.iterations` (10) updates (11 trials,
+//! iteration 0 = the feedback-only loop); the tables report the last trial.
 //!
 //! Trajectories (the paper gives their ranges and periods, not their shapes; decisions):
 //! * Table 1: `r_x = 0`, `r_y` a triangle of 20 µm peak-to-peak at 1, 25, 50 Hz;
-//! * raster (Table 2): `x` a triangle of 27.75 µm p-p with one cycle per period (slow axis),
-//!   `y` a triangle of 20 µm p-p with [`RASTER_LINES`] cycles per period (fast axis; the
-//!   paper: "the input of y axis is a triangle signal that contains higher frequency
-//!   components"). [`RASTER_LINES`] = 4 is even: the y triangle's harmonics are then the
-//!   *even* harmonics of the period, where the symmetric x triangle has no energy, so eq.
-//!   (12) sets `u_ffx = 0` there and MIIC cannot act on the coupling — the mechanism the
-//!   paper gives for C3's large x error. With an odd count the y harmonics fall on x's
-//!   (nonzero) odd harmonics and, in this linear simulation, MIIC's x axis learns the
-//!   coupling away as well (C3 ≈ C4; first run, 5 lines: 3.7 nm for both at 0.112 s);
-//!   [`raster_trajectory_lines`] exposes the choice;
-//! * star (Table 3): a pentagram (five-pointed star polygon) of circumradius 10 µm, traced
-//!   at constant speed, one star per period; its x range is `2·10·sin 72° = 19.02 µm`, the
-//!   paper's "x axis scan range 19.02 µm".
+//! * raster (Table 2, `kind = "raster"`): `x` a triangle of 27.75 µm p-p with one cycle per
+//!   period (slow axis), `y` a triangle of 20 µm p-p with `lines` = 4 cycles per period (fast
+//!   axis; the paper: "the input of y axis is a triangle signal that contains higher
+//!   frequency components"). 4 is even: the y triangle's harmonics are then the *even*
+//!   harmonics of the period, where the symmetric x triangle has no energy, so eq. (12) sets
+//!   `u_ffx = 0` there and MIIC cannot act on the coupling — the mechanism the paper gives
+//!   for C3's large x error. With an odd count the y harmonics fall on x's (nonzero) odd
+//!   harmonics and, in this linear simulation, MIIC's x axis learns the coupling away as well
+//!   (C3 ≈ C4; first run, 5 lines: 3.7 nm for both at 0.112 s); the override
+//!   `coupled.paper.raster.reference.lines = 5` shows it (tested);
+//! * star (Table 3, `kind = "star"`): a pentagram (five-pointed star polygon) of circumradius
+//!   10 µm, traced at constant speed, one star per period; its x range is
+//!   `2·10·sin 72° = 19.02 µm`, the paper's "x axis scan range 19.02 µm".
 
 mod figures;
 
 use super::ReproductionOutput;
+use crate::progress::Progress;
 use crate::report::{num, Table};
-use crate::sim::{simulate, Controller, Plant};
-use afc_core::playback::{Playback, PlaybackState};
-use afc_core::{FrequencyResponse, IirState};
-use diso_plant::presets::miic::{
-    self as preset, CoupledStage, CoupledStageSim, PartialFractionZoh,
+use crate::scenario_file::coupled::{
+    self as cf, AxisName, ConfigName, CoupledSection, Discretization,
 };
-use diso_plant::ContinuousResponse;
+use crate::scenario_file::{
+    located, Plant as PlantSpec, PlantKind, Reference, ReferenceKind, Scenario, ScenarioError,
+};
+use crate::sim::{simulate, Controller, Plant};
+use afc_core::frequency::poly_z_inv;
+use afc_core::playback::{Playback, PlaybackState};
+use afc_core::{Complex, Iir, IirState};
+use diso_plant::presets::miic::{
+    CoupledStage, CoupledStageSim, Coupling, CouplingPreset, PartialFractionZoh,
+};
+use diso_plant::{c2d, ContinuousResponse, Tf, Zpk};
 use ilc::design::{dfdc, feedback, miic, prbs};
-use ilc::{AxisLoop, DecouplerState, FirDecoupler, DFDC_TAPS};
+use ilc::{AxisLoop, DecouplerState, FirDecoupler};
 use serde_json::{json, Map, Value};
+use toml::Spanned;
 
-/// Sample time, s (10 kHz).
-pub const TS: f64 = preset::TS;
-/// Sample rate, Hz.
-pub const FS: f64 = 1.0 / TS;
-/// Sensor noise rms, µm (2 nm).
-pub const NOISE_RMS_UM: f64 = 2e-3;
-/// Seed of the noise generator.
-pub const SEED: u64 = 0x6d69_6963_2017;
-/// MIIC updates per configuration (trials 0..=N_ITER).
-pub const N_ITER: usize = 10;
-/// Minimum settling time before the two recorded periods, s.
-pub const WARMUP_S: f64 = 2.0;
-/// Fast-axis lines (triangle cycles of y) per raster period.
-pub const RASTER_LINES: usize = 4;
-/// Longest period (samples): the 1 Hz / 1 s cases.
+/// Longest trajectory period, samples (the capacity of the run-time feed-forward table and
+/// of the decoupler's delay line; the 1 Hz / 1 s cases of the paper).
 pub const MAX_PERIOD: usize = 10_000;
-/// PRBS of the DFDC experiment: bits (period 4095), amplitude V, settle + averaged periods.
-pub const PRBS_BITS: u32 = 12;
-/// PRBS amplitude, V.
-pub const PRBS_AMPLITUDE_V: f64 = 2.0;
-/// PRBS periods averaged per run (after one settling period).
-pub const PRBS_PERIODS: usize = 4;
-/// Convergence criterion of the issue: RMS change below 5 % between iterations.
-pub const CONVERGED_REL_CHANGE: f64 = 0.05;
+/// FIR decoupler lengths `M` this build can run (`coupled.dfdc.taps`; the run-time
+/// [`FirDecoupler`] has a compile-time length).
+pub const SUPPORTED_TAPS: [usize; 8] = [20, 30, 40, 50, 60, 80, 100, 120];
 
-/// Table 1 frequencies, Hz.
-pub const TABLE1_HZ: [f64; 3] = [1.0, 25.0, 50.0];
-/// Table 2 periods, s.
-pub const RASTER_PERIODS_S: [f64; 4] = [0.7, 0.28, 0.14, 0.112];
-/// Table 3 periods, s.
-pub const STAR_PERIODS_S: [f64; 4] = [1.0, 0.1, 0.04, 0.03];
+/// Sample time of the paper file, s (generated: [`diso_plant::presets::miic::TS`]).
+pub const TS: f64 = diso_plant::presets::miic::TS;
+
+/// The DFDC identification experiment and its accuracy check (`[coupled.dfdc]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DfdcSettings {
+    /// FIR length `M`.
+    pub taps: usize,
+    /// PRBS register length, bits.
+    pub prbs_bits: u32,
+    /// PRBS amplitude, V.
+    pub prbs_amplitude: f64,
+    /// PRBS periods discarded before averaging.
+    pub settle_periods: usize,
+    /// PRBS periods averaged.
+    pub periods: usize,
+    /// Band of the accuracy check, Hz.
+    pub check_band_hz: [f64; 2],
+    /// Log-spaced points of the accuracy check.
+    pub check_points: usize,
+}
+
+/// A coupled stage with its designed feedback and all run settings, built from a `[coupled]`
+/// scenario ([`Self::from_scenario`]); the one design path of `reproduce miic`, `run` and
+/// `export`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setup {
+    /// Scenario name.
+    pub name: String,
+    /// Sample rate, Hz.
+    pub fs: f64,
+    /// Sample time `1/fs`, s.
+    pub ts: f64,
+    /// Name of the coupling set (`coupled.coupling`).
+    pub coupling_name: String,
+    /// The 2×2 stage (exact ZOH).
+    pub stage: CoupledStage,
+    /// The discretized feedback controller `C(z)` of both axes, V/µm.
+    pub controller: Iir<f64, 3>,
+    /// `1/P_ii(0)` per axis, V/µm (C1).
+    pub dc_inv: [f64; 2],
+    /// Sensor-noise rms, µm.
+    pub noise_rms: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// Settling time of a trial before its two recorded periods, s.
+    pub settle_s: f64,
+    /// MIIC update parameters.
+    pub miic: miic::MiicConfig,
+    /// MIIC updates per learning run.
+    pub iterations: usize,
+    /// Convergence criterion (relative RMS change).
+    pub converged_rel_change: f64,
+    /// The DFDC experiment.
+    pub dfdc: DfdcSettings,
+}
+
+fn plain(file: &str, message: impl Into<String>) -> ScenarioError {
+    ScenarioError {
+        file: file.to_string(),
+        at: None,
+        message: message.into(),
+    }
+}
+
+/// A `[coupled]` plant as a ZPK (`kind = "zpk"`, strictly proper).
+fn zpk_of(p: &Spanned<PlantSpec>, key: &str, file: &str, src: &str) -> Result<Zpk, ScenarioError> {
+    let spec = p.get_ref();
+    let err = |m: String| located(file, src, p.span(), m);
+    if spec.kind != PlantKind::Zpk {
+        return Err(err(format!(
+            "{key}: expected kind = \"zpk\" (a coupled stage is realized by exact \
+             partial-fraction ZOH of zeros/poles/gain)"
+        )));
+    }
+    let others = [
+        spec.modes.is_some(),
+        spec.num.is_some(),
+        spec.den.is_some(),
+        spec.a.is_some(),
+        spec.b.is_some(),
+        spec.c.is_some(),
+        spec.d.is_some(),
+    ];
+    if others.iter().any(|&x| x) {
+        return Err(err(format!(
+            "{key}: kind = \"zpk\" takes only zeros, poles and gain"
+        )));
+    }
+    let (Some(z), Some(pl), Some(k)) = (&spec.zeros, &spec.poles, spec.gain) else {
+        return Err(err(format!(
+            "{key}: kind = \"zpk\" needs zeros, poles and gain"
+        )));
+    };
+    if z.len() >= pl.len() {
+        return Err(err(format!(
+            "{key}: expected a strictly proper model (fewer zeros than poles), got {} zeros \
+             and {} poles",
+            z.len(),
+            pl.len()
+        )));
+    }
+    let roots = |r: &[[f64; 2]]| r.iter().map(|&[re, im]| Complex::new(re, im)).collect();
+    Zpk::new(roots(z), roots(pl), k).map_err(|e| err(format!("{key}: {e}")))
+}
+
+fn config_of(c: ConfigName) -> Config {
+    match c {
+        ConfigName::C1 => Config::C1,
+        ConfigName::C2 => Config::C2,
+        ConfigName::C3 => Config::C3,
+        ConfigName::C4 => Config::C4,
+        ConfigName::C4Causal => Config::C4Causal,
+    }
+}
+
+/// The configurations of a `configs` list.
+pub fn configs_of(c: &[ConfigName]) -> Vec<Config> {
+    c.iter().copied().map(config_of).collect()
+}
+
+impl Setup {
+    /// Builds the design of a `[coupled]` scenario; every problem is a located
+    /// [`ScenarioError`].
+    pub fn from_scenario(s: &Scenario, file: &str, src: &str) -> Result<Self, ScenarioError> {
+        let section = s.coupled.as_ref().ok_or_else(|| {
+            plain(
+                file,
+                "expected a [coupled] section (a coupled 2-axis stage)",
+            )
+        })?;
+        Self::from_section(s, section, file, src)
+    }
+
+    /// [`Self::from_scenario`] with the section given.
+    pub fn from_section(
+        s: &Scenario,
+        section: &Spanned<CoupledSection>,
+        file: &str,
+        src: &str,
+    ) -> Result<Self, ScenarioError> {
+        cf::validate(section, file, src)?;
+        let c = section.get_ref();
+        let fs = *s.sample_rate_hz.get_ref();
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(located(
+                file,
+                src,
+                s.sample_rate_hz.span(),
+                format!("sample_rate_hz = {fs}: expected > 0"),
+            ));
+        }
+        if let Some(a) = &s.afc {
+            return Err(located(
+                file,
+                src,
+                a.span(),
+                "[afc] is not used by a [coupled] stage (remove it)",
+            ));
+        }
+        if !s.disturbance.is_empty() || s.analysis.is_some() || s.evaluate_last_s.is_some() {
+            return Err(plain(
+                file,
+                "[[disturbance]], [analysis] and evaluate_last_s are not used by a [coupled] \
+                 stage (its error is evaluated over the last period of each trial); remove them",
+            ));
+        }
+        if !(s.duration_s.is_finite() && s.duration_s >= 0.0) {
+            return Err(plain(
+                file,
+                format!("duration_s = {}: expected ≥ 0 (s)", s.duration_s),
+            ));
+        }
+        let ts = 1.0 / fs;
+        let pxx = zpk_of(&c.plant_xx, "coupled.plant_xx", file, src)?;
+        let pyy = match &c.plant_yy {
+            Some(p) => zpk_of(p, "coupled.plant_yy", file, src)?,
+            None => pxx.clone(),
+        };
+        let set = c
+            .couplings
+            .get(c.coupling.get_ref())
+            .ok_or_else(|| plain(file, "coupled.coupling: unknown name"))?;
+        let term = |t: cf::CouplingTerm| Coupling {
+            kappa: t.kappa,
+            f_zero_hz: t.f_zero_hz,
+            f_pole_hz: t.f_pole_hz,
+        };
+        let preset = CouplingPreset {
+            name: "scenario file",
+            xy: term(set.get_ref().xy),
+            yx: term(set.get_ref().yx),
+        };
+        let stage = CoupledStage::from_models(&pxx, &pyy, preset, ts).map_err(|e| {
+            located(
+                file,
+                src,
+                c.plant_xx.span(),
+                format!("coupled stage: {e} (partial fractions need distinct poles)"),
+            )
+        })?;
+        let ctl = c.controller.get_ref();
+        let cerr = |m: String| located(file, src, c.controller.span(), m);
+        let tf = Tf::new(ctl.num.clone(), ctl.den.clone())
+            .map_err(|e| cerr(format!("coupled.controller: {e}")))?;
+        let cd = match ctl.discretization {
+            Discretization::Zoh => c2d::zoh(&tf.to_state_space(), ts).and_then(|d| d.to_tf()),
+            Discretization::Tustin => c2d::tustin_tf(&tf, ts, None),
+        }
+        .map_err(|e| cerr(format!("coupled.controller: {e}")))?;
+        let controller = Iir::<f64, 3>::new(cd.num(), cd.den()).map_err(|e| {
+            cerr(format!(
+                "coupled.controller: {e} (expected a proper controller of order ≤ 3)"
+            ))
+        })?;
+        let dc_inv = [1.0 / pxx.response_jw(0.0).re, 1.0 / pyy.response_jw(0.0).re];
+        let (noise_rms, seed) = s.noise.map_or((0.0, 1), |n| (n.std, n.seed));
+        if !(noise_rms.is_finite() && noise_rms >= 0.0) {
+            return Err(plain(
+                file,
+                format!("noise.std = {noise_rms}: expected ≥ 0 (µm)"),
+            ));
+        }
+        let m = c.miic.get_ref();
+        let miic = miic::MiicConfig {
+            alpha: m.alpha,
+            fs_hz: fs,
+            f_max_hz: m.f_max_hz,
+            noise_rms: m.noise_rms.unwrap_or(noise_rms),
+            nsr_limit: m.nsr_limit.unwrap_or(miic::NSR_LIMIT),
+        };
+        let d = c.dfdc.get_ref();
+        if !SUPPORTED_TAPS.contains(&d.taps) {
+            return Err(located(
+                file,
+                src,
+                c.dfdc.span(),
+                format!(
+                    "coupled.dfdc.taps = {}: expected one of {SUPPORTED_TAPS:?}",
+                    d.taps
+                ),
+            ));
+        }
+        if d.taps >= (1usize << d.prbs_bits) - 1 {
+            return Err(located(
+                file,
+                src,
+                c.dfdc.span(),
+                "coupled.dfdc: the PRBS period (2^prbs_bits − 1 samples) must exceed taps",
+            ));
+        }
+        if d.check_band_hz[1] >= fs / 2.0 {
+            return Err(located(
+                file,
+                src,
+                c.dfdc.span(),
+                format!(
+                    "coupled.dfdc.check_band_hz: {} Hz is not below Nyquist ({} Hz)",
+                    d.check_band_hz[1],
+                    fs / 2.0
+                ),
+            ));
+        }
+        Ok(Self {
+            name: s.name.clone(),
+            fs,
+            ts,
+            coupling_name: c.coupling.get_ref().clone(),
+            stage,
+            controller,
+            dc_inv,
+            noise_rms,
+            seed,
+            settle_s: s.duration_s,
+            miic,
+            iterations: m.iterations,
+            converged_rel_change: m.converged_rel_change,
+            dfdc: DfdcSettings {
+                taps: d.taps,
+                prbs_bits: d.prbs_bits,
+                prbs_amplitude: d.prbs_amplitude,
+                settle_periods: d.prbs_settle_periods,
+                periods: d.prbs_periods,
+                check_band_hz: d.check_band_hz,
+                check_points: d.check_points,
+            },
+        })
+    }
+
+    /// `round(period_s · fs)` samples.
+    pub fn samples(&self, period_s: f64) -> usize {
+        (period_s * self.fs).round() as usize
+    }
+
+    /// Frequencies of the DFDC accuracy check, Hz (log-spaced over the band).
+    pub fn dfdc_check_freqs(&self) -> Vec<f64> {
+        let [lo, hi] = self.dfdc.check_band_hz;
+        let (a, b) = (lo.log10(), hi.log10());
+        let n = self.dfdc.check_points;
+        (0..n)
+            .map(|i| 10f64.powf(a + i as f64 / (n - 1) as f64 * (b - a)))
+            .collect()
+    }
+
+    /// The true decoupler `D_axis(jω)` (axis 0: `P_xy/P_xx`, 1: `P_yx/P_yy`), ω in rad/s.
+    pub fn true_decoupler_jw(&self, axis: usize, omega_rad_s: f64) -> Complex<f64> {
+        if axis == 0 {
+            self.stage.decoupler_x_jw(omega_rad_s)
+        } else {
+            self.stage.decoupler_y_jw(omega_rad_s)
+        }
+    }
+
+    /// The direct path of `axis` (exact ZOH).
+    pub fn direct(&self, axis: usize) -> &PartialFractionZoh {
+        if axis == 0 {
+            &self.stage.xx
+        } else {
+            &self.stage.yy
+        }
+    }
+}
+
+type Table1d = Playback<f64, MAX_PERIOD>;
+
+/// A configuration of the comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Config {
+    /// Open loop, `u = r/P(0)`.
+    C1,
+    /// Feedback only.
+    C2,
+    /// Feedback + MIIC.
+    C3,
+    /// Feedback + MIIC + DFDC (period preview).
+    C4,
+    /// Feedback + MIIC + DFDC run causally (eq. 23 as printed: `z^{−M/2} D`).
+    C4Causal,
+}
+
+impl Config {
+    /// JSON key.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::C1 => "c1",
+            Self::C2 => "c2",
+            Self::C3 => "c3",
+            Self::C4 => "c4",
+            Self::C4Causal => "c4_causal",
+        }
+    }
+    /// Whether the configuration runs MIIC.
+    pub fn learns(self) -> bool {
+        matches!(self, Self::C3 | Self::C4 | Self::C4Causal)
+    }
+    /// Whether the configuration runs the DFDC.
+    pub fn decouples(self) -> bool {
+        matches!(self, Self::C4 | Self::C4Causal)
+    }
+    /// Row of the paper's tables (C1..C4), `None` for the causal form.
+    fn paper_row(self) -> Option<usize> {
+        match self {
+            Self::C1 => Some(0),
+            Self::C2 => Some(1),
+            Self::C3 => Some(2),
+            Self::C4 => Some(3),
+            Self::C4Causal => None,
+        }
+    }
+}
+
+/// One period of a two-axis trajectory, µm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// `r_x(k)`, `k < P`.
+    pub x: Vec<f64>,
+    /// `r_y(k)`.
+    pub y: Vec<f64>,
+}
+
+impl Trajectory {
+    /// Period `P`, samples.
+    pub fn period(&self) -> usize {
+        self.x.len()
+    }
+}
+
+/// Triangle of unit amplitude at phase `φ ∈ [0, 1)`, starting at 0 and rising.
+fn tri(phi: f64) -> f64 {
+    let p = phi - phi.floor();
+    if p < 0.25 {
+        4.0 * p
+    } else if p < 0.75 {
+        2.0 - 4.0 * p
+    } else {
+        4.0 * p - 4.0
+    }
+}
+
+/// Raster of `p` samples: x a triangle of peak `ax` (one cycle), y a triangle of peak `ay`
+/// with `lines` cycles.
+fn raster(p: usize, ax: f64, ay: f64, lines: usize) -> Trajectory {
+    Trajectory {
+        x: (0..p).map(|k| ax * tri(k as f64 / p as f64)).collect(),
+        y: (0..p)
+            .map(|k| ay * tri(lines as f64 * k as f64 / p as f64))
+            .collect(),
+    }
+}
+
+/// Star polygon `{n/((n−1)/2)}` of circumradius `radius`, first vertex at 90°, `p` samples at
+/// constant speed.
+fn star(p: usize, radius: f64, n: usize) -> Trajectory {
+    let step = 360.0 * ((n - 1) / 2) as f64 / n as f64;
+    let vertex = |j: usize| {
+        let a = (90.0 + step * j as f64).to_radians();
+        (radius * a.cos(), radius * a.sin())
+    };
+    let (mut x, mut y) = (Vec::with_capacity(p), Vec::with_capacity(p));
+    for k in 0..p {
+        let s = n as f64 * k as f64 / p as f64;
+        let j = s.floor() as usize;
+        let f = s - j as f64;
+        let (a, b) = (vertex(j), vertex(j + 1));
+        x.push(a.0 + f * (b.0 - a.0));
+        y.push(a.1 + f * (b.1 - a.1));
+    }
+    Trajectory { x, y }
+}
+
+/// One period of `reference` as a 2-axis trajectory at `setup`'s rate. The period is
+/// `period_s` if given, else the reference's own (`period_s` for raster/star,
+/// `1/frequency_hz` for the 1-axis kinds); a 1-axis kind (triangle, sine, square) drives
+/// `drive_axis`, the other axis is 0. Errors are located at the reference.
+pub fn trajectory(
+    setup: &Setup,
+    reference: &Spanned<Reference>,
+    period_s: Option<f64>,
+    drive_axis: Option<AxisName>,
+    file: &str,
+    src: &str,
+) -> Result<Trajectory, ScenarioError> {
+    let r = reference.get_ref();
+    let err = |m: String| located(file, src, reference.span(), format!("reference: {m}"));
+    let two_axis = matches!(r.kind, ReferenceKind::Raster | ReferenceKind::Star);
+    let t = match period_s {
+        Some(t) => t,
+        None if two_axis => r
+            .period_s
+            .ok_or_else(|| err("kind = \"raster\"/\"star\" needs period_s (s)".into()))?,
+        None => 1.0 / r.frequency_hz,
+    };
+    if !(t.is_finite() && t > 0.0) {
+        return Err(err(format!(
+            "period {t} s: expected a positive period (period_s, or frequency_hz > 0)"
+        )));
+    }
+    let p = setup.samples(t);
+    if (t * setup.fs - p as f64).abs() > 1e-6 * p.max(1) as f64 {
+        return Err(err(format!(
+            "period {t} s is {} samples: expected a whole number of samples (MIIC learns \
+             periodic trajectories)",
+            t * setup.fs
+        )));
+    }
+    if !(2..=MAX_PERIOD).contains(&p) {
+        return Err(err(format!(
+            "period of {p} samples: expected 2 ..= {MAX_PERIOD}"
+        )));
+    }
+    if two_axis && drive_axis.is_some() {
+        return Err(err(
+            "drive_axis applies to 1-axis references; raster and star drive both axes".into(),
+        ));
+    }
+    let need = |v: Option<usize>, key: &str| v.ok_or_else(|| err(format!("needs `{key}`")));
+    let mut traj = match r.kind {
+        ReferenceKind::Raster => {
+            let ax = r
+                .amplitude_x
+                .ok_or_else(|| err("kind = \"raster\" needs amplitude_x".into()))?;
+            let lines = need(r.lines, "lines (fast-axis cycles per period, ≥ 1)")?;
+            if lines == 0 {
+                return Err(err("lines = 0: expected ≥ 1".into()));
+            }
+            raster(p, ax, r.amplitude, lines)
+        }
+        ReferenceKind::Star => {
+            let n = need(r.points, "points (odd, ≥ 5)")?;
+            if n < 5 || n % 2 == 0 {
+                return Err(err(format!("points = {n}: expected an odd number ≥ 5")));
+            }
+            star(p, r.amplitude, n)
+        }
+        ReferenceKind::Triangle | ReferenceKind::Sine | ReferenceKind::Square => {
+            let axis = drive_axis.ok_or_else(|| {
+                err(
+                    "a 1-axis reference on a [coupled] stage needs drive_axis = \"x\" or \"y\""
+                        .into(),
+                )
+            })?;
+            if r.kind == ReferenceKind::Triangle && !(0.0..1.0).contains(&r.blend) {
+                return Err(err(format!("blend = {}: expected 0 ≤ blend < 1", r.blend)));
+            }
+            let wave = |k: usize| {
+                let phi = k as f64 / p as f64;
+                match r.kind {
+                    ReferenceKind::Triangle if r.blend == 0.0 => r.amplitude * tri(phi),
+                    ReferenceKind::Triangle => {
+                        r.amplitude * crate::run::blended_triangle(phi, r.blend)
+                    }
+                    ReferenceKind::Sine => r.amplitude * (core::f64::consts::TAU * phi).sin(),
+                    _ => {
+                        if phi < 0.5 {
+                            r.amplitude
+                        } else {
+                            -r.amplitude
+                        }
+                    }
+                }
+            };
+            let driven: Vec<f64> = (0..p).map(wave).collect();
+            let zero = vec![0.0; p];
+            if axis.index() == 0 {
+                Trajectory { x: driven, y: zero }
+            } else {
+                Trajectory { x: zero, y: driven }
+            }
+        }
+        ReferenceKind::Zero | ReferenceKind::Prbs | ReferenceKind::Csv => {
+            return Err(err(
+                "a [coupled] stage learns periodic references: expected kind raster, star, \
+                 triangle, sine or square"
+                    .into(),
+            ))
+        }
+    };
+    if r.offset != 0.0 {
+        for v in traj.x.iter_mut().chain(traj.y.iter_mut()) {
+            *v += r.offset;
+        }
+    }
+    Ok(traj)
+}
+
+/// splitmix64 + Box–Muller: reproducible Gaussian noise without a dependency.
+struct Gauss(u64);
+
+impl Gauss {
+    fn next_u01(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn vec(&mut self, n: usize, sigma: f64) -> Vec<f64> {
+        let mut v = Vec::with_capacity(n + 1);
+        while v.len() < n {
+            let (u1, u2) = (self.next_u01(), self.next_u01());
+            let r = (-2.0 * u1.ln()).sqrt() * sigma;
+            let a = core::f64::consts::TAU * u2;
+            v.push(r * a.cos());
+            v.push(r * a.sin());
+        }
+        v.truncate(n);
+        v
+    }
+}
+
+/// The stage with measurement noise as a 2-input, 2-output [`Plant`].
+struct NoisyStage {
+    sim: CoupledStageSim,
+    noise: [Vec<f64>; 2],
+    k: usize,
+}
+
+impl NoisyStage {
+    fn new(stage: &CoupledStage, n: usize, sigma: f64, seed: u64) -> Self {
+        let mut g = Gauss(seed);
+        let nx = g.vec(n, sigma);
+        let ny = g.vec(n, sigma);
+        Self {
+            sim: CoupledStageSim::new(stage.clone()),
+            noise: [nx, ny],
+            k: 0,
+        }
+    }
+}
+
+impl Plant for NoisyStage {
+    fn inputs(&self) -> usize {
+        2
+    }
+    fn outputs(&self) -> usize {
+        2
+    }
+    fn output(&self, y: &mut [f64]) {
+        let o = self.sim.output();
+        for (i, yi) in y.iter_mut().enumerate().take(2) {
+            *yi = o[i] + self.noise[i].get(self.k).copied().unwrap_or(0.0);
+        }
+    }
+    fn update(&mut self, u: &[f64]) {
+        self.sim.update([u[0], u[1]]);
+        self.k += 1;
+    }
+}
+
+/// The designed decouplers (taps of `D_x`, `D_y`, `M` each).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DfdcDesign {
+    /// `D_x,fir` taps (≈ `z^{−M/2} P_xy/P_xx`).
+    pub taps_x: Vec<f64>,
+    /// `D_y,fir` taps (≈ `z^{−M/2} P_yx/P_yy`).
+    pub taps_y: Vec<f64>,
+}
+
+/// The run-time decoupler with its state, for a tap count chosen at run time.
+trait RunDecoupler {
+    fn process(&mut self, v: f64) -> f64;
+}
+
+struct Dec<const M: usize> {
+    fir: FirDecoupler<f64, M, MAX_PERIOD>,
+    state: Box<DecouplerState<f64, M, MAX_PERIOD>>,
+}
+
+impl<const M: usize> RunDecoupler for Dec<M> {
+    fn process(&mut self, v: f64) -> f64 {
+        self.fir.process(&mut self.state, v)
+    }
+}
+
+fn make_dec<const M: usize>(
+    taps: &[f64],
+    preview_period: Option<usize>,
+) -> Result<Box<dyn RunDecoupler>, String> {
+    let t: [f64; M] = taps
+        .try_into()
+        .map_err(|_| format!("{} taps, expected {M}", taps.len()))?;
+    let fir = match preview_period {
+        Some(p) => FirDecoupler::period_preview(t, p),
+        None => FirDecoupler::causal(t),
+    }
+    .map_err(|e| e.to_string())?;
+    Ok(Box::new(Dec {
+        fir,
+        state: Box::default(),
+    }))
+}
+
+/// `ilc::FirDecoupler` of `taps.len()` taps (one of [`SUPPORTED_TAPS`]): period preview over
+/// `preview_period` samples, or causal.
+fn decoupler(taps: &[f64], preview_period: Option<usize>) -> Result<Box<dyn RunDecoupler>, String> {
+    macro_rules! by_len {
+        ($($m:literal),*) => {
+            match taps.len() {
+                $($m => make_dec::<$m>(taps, preview_period),)*
+                n => Err(format!("{n} decoupler taps: expected one of {SUPPORTED_TAPS:?}")),
+            }
+        };
+    }
+    by_len!(20, 30, 40, 50, 60, 80, 100, 120)
+}
+
+/// `H_fir(e^{jωT}) · e^{jωT M/2}` (the FIR with its design delay removed), `ωT` in rad/sample.
+pub fn fir_advanced_response(taps: &[f64], omega_t: f64) -> Complex<f64> {
+    poly_z_inv(taps, omega_t) * Complex::from_polar(1.0, omega_t * (taps.len() / 2) as f64)
+}
+
+/// The loop of one configuration (both axes), run-time blocks only.
+struct Loop {
+    config: Config,
+    dc_inv: [f64; 2],
+    axes: AxisLoop<f64>,
+    c_state: [IirState<f64, 3>; 2],
+    ff: [Box<Table1d>; 2],
+    ff_state: [PlaybackState; 2],
+    dec: Option<[Box<dyn RunDecoupler>; 2]>,
+}
+
+impl Controller for Loop {
+    fn errors(&self) -> usize {
+        2
+    }
+    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        e[0] = r[0] - y[0];
+        e[1] = r[1] - y[1];
+        if self.config == Config::C1 {
+            u[0] = r[0] * self.dc_inv[0];
+            u[1] = r[1] * self.dc_inv[1];
+            return;
+        }
+        let mut v = [0.0; 2];
+        for i in 0..2 {
+            let uff = if self.config.learns() {
+                self.ff[i].next(&mut self.ff_state[i])
+            } else {
+                r[i]
+            };
+            v[i] = self.axes.tick(&mut self.c_state[i], uff, y[i], 0.0).v;
+        }
+        let df = match &mut self.dec {
+            Some([dx, dy]) => [dx.process(v[1]), dy.process(v[0])],
+            None => [0.0; 2],
+        };
+        u[0] = v[0] - df[0];
+        u[1] = v[1] - df[1];
+    }
+}
+
+/// What one trial leaves: measured outputs over the two recorded periods and the error and
+/// command over the last period, per axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialRecord {
+    /// Measured `y_i` over the last two periods (µm).
+    pub y2: [Vec<f64>; 2],
+    /// `e_i = r_i − y_i` over the last period (µm).
+    pub e: [Vec<f64>; 2],
+    /// Command `u_i` over the last period (V).
+    pub u: [Vec<f64>; 2],
+}
+
+impl TrialRecord {
+    /// RMS of axis `i`'s error, nm.
+    pub fn rms_nm(&self, i: usize) -> f64 {
+        let e = &self.e[i];
+        1e3 * (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    }
+    /// MAX |error| of axis `i`, nm.
+    pub fn max_nm(&self, i: usize) -> f64 {
+        1e3 * self.e[i].iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+    }
+}
+
+/// One trial of `config` on `traj` with the loop references `ff` (one period each; ignored
+/// for C1/C2) and the decouplers of `dfdc` (C4 forms only).
+pub fn trial(
+    setup: &Setup,
+    traj: &Trajectory,
+    config: Config,
+    ff: &[Vec<f64>; 2],
+    dfdc: Option<&DfdcDesign>,
+    seed: u64,
+) -> Result<TrialRecord, String> {
+    let p = traj.period();
+    if p == 0 || p > MAX_PERIOD {
+        return Err(format!("period {p} samples: expected 1 ..= {MAX_PERIOD}"));
+    }
+    let n_warm = setup.samples(setup.settle_s).div_ceil(p).max(1);
+    let n = (n_warm + 2) * p;
+    if config == Config::C1 && !setup.dc_inv.iter().all(|v| v.is_finite()) {
+        return Err("C1 (u = r/P(0)) needs a finite, nonzero plant DC gain".into());
+    }
+    let table = |v: &[f64]| Table1d::new(v).map(Box::new).map_err(|e| e.to_string());
+    let dec = match (config, dfdc) {
+        (Config::C4 | Config::C4Causal, Some(d)) => {
+            let preview = (config == Config::C4).then_some(p);
+            Some([
+                decoupler(&d.taps_x, preview)?,
+                decoupler(&d.taps_y, preview)?,
+            ])
+        }
+        (Config::C4 | Config::C4Causal, None) => return Err("C4 needs a DFDC design".into()),
+        _ => None,
+    };
+    let mut lp = Loop {
+        config,
+        dc_inv: setup.dc_inv,
+        axes: AxisLoop::new(setup.controller),
+        c_state: [IirState::default(); 2],
+        ff: [table(&ff[0])?, table(&ff[1])?],
+        ff_state: [PlaybackState::default(); 2],
+        dec,
+    };
+    let mut plant = NoisyStage::new(&setup.stage, n, setup.noise_rms, seed);
+    let tr = simulate(
+        &mut plant,
+        &mut lp,
+        2,
+        |k, r| {
+            r[0] = traj.x[k % p];
+            r[1] = traj.y[k % p];
+        },
+        n,
+        setup.ts,
+    );
+    let last2 = n_warm * p;
+    let last = (n_warm + 1) * p;
+    Ok(TrialRecord {
+        y2: [tr.y[0][last2..].to_vec(), tr.y[1][last2..].to_vec()],
+        e: [tr.e[0][last..].to_vec(), tr.e[1][last..].to_vec()],
+        u: [tr.u[0][last..].to_vec(), tr.u[1][last..].to_vec()],
+    })
+}
+
+/// One configuration on one trajectory: the trial records (1 for C1/C2, `iterations + 1`
+/// for the learning configurations) and the RMS history.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConfigRun {
+    /// The configuration.
+    pub config: Config,
+    /// Per trial, per axis: (RMS nm, MAX nm).
+    pub history: Vec<[(f64, f64); 2]>,
+    /// The last trial.
+    pub last: TrialRecord,
+    /// The loop reference (learned feed-forward, µm) of the last trial, one period per axis
+    /// (`α r` for the configurations that do not learn).
+    pub u_ff: [Vec<f64>; 2],
+    /// Iterations to convergence (first `k ≥ 1` whose RMS change, both axes, is below the
+    /// criterion), `None` if not reached or not learning.
+    pub converged_at: Option<usize>,
+}
+
+/// Noise seed of trial `it` of case `tag`: the same for every configuration (common random
+/// numbers), so configurations are compared on identical noise and C3's iteration 0 is
+/// exactly the C2 run.
+fn seed_of(seed: u64, tag: u64, it: usize) -> u64 {
+    seed ^ tag.wrapping_mul(0x1000_0000_01b3) ^ ((it as u64) << 20)
+}
+
+/// Trials `config` runs (1, or `iterations + 1` when it learns).
+pub fn trials_of(setup: &Setup, config: Config) -> usize {
+    if config.learns() {
+        setup.iterations + 1
+    } else {
+        1
+    }
+}
+
+/// Runs `config` on `traj` (MIIC iterations for the learning configurations); `progress`
+/// advances by one per trial.
+pub fn run_config(
+    setup: &Setup,
+    traj: &Trajectory,
+    config: Config,
+    dfdc: Option<&DfdcDesign>,
+    tag: u64,
+    progress: &Progress,
+) -> Result<ConfigRun, String> {
+    let cfg = setup.miic;
+    let refs = [traj.x.clone(), traj.y.clone()];
+    let mut ff = [miic::initial(&cfg, &refs[0]), miic::initial(&cfg, &refs[1])];
+    let trials = trials_of(setup, config);
+    let mut history = Vec::with_capacity(trials);
+    let mut last = None;
+    for it in 0..trials {
+        let rec = trial(setup, traj, config, &ff, dfdc, seed_of(setup.seed, tag, it))?;
+        history.push([
+            (rec.rms_nm(0), rec.max_nm(0)),
+            (rec.rms_nm(1), rec.max_nm(1)),
+        ]);
+        if it + 1 < trials {
+            for i in 0..2 {
+                let u2: Vec<f64> = ff[i].iter().chain(&ff[i]).copied().collect();
+                ff[i] = miic::update(&cfg, &refs[i], &u2, &rec.y2[i])
+                    .map_err(|e| e.to_string())?
+                    .u_ff;
+            }
+        }
+        last = Some(rec);
+        progress.inc(1);
+    }
+    let converged_at = if config.learns() {
+        (1..history.len()).find(|&k| {
+            (0..2).all(|i| {
+                let (a, b) = (history[k - 1][i].0, history[k][i].0);
+                (b - a).abs() < setup.converged_rel_change * a
+            })
+        })
+    } else {
+        None
+    };
+    Ok(ConfigRun {
+        config,
+        history,
+        last: last.ok_or("no trial ran")?,
+        u_ff: ff,
+        converged_at,
+    })
+}
+
+/// The DFDC experiment (Fig. 3) and design, with its accuracy against the true decoupler.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DfdcResult {
+    /// The taps.
+    pub design: DfdcDesign,
+    /// Largest `|20 log10 |H_fir e^{jωTM/2}| − 20 log10 |D(jω)||` over the check band, dB,
+    /// per axis.
+    pub max_error_db: [f64; 2],
+    /// Largest phase error over the check band, degrees, per axis.
+    pub max_phase_error_deg: [f64; 2],
+    /// Largest residual coupling `20 log10 |1 − H_fir e^{jωTM/2}/D|` over the check band, dB,
+    /// per axis (the coupling left by the period-preview decoupler relative to none).
+    pub coupling_residual_db: [f64; 2],
+}
+
+/// Runs the two-run PRBS experiment on the stage (open loop, noisy measurements) and designs
+/// both `M`-tap decouplers.
+pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
+    let d = setup.dfdc;
+    let s = prbs::mls(d.prbs_bits, d.prbs_amplitude).map_err(|e| e.to_string())?;
+    let l = s.len();
+    let n = (d.settle_periods + d.periods) * l;
+    struct Inject<'a> {
+        s: &'a [f64],
+        axis: usize,
+        k: usize,
+    }
+    impl Controller for Inject<'_> {
+        fn errors(&self) -> usize {
+            0
+        }
+        fn step(&mut self, _r: &[f64], _y: &[f64], _e: &mut [f64], u: &mut [f64]) {
+            u[0] = 0.0;
+            u[1] = 0.0;
+            u[self.axis] = self.s[self.k % self.s.len()];
+            self.k += 1;
+        }
+    }
+    let mut outs = Vec::new();
+    for (run, axis) in [(0u64, 0usize), (1, 1)] {
+        let mut plant = NoisyStage::new(
+            &setup.stage,
+            n,
+            setup.noise_rms,
+            seed ^ (run + 1).wrapping_mul(0x9e37),
+        );
+        let mut inj = Inject { s: &s, axis, k: 0 };
+        let tr = simulate(&mut plant, &mut inj, 0, |_, _| {}, n, setup.ts);
+        let avg = |i: usize| dfdc::synchronous_average(&tr.y[i], l, d.settle_periods, d.periods);
+        outs.push([
+            avg(0).map_err(|e| e.to_string())?,
+            avg(1).map_err(|e| e.to_string())?,
+        ]);
+    }
+    let [x_out1, y_out1] = &outs[0];
+    let [x_out2, y_out2] = &outs[1];
+    let dx = dfdc::decoupler_etfe(x_out1, &s, x_out2, &s).map_err(|e| e.to_string())?;
+    let dy = dfdc::decoupler_etfe(y_out2, &s, y_out1, &s).map_err(|e| e.to_string())?;
+    let taps_x = dfdc::windowed_fir_taps(&dx, d.taps).map_err(|e| e.to_string())?;
+    let taps_y = dfdc::windowed_fir_taps(&dy, d.taps).map_err(|e| e.to_string())?;
+    let mut max_error_db = [0.0; 2];
+    let mut max_phase_error_deg = [0.0; 2];
+    let mut coupling_residual_db = [f64::NEG_INFINITY; 2];
+    for (i, taps) in [&taps_x, &taps_y].into_iter().enumerate() {
+        for f in setup.dfdc_check_freqs() {
+            let w = core::f64::consts::TAU * f;
+            let h = fir_advanced_response(taps, w * setup.ts);
+            let dtrue = setup.true_decoupler_jw(i, w);
+            let ratio = h / dtrue;
+            max_error_db[i] = f64::max(max_error_db[i], (20.0 * ratio.norm().log10()).abs());
+            max_phase_error_deg[i] =
+                f64::max(max_phase_error_deg[i], ratio.arg().to_degrees().abs());
+            coupling_residual_db[i] = f64::max(
+                coupling_residual_db[i],
+                20.0 * (Complex::new(1.0, 0.0) - ratio).norm().log10(),
+            );
+        }
+    }
+    Ok(DfdcResult {
+        design: DfdcDesign { taps_x, taps_y },
+        max_error_db,
+        max_phase_error_deg,
+        coupling_residual_db,
+    })
+}
+
+/// Closed-loop −3 dB bandwidth (Hz), phase margin (deg) and gain margin (dB) of `axis`'s
+/// decoupled loop `P_ii C` (Fig. 7).
+pub fn axis_loop_analysis(setup: &Setup, axis: usize) -> Result<(f64, f64, f64), String> {
+    let p = setup.direct(axis);
+    let l = afc_core::frequency::Series(p, &setup.controller);
+    let bw = feedback::bandwidth_hz(&feedback::Complementary(&l), setup.fs)
+        .ok_or("closed loop has no -3 dB point below Nyquist")?;
+    let m = diso_plant::analysis::margins(&l, setup.fs);
+    Ok((bw, m.phase_margin_deg, m.gain_margin_db))
+}
+
+/// Closed-loop bandwidth and phase margin of the x axis (Fig. 7).
+pub fn bandwidth_and_margin(setup: &Setup) -> Result<(f64, f64), String> {
+    axis_loop_analysis(setup, 0).map(|(bw, pm, _)| (bw, pm))
+}
+
+/// One trajectory case with all its configuration runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    /// Case label (`1hz`, `0.7`, …).
+    pub key: String,
+    /// The trajectory.
+    pub traj: Trajectory,
+    /// The runs, in the file's configuration order.
+    pub runs: Vec<ConfigRun>,
+}
+
+impl Case {
+    /// The run of `config`.
+    pub fn run(&self, config: Config) -> Option<&ConfigRun> {
+        self.runs.iter().find(|r| r.config == config)
+    }
+}
+
+/// Everything the reproduction computes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Results {
+    /// The design it ran (from `scenarios/miic.toml`).
+    pub setup: Setup,
+    /// Closed-loop −3 dB bandwidth, Hz.
+    pub bandwidth_hz: f64,
+    /// Phase margin of one axis, degrees.
+    pub phase_margin_deg: f64,
+    /// DFDC design and accuracy.
+    pub dfdc: DfdcResult,
+    /// Table 1 cases.
+    pub table1: Vec<Case>,
+    /// The axis whose (cross-coupling) error Table 1 reports: the one not driven.
+    pub table1_error_axis: usize,
+    /// Peak-to-peak amplitude of Table 1's reference, µm.
+    pub table1_pp: f64,
+    /// Raster cases.
+    pub raster: Vec<Case>,
+    /// Star cases.
+    pub star: Vec<Case>,
+}
+
+impl Results {
+    /// Largest iteration-to-convergence count over every learning run (`None` if one never
+    /// converged within the file's iterations).
+    pub fn miic_iterations(&self) -> Option<usize> {
+        let mut worst = 0;
+        for case in self.table1.iter().chain(&self.raster).chain(&self.star) {
+            for r in case.runs.iter().filter(|r| r.config.learns()) {
+                worst = worst.max(r.converged_at?);
+            }
+        }
+        Some(worst)
+    }
+}
+
+/// Runs `configs` on `traj`.
+pub fn run_case(
+    setup: &Setup,
+    key: String,
+    traj: Trajectory,
+    configs: &[Config],
+    dfdc: &DfdcDesign,
+    tag: u64,
+    progress: &Progress,
+) -> Result<Case, String> {
+    let runs = configs
+        .iter()
+        .map(|&c| run_config(setup, &traj, c, Some(dfdc), tag, progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Case { key, traj, runs })
+}
+
+/// Runs the whole reproduction from `scenarios/miic.toml` (a few seconds in release).
+pub fn reproduce() -> Result<Results, String> {
+    let (s, src) = crate::paper_files::load("miic.toml", &[]).map_err(|e| e.to_string())?;
+    reproduce_scenario(&s, "scenarios/miic.toml", &src).map_err(|e| e.to_string())
+}
+
+/// The reproduction of a `[coupled]` scenario with a `[coupled.paper]` section.
+pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results, ScenarioError> {
+    let setup = Setup::from_scenario(s, file, src)?;
+    let section = s
+        .coupled
+        .as_ref()
+        .ok_or_else(|| plain(file, "expected a [coupled] section"))?;
+    let paper = section.get_ref().paper.as_ref().ok_or_else(|| {
+        located(
+            file,
+            src,
+            section.span(),
+            "reproduce needs [coupled.paper] (table1, raster, star)",
+        )
+    })?;
+    if setup.settle_s <= 0.0 {
+        return Err(plain(
+            file,
+            "duration_s = 0: the reproduction simulates; expected the settling time (s)",
+        ));
+    }
+    let paper = paper.get_ref();
+    let fail = |m: String| plain(file, m);
+    let (bandwidth_hz, phase_margin_deg) = bandwidth_and_margin(&setup).map_err(fail)?;
+    let dfdc = design_dfdc(&setup, setup.seed).map_err(fail)?;
+    let t1 = paper.table1.get_ref();
+    let sweeps = [paper.raster.get_ref(), paper.star.get_ref()];
+    // every trajectory first (errors before the long part), then the runs
+    let mut plan: Vec<(usize, String, Trajectory, Vec<Config>, u64)> = Vec::new();
+    for (i, f) in t1.frequencies_hz.iter().enumerate() {
+        let traj = trajectory(
+            &setup,
+            &t1.reference,
+            Some(1.0 / f),
+            Some(t1.drive_axis),
+            file,
+            src,
+        )?;
+        plan.push((
+            0,
+            format!("{f}hz"),
+            traj,
+            configs_of(&t1.configs),
+            100 + i as u64,
+        ));
+    }
+    for (table, sw) in sweeps.iter().enumerate() {
+        for (i, t) in sw.periods_s.iter().enumerate() {
+            let traj = trajectory(&setup, &sw.reference, Some(*t), None, file, src)?;
+            let tag = 100 * (table as u64 + 2) + i as u64;
+            plan.push((
+                table + 1,
+                format!("{t}"),
+                traj,
+                configs_of(&sw.configs),
+                tag,
+            ));
+        }
+    }
+    let total: usize = plan
+        .iter()
+        .map(|(_, _, _, cs, _)| cs.iter().map(|&c| trials_of(&setup, c)).sum::<usize>())
+        .sum();
+    let progress = Progress::new(total as u64, "reproduce miic: MIIC trials");
+    let mut tables: [Vec<Case>; 3] = Default::default();
+    for (table, key, traj, configs, tag) in plan {
+        tables[table].push(
+            run_case(&setup, key, traj, &configs, &dfdc.design, tag, &progress).map_err(fail)?,
+        );
+    }
+    progress.finish();
+    let [table1, raster, star] = tables;
+    Ok(Results {
+        setup,
+        bandwidth_hz,
+        phase_margin_deg,
+        dfdc,
+        table1,
+        table1_error_axis: 1 - t1.drive_axis.index(),
+        table1_pp: 2.0 * t1.reference.get_ref().amplitude,
+        raster,
+        star,
+    })
+}
 
 /// Paper Table 1 (x-axis cross-coupling error, nm): `[config][freq] = (rms, max)`.
 pub const PAPER_TABLE1: [[(f64, f64); 3]; 4] = [
@@ -202,607 +1341,6 @@ pub const PAPER_TABLE3: [[[(f64, f64); 4]; 4]; 2] = [
 /// Paper Fig. 7: closed-loop bandwidth, Hz.
 pub const PAPER_BANDWIDTH_HZ: f64 = 40.3;
 
-type Decoupler = FirDecoupler<f64, DFDC_TAPS, MAX_PERIOD>;
-type DecState = DecouplerState<f64, DFDC_TAPS, MAX_PERIOD>;
-type Table1d = Playback<f64, MAX_PERIOD>;
-
-/// A configuration of the comparison.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Config {
-    /// Open loop, `u = r/P(0)`.
-    C1,
-    /// Feedback only.
-    C2,
-    /// Feedback + MIIC.
-    C3,
-    /// Feedback + MIIC + DFDC (period preview).
-    C4,
-    /// Feedback + MIIC + DFDC run causally (eq. 23 as printed: `z^{−M/2} D`).
-    C4Causal,
-}
-
-impl Config {
-    /// JSON key.
-    pub fn key(self) -> &'static str {
-        match self {
-            Self::C1 => "c1",
-            Self::C2 => "c2",
-            Self::C3 => "c3",
-            Self::C4 => "c4",
-            Self::C4Causal => "c4_causal",
-        }
-    }
-    fn learns(self) -> bool {
-        matches!(self, Self::C3 | Self::C4 | Self::C4Causal)
-    }
-}
-
-/// One period of a two-axis trajectory, µm.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Trajectory {
-    /// `r_x(k)`, `k < P`.
-    pub x: Vec<f64>,
-    /// `r_y(k)`.
-    pub y: Vec<f64>,
-}
-
-impl Trajectory {
-    /// Period `P`, samples.
-    pub fn period(&self) -> usize {
-        self.x.len()
-    }
-}
-
-/// Triangle of unit amplitude at phase `φ ∈ [0, 1)`, starting at 0 and rising.
-fn tri(phi: f64) -> f64 {
-    let p = phi - phi.floor();
-    if p < 0.25 {
-        4.0 * p
-    } else if p < 0.75 {
-        2.0 - 4.0 * p
-    } else {
-        4.0 * p - 4.0
-    }
-}
-
-fn samples(period_s: f64) -> usize {
-    (period_s * FS).round() as usize
-}
-
-/// Table 1: `r_x = 0`, `r_y` a 20 µm p-p triangle at `f_hz`.
-pub fn table1_trajectory(f_hz: f64) -> Trajectory {
-    let p = samples(1.0 / f_hz);
-    Trajectory {
-        x: vec![0.0; p],
-        y: (0..p).map(|k| 10.0 * tri(k as f64 / p as f64)).collect(),
-    }
-}
-
-/// Raster (Table 2): x slow triangle 27.75 µm p-p, y fast triangle 20 µm p-p,
-/// [`RASTER_LINES`] cycles per period.
-pub fn raster_trajectory(period_s: f64) -> Trajectory {
-    raster_trajectory_lines(period_s, RASTER_LINES)
-}
-
-/// Raster with `lines` fast-axis triangle cycles per period (see the module docs).
-pub fn raster_trajectory_lines(period_s: f64, lines: usize) -> Trajectory {
-    let p = samples(period_s);
-    Trajectory {
-        x: (0..p).map(|k| 13.875 * tri(k as f64 / p as f64)).collect(),
-        y: (0..p)
-            .map(|k| 10.0 * tri(lines as f64 * k as f64 / p as f64))
-            .collect(),
-    }
-}
-
-/// Star (Table 3): pentagram of circumradius 10 µm, vertices at 90° + j·144°, constant speed.
-pub fn star_trajectory(period_s: f64) -> Trajectory {
-    let p = samples(period_s);
-    let vertex = |j: usize| {
-        let a = (90.0 + 144.0 * j as f64).to_radians();
-        (10.0 * a.cos(), 10.0 * a.sin())
-    };
-    let (mut x, mut y) = (Vec::with_capacity(p), Vec::with_capacity(p));
-    for k in 0..p {
-        let s = 5.0 * k as f64 / p as f64;
-        let j = s.floor() as usize;
-        let f = s - j as f64;
-        let (a, b) = (vertex(j), vertex(j + 1));
-        x.push(a.0 + f * (b.0 - a.0));
-        y.push(a.1 + f * (b.1 - a.1));
-    }
-    Trajectory { x, y }
-}
-
-/// splitmix64 + Box–Muller: reproducible Gaussian noise without a dependency.
-struct Gauss(u64);
-
-impl Gauss {
-    fn next_u01(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn vec(&mut self, n: usize, sigma: f64) -> Vec<f64> {
-        let mut v = Vec::with_capacity(n + 1);
-        while v.len() < n {
-            let (u1, u2) = (self.next_u01(), self.next_u01());
-            let r = (-2.0 * u1.ln()).sqrt() * sigma;
-            let a = core::f64::consts::TAU * u2;
-            v.push(r * a.cos());
-            v.push(r * a.sin());
-        }
-        v.truncate(n);
-        v
-    }
-}
-
-/// The stage with 2 nm measurement noise as a 2-input, 2-output [`Plant`].
-struct NoisyStage {
-    sim: CoupledStageSim,
-    noise: [Vec<f64>; 2],
-    k: usize,
-}
-
-impl NoisyStage {
-    fn new(stage: &CoupledStage, n: usize, seed: u64) -> Self {
-        let mut g = Gauss(seed);
-        let nx = g.vec(n, NOISE_RMS_UM);
-        let ny = g.vec(n, NOISE_RMS_UM);
-        Self {
-            sim: CoupledStageSim::new(stage.clone()),
-            noise: [nx, ny],
-            k: 0,
-        }
-    }
-}
-
-impl Plant for NoisyStage {
-    fn inputs(&self) -> usize {
-        2
-    }
-    fn outputs(&self) -> usize {
-        2
-    }
-    fn output(&self, y: &mut [f64]) {
-        let o = self.sim.output();
-        for (i, yi) in y.iter_mut().enumerate().take(2) {
-            *yi = o[i] + self.noise[i].get(self.k).copied().unwrap_or(0.0);
-        }
-    }
-    fn update(&mut self, u: &[f64]) {
-        self.sim.update([u[0], u[1]]);
-        self.k += 1;
-    }
-}
-
-/// The designed decouplers (taps of `D_x`, `D_y`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct DfdcDesign {
-    /// `D_x,fir` taps (≈ `z^{−M/2} P_xy/P_xx`).
-    pub taps_x: [f64; DFDC_TAPS],
-    /// `D_y,fir` taps (≈ `z^{−M/2} P_yx/P_yy`).
-    pub taps_y: [f64; DFDC_TAPS],
-}
-
-/// The loop of one configuration (both axes), run-time blocks only.
-struct Loop {
-    config: Config,
-    dc_inv: f64,
-    axes: AxisLoop<f64>,
-    c_state: [IirState<f64, 3>; 2],
-    ff: [Box<Table1d>; 2],
-    ff_state: [PlaybackState; 2],
-    dec: Option<[Box<Decoupler>; 2]>,
-    dec_state: [Box<DecState>; 2],
-}
-
-impl Controller for Loop {
-    fn errors(&self) -> usize {
-        2
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        e[0] = r[0] - y[0];
-        e[1] = r[1] - y[1];
-        if self.config == Config::C1 {
-            u[0] = r[0] * self.dc_inv;
-            u[1] = r[1] * self.dc_inv;
-            return;
-        }
-        let mut v = [0.0; 2];
-        for i in 0..2 {
-            let uff = if self.config.learns() {
-                self.ff[i].next(&mut self.ff_state[i])
-            } else {
-                r[i]
-            };
-            v[i] = self.axes.tick(&mut self.c_state[i], uff, y[i], 0.0).v;
-        }
-        let df = match &self.dec {
-            Some([dx, dy]) => [
-                dx.process(&mut self.dec_state[0], v[1]),
-                dy.process(&mut self.dec_state[1], v[0]),
-            ],
-            None => [0.0; 2],
-        };
-        u[0] = v[0] - df[0];
-        u[1] = v[1] - df[1];
-    }
-}
-
-/// What one trial leaves: measured outputs over the two recorded periods and the error
-/// over the last period, per axis.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrialRecord {
-    /// Measured `y_i` over the last two periods (µm).
-    pub y2: [Vec<f64>; 2],
-    /// `e_i = r_i − y_i` over the last period (µm).
-    pub e: [Vec<f64>; 2],
-}
-
-impl TrialRecord {
-    /// RMS of axis `i`'s error, nm.
-    pub fn rms_nm(&self, i: usize) -> f64 {
-        let e = &self.e[i];
-        1e3 * (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt()
-    }
-    /// MAX |error| of axis `i`, nm.
-    pub fn max_nm(&self, i: usize) -> f64 {
-        1e3 * self.e[i].iter().fold(0.0_f64, |m, v| m.max(v.abs()))
-    }
-}
-
-fn warmup_periods(p: usize) -> usize {
-    samples(WARMUP_S).div_ceil(p).max(1)
-}
-
-/// One trial of `config` on `traj` with the loop references `ff` (one period each; ignored
-/// for C1/C2) and the decouplers of `dfdc` (C4 forms only).
-pub fn trial(
-    stage: &CoupledStage,
-    traj: &Trajectory,
-    config: Config,
-    ff: &[Vec<f64>; 2],
-    dfdc: Option<&DfdcDesign>,
-    seed: u64,
-) -> Result<TrialRecord, String> {
-    let p = traj.period();
-    let n_warm = warmup_periods(p);
-    let n = (n_warm + 2) * p;
-    let c = feedback::controller_iir::<f64>(TS).map_err(|e| e.to_string())?;
-    let table = |v: &[f64]| Table1d::new(v).map(Box::new).map_err(|e| e.to_string());
-    let dec = match (config, dfdc) {
-        (Config::C4 | Config::C4Causal, Some(d)) => {
-            let mk = |t: [f64; DFDC_TAPS]| {
-                if config == Config::C4 {
-                    Decoupler::period_preview(t, p)
-                } else {
-                    Decoupler::causal(t)
-                }
-                .map(Box::new)
-                .map_err(|e| e.to_string())
-            };
-            Some([mk(d.taps_x)?, mk(d.taps_y)?])
-        }
-        (Config::C4 | Config::C4Causal, None) => return Err("C4 needs a DFDC design".into()),
-        _ => None,
-    };
-    let mut lp = Loop {
-        config,
-        dc_inv: 1.0 / preset::pxx().response_jw(0.0).re,
-        axes: AxisLoop::new(c),
-        c_state: [IirState::default(); 2],
-        ff: [table(&ff[0])?, table(&ff[1])?],
-        ff_state: [PlaybackState::default(); 2],
-        dec,
-        dec_state: [Box::default(), Box::default()],
-    };
-    let mut plant = NoisyStage::new(stage, n, seed);
-    let tr = simulate(
-        &mut plant,
-        &mut lp,
-        2,
-        |k, r| {
-            r[0] = traj.x[k % p];
-            r[1] = traj.y[k % p];
-        },
-        n,
-        TS,
-    );
-    let last2 = n_warm * p;
-    let last = (n_warm + 1) * p;
-    Ok(TrialRecord {
-        y2: [tr.y[0][last2..].to_vec(), tr.y[1][last2..].to_vec()],
-        e: [tr.e[0][last..].to_vec(), tr.e[1][last..].to_vec()],
-    })
-}
-
-/// One configuration on one trajectory: the trial records (1 for C1/C2, `N_ITER + 1` for
-/// the learning configurations) and the RMS history.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ConfigRun {
-    /// The configuration.
-    pub config: Config,
-    /// Per trial, per axis: (RMS nm, MAX nm).
-    pub history: Vec<[(f64, f64); 2]>,
-    /// The last trial.
-    pub last: TrialRecord,
-    /// Iterations to convergence (first `k ≥ 1` whose RMS change, both axes, is below 5 %),
-    /// `None` if not reached or not learning.
-    pub converged_at: Option<usize>,
-}
-
-/// Noise seed of trial `it` of case `tag`: the same for every configuration (common random
-/// numbers), so configurations are compared on identical noise and C3's iteration 0 is
-/// exactly the C2 run.
-fn seed_of(tag: u64, it: usize) -> u64 {
-    SEED ^ tag.wrapping_mul(0x1000_0000_01b3) ^ ((it as u64) << 20)
-}
-
-/// Runs `config` on `traj` (MIIC iterations for the learning configurations).
-pub fn run_config(
-    stage: &CoupledStage,
-    traj: &Trajectory,
-    config: Config,
-    dfdc: Option<&DfdcDesign>,
-    tag: u64,
-) -> Result<ConfigRun, String> {
-    let cfg = miic::MiicConfig::new(FS, NOISE_RMS_UM);
-    let refs = [traj.x.clone(), traj.y.clone()];
-    let mut ff = [miic::initial(&cfg, &refs[0]), miic::initial(&cfg, &refs[1])];
-    let trials = if config.learns() { N_ITER + 1 } else { 1 };
-    let mut history = Vec::with_capacity(trials);
-    let mut last = None;
-    for it in 0..trials {
-        let rec = trial(stage, traj, config, &ff, dfdc, seed_of(tag, it))?;
-        history.push([
-            (rec.rms_nm(0), rec.max_nm(0)),
-            (rec.rms_nm(1), rec.max_nm(1)),
-        ]);
-        if it + 1 < trials {
-            for i in 0..2 {
-                let u2: Vec<f64> = ff[i].iter().chain(&ff[i]).copied().collect();
-                ff[i] = miic::update(&cfg, &refs[i], &u2, &rec.y2[i])
-                    .map_err(|e| e.to_string())?
-                    .u_ff;
-            }
-        }
-        last = Some(rec);
-    }
-    let converged_at = if config.learns() {
-        (1..history.len()).find(|&k| {
-            (0..2).all(|i| {
-                let (a, b) = (history[k - 1][i].0, history[k][i].0);
-                (b - a).abs() < CONVERGED_REL_CHANGE * a
-            })
-        })
-    } else {
-        None
-    };
-    Ok(ConfigRun {
-        config,
-        history,
-        last: last.ok_or("no trial ran")?,
-        converged_at,
-    })
-}
-
-/// The DFDC experiment (Fig. 3) and design, with its accuracy against the true decoupler.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DfdcResult {
-    /// The taps.
-    pub design: DfdcDesign,
-    /// Largest `|20 log10 |H_fir e^{jωTM/2}| − 20 log10 |D(jω)||` over 1–500 Hz, dB, per axis.
-    pub max_error_db: [f64; 2],
-    /// Largest phase error over 1–500 Hz, degrees, per axis.
-    pub max_phase_error_deg: [f64; 2],
-}
-
-/// Frequencies of the DFDC accuracy check: 1–500 Hz, 200 log-spaced points.
-pub fn dfdc_check_freqs() -> Vec<f64> {
-    (0..200)
-        .map(|i| 10f64.powf(i as f64 / 199.0 * 500f64.log10()))
-        .collect()
-}
-
-/// Runs the two-run PRBS experiment on `stage` (open loop, noisy measurements) and designs
-/// both 60-tap decouplers.
-pub fn design_dfdc(stage: &CoupledStage, seed: u64) -> Result<DfdcResult, String> {
-    let s = prbs::mls(PRBS_BITS, PRBS_AMPLITUDE_V).map_err(|e| e.to_string())?;
-    let l = s.len();
-    let n = (1 + PRBS_PERIODS) * l;
-    struct Inject<'a> {
-        s: &'a [f64],
-        axis: usize,
-        k: usize,
-    }
-    impl Controller for Inject<'_> {
-        fn errors(&self) -> usize {
-            0
-        }
-        fn step(&mut self, _r: &[f64], _y: &[f64], _e: &mut [f64], u: &mut [f64]) {
-            u[0] = 0.0;
-            u[1] = 0.0;
-            u[self.axis] = self.s[self.k % self.s.len()];
-            self.k += 1;
-        }
-    }
-    let mut outs = Vec::new();
-    for (run, axis) in [(0u64, 0usize), (1, 1)] {
-        let mut plant = NoisyStage::new(stage, n, seed ^ (run + 1).wrapping_mul(0x9e37));
-        let mut inj = Inject { s: &s, axis, k: 0 };
-        let tr = simulate(&mut plant, &mut inj, 0, |_, _| {}, n, TS);
-        let avg = |i: usize| dfdc::synchronous_average(&tr.y[i], l, 1, PRBS_PERIODS);
-        outs.push([
-            avg(0).map_err(|e| e.to_string())?,
-            avg(1).map_err(|e| e.to_string())?,
-        ]);
-    }
-    let [x_out1, y_out1] = &outs[0];
-    let [x_out2, y_out2] = &outs[1];
-    let dx = dfdc::decoupler_etfe(x_out1, &s, x_out2, &s).map_err(|e| e.to_string())?;
-    let dy = dfdc::decoupler_etfe(y_out2, &s, y_out1, &s).map_err(|e| e.to_string())?;
-    let taps_x = dfdc::windowed_fir::<DFDC_TAPS>(&dx).map_err(|e| e.to_string())?;
-    let taps_y = dfdc::windowed_fir::<DFDC_TAPS>(&dy).map_err(|e| e.to_string())?;
-    let mut max_error_db = [0.0; 2];
-    let mut max_phase_error_deg = [0.0; 2];
-    for (i, (taps, c)) in [(&taps_x, stage.preset.xy), (&taps_y, stage.preset.yx)]
-        .into_iter()
-        .enumerate()
-    {
-        let fir = afc_core::Fir::new(*taps).map_err(|e| e.to_string())?;
-        for f in dfdc_check_freqs() {
-            let w = core::f64::consts::TAU * f;
-            let h = fir.freq_response(w * TS)
-                * afc_core::Complex::from_polar(1.0, w * TS * (DFDC_TAPS / 2) as f64);
-            let d = c.decoupler_jw(w);
-            let ratio = h / d;
-            max_error_db[i] = f64::max(max_error_db[i], (20.0 * ratio.norm().log10()).abs());
-            max_phase_error_deg[i] =
-                f64::max(max_phase_error_deg[i], ratio.arg().to_degrees().abs());
-        }
-    }
-    Ok(DfdcResult {
-        design: DfdcDesign { taps_x, taps_y },
-        max_error_db,
-        max_phase_error_deg,
-    })
-}
-
-/// Closed-loop bandwidth and phase margin of one axis (Fig. 7).
-pub fn bandwidth_and_margin() -> Result<(f64, f64), String> {
-    let p = PartialFractionZoh::new(&preset::pxx(), TS).map_err(|e| e.to_string())?;
-    let c = feedback::controller_iir::<f64>(TS).map_err(|e| e.to_string())?;
-    let l = afc_core::frequency::Series(&p, &c);
-    let bw = feedback::bandwidth_hz(&feedback::Complementary(&l), FS)
-        .ok_or("closed loop has no -3 dB point below Nyquist")?;
-    let pm = diso_plant::analysis::margins(&l, FS).phase_margin_deg;
-    Ok((bw, pm))
-}
-
-/// One trajectory case with all its configuration runs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Case {
-    /// Case label (`1hz`, `0.7`, …).
-    pub key: String,
-    /// The trajectory.
-    pub traj: Trajectory,
-    /// The runs, in the order C1, C2, C3, C4 (then C4 causal for Table 1).
-    pub runs: Vec<ConfigRun>,
-}
-
-impl Case {
-    /// The run of `config`.
-    pub fn run(&self, config: Config) -> Option<&ConfigRun> {
-        self.runs.iter().find(|r| r.config == config)
-    }
-}
-
-/// Everything the reproduction computes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Results {
-    /// Closed-loop −3 dB bandwidth, Hz.
-    pub bandwidth_hz: f64,
-    /// Phase margin of one axis, degrees.
-    pub phase_margin_deg: f64,
-    /// DFDC design and accuracy.
-    pub dfdc: DfdcResult,
-    /// Table 1 cases.
-    pub table1: Vec<Case>,
-    /// Raster cases.
-    pub raster: Vec<Case>,
-    /// Star cases.
-    pub star: Vec<Case>,
-}
-
-impl Results {
-    /// Largest iteration-to-convergence count over every learning run (`None` if one never
-    /// converged within [`N_ITER`]).
-    pub fn miic_iterations(&self) -> Option<usize> {
-        let mut worst = 0;
-        for case in self.table1.iter().chain(&self.raster).chain(&self.star) {
-            for r in case.runs.iter().filter(|r| r.config.learns()) {
-                worst = worst.max(r.converged_at?);
-            }
-        }
-        Some(worst)
-    }
-}
-
-fn run_case(
-    stage: &CoupledStage,
-    key: String,
-    traj: Trajectory,
-    configs: &[Config],
-    dfdc: &DfdcDesign,
-    tag: u64,
-) -> Result<Case, String> {
-    let runs = configs
-        .iter()
-        .map(|&c| run_config(stage, &traj, c, Some(dfdc), tag))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Case { key, traj, runs })
-}
-
-/// Runs the whole reproduction (a few seconds in release).
-pub fn reproduce() -> Result<Results, String> {
-    let stage = CoupledStage::new(preset::PRIMARY, TS).map_err(|e| e.to_string())?;
-    let (bandwidth_hz, phase_margin_deg) = bandwidth_and_margin()?;
-    let dfdc = design_dfdc(&stage, SEED)?;
-    let all = [Config::C1, Config::C2, Config::C3, Config::C4];
-    let t1 = [
-        Config::C1,
-        Config::C2,
-        Config::C3,
-        Config::C4,
-        Config::C4Causal,
-    ];
-    let mut table1 = Vec::new();
-    for (i, f) in TABLE1_HZ.iter().enumerate() {
-        table1.push(run_case(
-            &stage,
-            format!("{f}hz"),
-            table1_trajectory(*f),
-            &t1,
-            &dfdc.design,
-            100 + i as u64,
-        )?);
-    }
-    let mut raster = Vec::new();
-    for (i, t) in RASTER_PERIODS_S.iter().enumerate() {
-        raster.push(run_case(
-            &stage,
-            format!("{t}"),
-            raster_trajectory(*t),
-            &all,
-            &dfdc.design,
-            200 + i as u64,
-        )?);
-    }
-    let mut star = Vec::new();
-    for (i, t) in STAR_PERIODS_S.iter().enumerate() {
-        star.push(run_case(
-            &stage,
-            format!("{t}"),
-            star_trajectory(*t),
-            &all,
-            &dfdc.design,
-            300 + i as u64,
-        )?);
-    }
-    Ok(Results {
-        bandwidth_hz,
-        phase_margin_deg,
-        dfdc,
-        table1,
-        raster,
-        star,
-    })
-}
-
 fn metric(rms: f64, max: f64) -> Value {
     json!({ "rms_nm": rms, "max_nm": max })
 }
@@ -823,7 +1361,7 @@ pub fn to_json(r: &Results) -> Value {
     let t1: Map<String, Value> = r
         .table1
         .iter()
-        .map(|c| (c.key.clone(), axis_json(c, 0)))
+        .map(|c| (c.key.clone(), axis_json(c, r.table1_error_axis)))
         .collect();
     let both = |cases: &[Case]| -> Value {
         cases
@@ -849,7 +1387,18 @@ pub fn to_json(r: &Results) -> Value {
     })
 }
 
-const CONFIGS: [Config; 4] = [Config::C1, Config::C2, Config::C3, Config::C4];
+/// The configurations run in `cases`, in the order of the first case that has each.
+fn configs_in(cases: &[Case]) -> Vec<Config> {
+    let mut v: Vec<Config> = Vec::new();
+    for c in cases {
+        for r in &c.runs {
+            if !v.contains(&r.config) {
+                v.push(r.config);
+            }
+        }
+    }
+    v
+}
 
 fn paper_ours_table(
     title: &str,
@@ -863,15 +1412,21 @@ fn paper_ours_table(
         headers.push("MAX paper/ours".into());
     }
     let mut t = Table::new(headers).title(title);
-    for (ci, cfg) in CONFIGS.iter().enumerate() {
+    for cfg in configs_in(cases) {
         let mut row = vec![cfg.key().to_uppercase()];
         for (pi, c) in cases.iter().enumerate() {
-            let (prms, pmax) = paper[ci][pi];
-            let (rms, max) = c.run(*cfg).map_or((f64::NAN, f64::NAN), |r| {
+            let p = cfg
+                .paper_row()
+                .and_then(|ci| paper.get(ci))
+                .and_then(|row| row.get(pi));
+            let (prms, pmax) = p.map_or(("-".to_string(), "-".to_string()), |(a, b)| {
+                (num(*a, 1), num(*b, 1))
+            });
+            let (rms, max) = c.run(cfg).map_or((f64::NAN, f64::NAN), |r| {
                 (r.last.rms_nm(axis), r.last.max_nm(axis))
             });
-            row.push(format!("{} / {}", num(prms, 1), num(rms, 1)));
-            row.push(format!("{} / {}", num(pmax, 1), num(max, 1)));
+            row.push(format!("{prms} / {}", num(rms, 1)));
+            row.push(format!("{pmax} / {}", num(max, 1)));
         }
         t.row(row);
     }
@@ -881,8 +1436,10 @@ fn paper_ours_table(
 /// The human-readable report.
 pub fn render(r: &Results) -> String {
     let mut s = String::new();
-    let mut t = Table::new(["quantity", "paper", "ours"])
-        .title("MIIC paper: loop and DFDC (primary coupling preset)");
+    let mut t = Table::new(["quantity", "paper", "ours"]).title(format!(
+        "MIIC paper: loop and DFDC ({} coupling preset)",
+        r.setup.coupling_name
+    ));
     t.row([
         "closed-loop bandwidth (Fig. 7), Hz".to_string(),
         num(PAPER_BANDWIDTH_HZ, 1),
@@ -894,7 +1451,10 @@ pub fn render(r: &Results) -> String {
         num(r.phase_margin_deg, 1),
     ]);
     t.row([
-        "DFDC |H_fir z^(M/2)| vs |D| max error 1-500 Hz, dB (x / y)".to_string(),
+        format!(
+            "DFDC |H_fir z^(M/2)| vs |D| max error {}-{} Hz, dB (x / y)",
+            r.setup.dfdc.check_band_hz[0], r.setup.dfdc.check_band_hz[1]
+        ),
         "- (Fig. 6: 'captures well')".into(),
         format!(
             "{} / {}",
@@ -903,7 +1463,10 @@ pub fn render(r: &Results) -> String {
         ),
     ]);
     t.row([
-        "DFDC phase error 1-500 Hz, deg (x / y)".to_string(),
+        format!(
+            "DFDC phase error {}-{} Hz, deg (x / y)",
+            r.setup.dfdc.check_band_hz[0], r.setup.dfdc.check_band_hz[1]
+        ),
         "-".into(),
         format!(
             "{} / {}",
@@ -912,10 +1475,15 @@ pub fn render(r: &Results) -> String {
         ),
     ]);
     t.row([
-        "MIIC iterations to converge (<5 % RMS change), worst run".to_string(),
+        format!(
+            "MIIC iterations to converge (<{} % RMS change), worst run",
+            100.0 * r.setup.converged_rel_change
+        ),
         "-".into(),
-        r.miic_iterations()
-            .map_or("not within 10".into(), |n| n.to_string()),
+        r.miic_iterations().map_or_else(
+            || format!("not within {}", r.setup.iterations),
+            |n| n.to_string(),
+        ),
     ]);
     s.push_str(&t.render());
     s.push('\n');
@@ -924,23 +1492,23 @@ pub fn render(r: &Results) -> String {
         headers.push(format!("{} RMS paper/ours", c.key));
         headers.push("MAX paper/ours".into());
     }
-    let mut t = Table::new(headers)
-        .title("Table 1: x-axis cross-coupling error, nm (20 um p-p triangle into y)");
-    for (ci, cfg) in [
-        Config::C1,
-        Config::C2,
-        Config::C3,
-        Config::C4,
-        Config::C4Causal,
-    ]
-    .iter()
-    .enumerate()
-    {
+    let names = ["x", "y"];
+    let ea = r.table1_error_axis;
+    let mut t = Table::new(headers).title(format!(
+        "Table 1: {}-axis cross-coupling error, nm ({} um p-p triangle into {})",
+        names[ea],
+        r.table1_pp,
+        names[1 - ea]
+    ));
+    for cfg in configs_in(&r.table1) {
         let mut row = vec![cfg.key().to_uppercase()];
         for (fi, c) in r.table1.iter().enumerate() {
-            let p = PAPER_TABLE1.get(ci).map(|row| row[fi]);
-            let (rms, max) = c.run(*cfg).map_or((f64::NAN, f64::NAN), |x| {
-                (x.last.rms_nm(0), x.last.max_nm(0))
+            let p = cfg
+                .paper_row()
+                .and_then(|ci| PAPER_TABLE1.get(ci))
+                .and_then(|row| row.get(fi).copied());
+            let (rms, max) = c.run(cfg).map_or((f64::NAN, f64::NAN), |x| {
+                (x.last.rms_nm(ea), x.last.max_nm(ea))
             });
             let (prms, pmax) = p.map_or(("-".to_string(), "-".to_string()), |(a, b)| {
                 (num(a, 1), num(b, 1))
@@ -970,12 +1538,14 @@ pub fn render(r: &Results) -> String {
         ));
         s.push('\n');
     }
-    s.push_str(
-        "Notes: simulated linear plant of eqs. (24)-(25) (no hysteresis), coupling preset 'primary' \
-         (the paper gives no P_xy, P_yx), 2 nm rms sensor noise. C1 is DC-calibrated open loop. \
-         An independent simulation also finds the feedback-only loop (C2) 1.4-3x worse than the \
-         paper's measured C2; C2 < C1 need not hold here.\n",
-    );
+    s.push_str(&format!(
+        "Notes: simulated linear plant of eqs. (24)-(25) (no hysteresis), coupling preset '{}' \
+             (the paper gives no P_xy, P_yx), {} nm rms sensor noise. C1 is DC-calibrated open \
+             loop. An independent simulation also finds the feedback-only loop (C2) 1.4-3x worse \
+             than the paper's measured C2; C2 < C1 need not hold here.\n",
+        r.setup.coupling_name,
+        1e3 * r.setup.noise_rms
+    ));
     s
 }
 

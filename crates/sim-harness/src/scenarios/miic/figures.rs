@@ -1,10 +1,10 @@
 //! `--out DIR` of `reproduce miic`: SVG analogues of Figs. 5–7 and 9–15 and the
 //! per-iteration MIIC convergence data (CSV + SVG).
 
-use super::{Case, Config, Results, DFDC_TAPS, FS, TS};
+use super::{fir_advanced_response, Case, Config, Results};
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::FrequencyResponse;
-use diso_plant::presets::miic::{self as preset, PartialFractionZoh};
+use diso_plant::presets::miic::PartialFractionZoh;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -18,11 +18,11 @@ fn db(h: afc_core::Complex<f64>) -> f64 {
     20.0 * h.norm().log10()
 }
 
-fn time_axis(n: usize) -> Vec<f64> {
-    (0..n).map(|k| k as f64 * TS).collect()
+fn time_axis(n: usize, ts: f64) -> Vec<f64> {
+    (0..n).map(|k| k as f64 * ts).collect()
 }
 
-fn error_panels(title: &str, case: &Case, axis: usize, configs: &[Config]) -> Panel {
+fn error_panels(title: &str, case: &Case, axis: usize, configs: &[Config], ts: f64) -> Panel {
     let mut p = Panel::new(
         title,
         Axis::linear("time in last period [s]"),
@@ -31,7 +31,11 @@ fn error_panels(title: &str, case: &Case, axis: usize, configs: &[Config]) -> Pa
     for c in configs {
         if let Some(r) = case.run(*c) {
             let e: Vec<f64> = r.last.e[axis].iter().map(|v| v * 1e3).collect();
-            p.push(Series::line(&c.key().to_uppercase(), time_axis(e.len()), e));
+            p.push(Series::line(
+                &c.key().to_uppercase(),
+                time_axis(e.len(), ts),
+                e,
+            ));
         }
     }
     p
@@ -47,49 +51,48 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
         written.push(p.display().to_string());
         Ok(())
     };
-    let stage = preset::CoupledStage::new(preset::PRIMARY, TS).map_err(|e| e.to_string())?;
-    let f = logspace(0.1, 4999.0, 600);
+    let setup = &r.setup;
+    let (stage, fs, ts) = (&setup.stage, setup.fs, setup.ts);
+    let taps = setup.dfdc.taps;
+    let f = logspace(0.1, 0.9998 * fs / 2.0, 600);
 
     // Fig. 5: the model's magnitude responses.
     let mag = |g: &PartialFractionZoh| -> Vec<f64> {
-        f.iter().map(|&fi| db(g.freq_response_hz(fi, FS))).collect()
+        f.iter().map(|&fi| db(g.freq_response_hz(fi, fs))).collect()
     };
-    let fig5 = Figure::new("Fig. 5 analogue: stage model (ZOH 10 kHz), primary coupling preset")
-        .panel(
-            Panel::new(
-                "magnitude",
-                Axis::log("frequency [Hz]"),
-                Axis::linear("|P| [dB um/V]"),
-            )
-            .with(Series::line(
-                "P_xx = P_yy (eq. 24)",
-                f.clone(),
-                mag(&stage.xx),
-            ))
-            .with(Series::line("P_xy", f.clone(), mag(&stage.xy)))
-            .with(Series::dashed("P_yx", f.clone(), mag(&stage.yx))),
-        );
+    let fig5 = Figure::new(&format!(
+        "Fig. 5 analogue: stage model (ZOH {} kHz), {} coupling preset",
+        fs / 1e3,
+        setup.coupling_name
+    ))
+    .panel(
+        Panel::new(
+            "magnitude",
+            Axis::log("frequency [Hz]"),
+            Axis::linear("|P| [dB um/V]"),
+        )
+        .with(Series::line("P_xx (eq. 24)", f.clone(), mag(&stage.xx)))
+        .with(Series::dashed("P_yy", f.clone(), mag(&stage.yy)))
+        .with(Series::line("P_xy", f.clone(), mag(&stage.xy)))
+        .with(Series::dashed("P_yx", f.clone(), mag(&stage.yx))),
+    );
     put("fig05_plant.svg", &fig5.render())?;
 
     // Fig. 6: true decoupler vs DFDC.
-    let fd = logspace(1.0, 500.0, 300);
+    let [lo, hi] = setup.dfdc.check_band_hz;
+    let fd = logspace(lo, hi, 300);
     let mut fig6 = Figure::new("Fig. 6 analogue: true decoupler D vs DFDC FIR (delay M/2 removed)");
-    for (name, taps, c) in [
-        ("x: D_x = P_xy/P_xx", &r.dfdc.design.taps_x, stage.preset.xy),
-        ("y: D_y = P_yx/P_yy", &r.dfdc.design.taps_y, stage.preset.yx),
+    for (axis, name, fir) in [
+        (0, "x: D_x = P_xy/P_xx", &r.dfdc.design.taps_x),
+        (1, "y: D_y = P_yx/P_yy", &r.dfdc.design.taps_y),
     ] {
-        let fir = afc_core::Fir::new(*taps).map_err(|e| e.to_string())?;
         let h: Vec<afc_core::Complex<f64>> = fd
             .iter()
-            .map(|&fi| {
-                let w = core::f64::consts::TAU * fi * TS;
-                fir.freq_response(w)
-                    * afc_core::Complex::from_polar(1.0, w * (DFDC_TAPS / 2) as f64)
-            })
+            .map(|&fi| fir_advanced_response(fir, core::f64::consts::TAU * fi * ts))
             .collect();
         let d: Vec<afc_core::Complex<f64>> = fd
             .iter()
-            .map(|&fi| c.decoupler_jw(core::f64::consts::TAU * fi))
+            .map(|&fi| setup.true_decoupler_jw(axis, core::f64::consts::TAU * fi))
             .collect();
         fig6 = fig6
             .panel(
@@ -104,7 +107,7 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
                     d.iter().map(|v| db(*v)).collect(),
                 ))
                 .with(Series::dashed(
-                    "DFDC (60 taps)",
+                    &format!("DFDC ({taps} taps)"),
                     fd.clone(),
                     h.iter().map(|v| db(*v)).collect(),
                 )),
@@ -121,7 +124,7 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
                     d.iter().map(|v| v.arg().to_degrees()).collect(),
                 ))
                 .with(Series::dashed(
-                    "DFDC (60 taps)",
+                    &format!("DFDC ({taps} taps)"),
                     fd.clone(),
                     h.iter().map(|v| v.arg().to_degrees()).collect(),
                 )),
@@ -130,8 +133,10 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
     put("fig06_dfdc.svg", &fig6.render())?;
 
     // Fig. 7: closed loop of one decoupled axis.
-    let c = ilc::design::feedback::controller_iir::<f64>(TS).map_err(|e| e.to_string())?;
-    let t = ilc::design::feedback::Complementary(afc_core::frequency::Series(&stage.xx, &c));
+    let t = ilc::design::feedback::Complementary(afc_core::frequency::Series(
+        &stage.xx,
+        &setup.controller,
+    ));
     let fig7 = Figure::new(&format!(
         "Fig. 7 analogue: closed loop T, bandwidth {:.2} Hz (paper 40.3 Hz)",
         r.bandwidth_hz
@@ -141,23 +146,22 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
             .with(Series::line(
                 "T = PC/(1+PC)",
                 f.clone(),
-                f.iter().map(|&fi| db(t.freq_response_hz(fi, FS))).collect(),
+                f.iter().map(|&fi| db(t.freq_response_hz(fi, fs))).collect(),
             ))
             .hline(-3.0, "-3 dB"),
     );
     put("fig07_closed_loop.svg", &fig7.render())?;
 
     // Fig. 9: Table 1 errors.
-    let t1c = [
-        Config::C1,
-        Config::C2,
-        Config::C3,
-        Config::C4,
-        Config::C4Causal,
-    ];
-    let mut fig9 = Figure::new("Fig. 9 analogue: x-axis cross-coupling error, triangle into y");
+    let t1c = super::configs_in(&r.table1);
+    let ea = r.table1_error_axis;
+    let mut fig9 = Figure::new(&format!(
+        "Fig. 9 analogue: {}-axis cross-coupling error, triangle into {}",
+        ["x", "y"][ea],
+        ["x", "y"][1 - ea]
+    ));
     for case in &r.table1 {
-        fig9 = fig9.panel(error_panels(&case.key, case, 0, &t1c));
+        fig9 = fig9.panel(error_panels(&case.key, case, ea, &t1c, ts));
     }
     put("fig09_table1_errors.svg", &fig9.render())?;
 
@@ -214,6 +218,7 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
                     case,
                     axis,
                     &[Config::C2, Config::C3, Config::C4],
+                    ts,
                 ));
             }
             put(
@@ -225,7 +230,10 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
 
     // MIIC convergence: CSV of every learning run, SVG of RMS vs iteration.
     let mut csv = String::from("table,case,config,iteration,x_rms_nm,x_max_nm,y_rms_nm,y_max_nm\n");
-    let mut conv = Figure::new("MIIC convergence: RMS error vs iteration (2 nm noise)");
+    let mut conv = Figure::new(&format!(
+        "MIIC convergence: RMS error vs iteration ({} nm noise)",
+        1e3 * setup.noise_rms
+    ));
     for (table, cases) in [
         ("table1", &r.table1),
         ("raster", &r.raster),
@@ -252,7 +260,7 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
                 }
                 let it: Vec<f64> = (0..run.history.len()).map(|k| k as f64).collect();
                 for axis in 0..2 {
-                    if table == "table1" && axis == 1 {
+                    if table == "table1" && axis != ea {
                         continue;
                     }
                     p.push(Series::line(
