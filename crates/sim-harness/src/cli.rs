@@ -23,14 +23,24 @@ USAGE:
       paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
       --out DIR also writes figures (SVG) and traces (CSV) into DIR
   nanoservo reproduce list
-  nanoservo run FILE.toml [--json] [--out DIR]
+  nanoservo run FILE.toml [--set PATH=VALUE]... [--json] [--out DIR]
       scenario file (see scenarios/README.md): design what is `auto`, margins and
       stability, simulation summary; --out DIR writes trace.csv, SVG figures, report.json
   nanoservo export FILE.toml --format c|rust|json [--convention papers|cmsis]
+      [--set PATH=VALUE]...
       every designed coefficient of the scenario, sign convention at the top
+  nanoservo sweep FILE.toml --param PATH --from A --to B --steps N [--log] [--simulate]
+      [--set PATH=VALUE]... [--json] [--out DIR]
+      design and stability of an [[actuator]] scenario at N values of PATH (linear, or
+      logarithmic with --log), in parallel; stability boundaries refined by bisection;
+      --simulate adds the simulated error RMS; --out DIR writes sweep.csv and sweep.svg
   nanoservo --help
 
 Options taking a value accept `--name value` and `--name=value`; a value may start with '-'.
+--set PATH=VALUE (repeatable) overrides one value of the file before it is parsed: PATH is
+dotted with indices (duration_s, actuator[1].plant.modes[0].f0_hz, actuator[0].afc.lambda),
+VALUE is TOML (3.5, true, [1.0, 2.0], \"auto\") or a bare word taken as a string.
+Progress bars are drawn on stderr when it is a terminal (never with --json).
 Exit codes: 0 success, 2 bad arguments (one line on stderr), 1 other failure.
 ";
 
@@ -132,6 +142,8 @@ pub enum Command {
         file: std::path::PathBuf,
         /// `--out DIR`
         out: Option<std::path::PathBuf>,
+        /// `--set PATH=VALUE` overrides, in order
+        sets: Vec<(String, String)>,
     },
     /// `export FILE --format F [--convention C]`.
     Export {
@@ -141,6 +153,19 @@ pub enum Command {
         format: crate::export::Format,
         /// sign convention of the denominators
         convention: crate::export::Convention,
+        /// `--set PATH=VALUE` overrides, in order
+        sets: Vec<(String, String)>,
+    },
+    /// `sweep FILE --param PATH --from A --to B --steps N`.
+    Sweep {
+        /// the scenario file
+        file: std::path::PathBuf,
+        /// the grid and what to compute
+        spec: crate::sweep::SweepSpec,
+        /// `--set PATH=VALUE` overrides applied before the swept value
+        sets: Vec<(String, String)>,
+        /// `--out DIR`
+        out: Option<std::path::PathBuf>,
     },
     /// `--help`.
     Help,
@@ -167,9 +192,18 @@ const VALUE_OPTIONS: &[&str] = &[
     "out",
     "format",
     "convention",
+    "set",
+    "param",
+    "from",
+    "to",
+    "steps",
 ];
+/// Value options that may be given more than once (in order).
+const REPEATABLE: &[&str] = &["set"];
 /// Options that take no value.
-const FLAGS: &[&str] = &["json", "help"];
+const FLAGS: &[&str] = &["json", "help", "log", "simulate"];
+/// Flags that only `sweep` takes.
+const SWEEP_FLAGS: &[&str] = &["log", "simulate"];
 
 /// Options and positionals before they are interpreted.
 #[derive(Default)]
@@ -204,7 +238,9 @@ fn split(args: Vec<String>) -> Result<Raw, UsageError> {
                         None => return err(format!("option --{name} needs a value")),
                     },
                 };
-                if raw.values.iter().any(|(n, _)| *n == name) {
+                if !REPEATABLE.contains(&name.as_str())
+                    && raw.values.iter().any(|(n, _)| *n == name)
+                {
                     return err(format!("option --{name} given more than once"));
                 }
                 raw.values.push((name, value));
@@ -235,6 +271,31 @@ impl Raw {
             }
         }
         Ok(())
+    }
+
+    /// Every `--set PATH=VALUE`, in order.
+    fn sets(&self) -> Result<Vec<(String, String)>, UsageError> {
+        self.values
+            .iter()
+            .filter(|(n, _)| n == "set")
+            .map(|(_, v)| match v.split_once('=') {
+                Some((p, x)) if !p.trim().is_empty() => {
+                    Ok((p.trim().to_string(), x.trim().to_string()))
+                }
+                _ => err(format!("--set: expected PATH=VALUE, got '{v}'")),
+            })
+            .collect()
+    }
+
+    fn out(&self) -> Result<Option<std::path::PathBuf>, UsageError> {
+        match self.value("out") {
+            Some("") => err("--out needs a directory"),
+            v => Ok(v.map(std::path::PathBuf::from)),
+        }
+    }
+
+    fn flag(&self, name: &str) -> bool {
+        self.flags.iter().any(|f| f == name)
     }
 
     fn value(&self, name: &str) -> Option<&str> {
@@ -321,10 +382,17 @@ where
         });
     }
     let pos: Vec<&str> = raw.positionals.iter().map(String::as_str).collect();
+    if pos.first() != Some(&"sweep") {
+        if let Some(f) = raw.flags.iter().find(|f| SWEEP_FLAGS.contains(&f.as_str())) {
+            return err(format!("option --{f} only applies to `sweep`"));
+        }
+    }
     let command = match pos.as_slice() {
         [] => return err("missing command (try `nanoservo --help`)"),
         ["help"] => Command::Help,
-        [cmd, ..] if !["design", "analyze", "reproduce", "run", "export"].contains(cmd) => {
+        [cmd, ..]
+            if !["design", "analyze", "reproduce", "run", "export", "sweep"].contains(cmd) =>
+        {
             return err(format!("unknown command '{cmd}' (try `nanoservo --help`)"))
         }
         [_, _, extra, ..] => return err(format!("unexpected argument '{extra}'")),
@@ -392,18 +460,60 @@ where
         }
         ["reproduce"] => return err("`reproduce` needs a name: all, or see `reproduce list`"),
         ["run", file] => {
-            raw.check_allowed("run", &["out"])?;
-            let out = match raw.value("out") {
-                Some("") => return err("--out needs a directory"),
-                v => v.map(std::path::PathBuf::from),
-            };
+            raw.check_allowed("run", &["out", "set"])?;
             Command::Run {
                 file: std::path::PathBuf::from(file),
-                out,
+                out: raw.out()?,
+                sets: raw.sets()?,
+            }
+        }
+        ["sweep", file] => {
+            let c = "sweep";
+            raw.check_allowed(c, &["param", "from", "to", "steps", "set", "out"])?;
+            let param = raw.required(c, "param")?.trim().to_string();
+            if param.is_empty() {
+                return err("--param needs a dotted path (e.g. actuator[0].afc.lambda)");
+            }
+            let from = raw.number(c, "from")?;
+            let to = raw.number(c, "to")?;
+            if from == to {
+                return err(format!("--from and --to must differ, both are {from}"));
+            }
+            let steps_text = raw.required(c, "steps")?;
+            let steps = match steps_text.trim().parse::<usize>() {
+                Ok(n) if (2..=100_000).contains(&n) => n,
+                _ => {
+                    return err(format!(
+                        "--steps: expected an integer from 2 to 100000, got '{steps_text}'"
+                    ))
+                }
+            };
+            let log = raw.flag("log");
+            if log && !(from > 0.0 && to > 0.0) {
+                return err(format!(
+                    "--log needs --from and --to > 0, got {from} and {to}"
+                ));
+            }
+            Command::Sweep {
+                file: std::path::PathBuf::from(file),
+                spec: crate::sweep::SweepSpec {
+                    param,
+                    from,
+                    to,
+                    steps,
+                    spacing: if log {
+                        crate::sweep::Spacing::Log
+                    } else {
+                        crate::sweep::Spacing::Linear
+                    },
+                    simulate: raw.flag("simulate"),
+                },
+                sets: raw.sets()?,
+                out: raw.out()?,
             }
         }
         ["export", file] => {
-            raw.check_allowed("export", &["format", "convention"])?;
+            raw.check_allowed("export", &["format", "convention", "set"])?;
             let format = match raw.required("export", "format")? {
                 "c" => crate::export::Format::C,
                 "rust" => crate::export::Format::Rust,
@@ -427,9 +537,12 @@ where
                 file: std::path::PathBuf::from(file),
                 format,
                 convention,
+                sets: raw.sets()?,
             }
         }
-        ["run" | "export"] => return err("`run`/`export` need a scenario file (FILE.toml)"),
+        ["run" | "export" | "sweep"] => {
+            return err("`run`/`export`/`sweep` need a scenario file (FILE.toml)")
+        }
         [_, ..] => return err("bad command line (try `nanoservo --help`)"),
     };
     Ok(Invocation { command, json })
@@ -477,6 +590,36 @@ mod tests {
     }
 
     #[test]
+    fn set_is_repeatable_and_sweep_parses() {
+        let a = p("run f.toml --set a=1 --set=b.c[0]=x=y --json").unwrap();
+        assert_eq!(
+            a.command,
+            Command::Run {
+                file: "f.toml".into(),
+                out: None,
+                sets: vec![("a".into(), "1".into()), ("b.c[0]".into(), "x=y".into())],
+            }
+        );
+        let s = p("sweep f.toml --param a.b --from -1 --to 1e3 --steps 5 --simulate --set x=2")
+            .unwrap();
+        let Command::Sweep {
+            spec, sets, out, ..
+        } = s.command
+        else {
+            panic!("not a sweep")
+        };
+        assert_eq!((spec.from, spec.to, spec.steps), (-1.0, 1e3, 5));
+        assert!(spec.simulate && spec.spacing == crate::sweep::Spacing::Linear);
+        assert_eq!(sets, vec![("x".into(), "2".into())]);
+        assert_eq!(out, None);
+        let l = p("sweep f.toml --param a --from 1 --to 10 --steps 2 --log").unwrap();
+        let Command::Sweep { spec, .. } = l.command else {
+            panic!("not a sweep")
+        };
+        assert_eq!(spec.spacing, crate::sweep::Spacing::Log);
+    }
+
+    #[test]
     fn bad_arguments_are_one_line_errors() {
         for bad in [
             "",
@@ -494,6 +637,17 @@ mod tests {
             "reproduce all --bogus",
             "reproduce all --json=1",
             "design notch --fs 1 --fs 2 --f0 0.1 --zeta-num 0 --zeta-den 1",
+            "run f.toml --set novalue",
+            "run f.toml --set =3",
+            "run f.toml --log",
+            "export f.toml --format c --simulate",
+            "sweep f.toml --param a --from 1 --to 2",
+            "sweep f.toml --param a --from 1 --to 1 --steps 3",
+            "sweep f.toml --param a --from 1 --to 2 --steps 2.5",
+            "sweep f.toml --param a --from 0 --to 2 --steps 3 --log",
+            "sweep f.toml --from 1 --to 2 --steps 3",
+            "sweep f.toml --param a --from 1 --to 2 --steps 3 --format c",
+            "sweep",
         ] {
             let e = p(bad).unwrap_err();
             assert!(!e.0.is_empty() && !e.0.contains('\n'), "{bad:?}: {e}");

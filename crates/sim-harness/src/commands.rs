@@ -3,11 +3,13 @@
 
 use crate::cli::{self, C2dMethod, Command, Invocation, ModeSpec, UsageError};
 use crate::report::{num, Table};
+use crate::scenario_file::{self as sf, overrides, Scenario, ScenarioError};
 use crate::scenarios;
 use core::fmt;
 use diso_plant::analysis::bode;
 use diso_plant::{ModalSum, Mode, PlantError};
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// Why a command failed. [`RunError::exit_code`] is the process exit code.
 #[derive(Debug)]
@@ -157,8 +159,47 @@ fn to_json<T: Serialize>(v: &T) -> Result<String, RunError> {
         .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")))
 }
 
+/// The `--set PATH=VALUE` overrides as TOML values ([`overrides::parse_value`]).
+fn set_values(sets: &[(String, String)]) -> Vec<(String, toml::Value)> {
+    sets.iter()
+        .map(|(p, v)| (p.clone(), overrides::parse_value(v)))
+        .collect()
+}
+
+/// The text of a scenario file and its folder (CSV references are relative to it).
+fn read_source(path: &Path) -> Result<(String, PathBuf), RunError> {
+    let src = std::fs::read_to_string(path).map_err(|e| {
+        RunError::Scenario(ScenarioError {
+            file: path.display().to_string(),
+            at: None,
+            message: format!("cannot read the file: {e}"),
+        })
+    })?;
+    let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
+    Ok((src, dir))
+}
+
+/// Reads and parses a scenario file with the `--set` overrides applied (none: exactly
+/// [`sf::parse_file`]). Returns the scenario and the text it was parsed from.
+pub fn load_scenario(
+    path: &Path,
+    sets: &[(String, String)],
+) -> Result<(Scenario, String), RunError> {
+    if sets.is_empty() {
+        return sf::parse_file(path).map_err(RunError::Scenario);
+    }
+    let name = path.display().to_string();
+    let (src, dir) = read_source(path)?;
+    let src = overrides::apply(&src, &name, &set_values(sets)).map_err(RunError::Scenario)?;
+    let s = sf::parse(&src, &name, &dir).map_err(RunError::Scenario)?;
+    Ok((s, src))
+}
+
 /// Runs a parsed invocation and returns what to print on stdout.
+///
+/// Progress bars ([`crate::progress`]) are switched off for `--json`.
 pub fn run(inv: &Invocation) -> Result<String, RunError> {
+    crate::progress::set_enabled(!inv.json);
     match &inv.command {
         Command::Help => Ok(cli::USAGE.to_string()),
         Command::DesignNotch {
@@ -211,8 +252,8 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             }
             Ok(t.render())
         }
-        Command::Run { file, out } => {
-            let (sc, src) = crate::scenario_file::parse_file(file).map_err(RunError::Scenario)?;
+        Command::Run { file, out, sets } => {
+            let (sc, src) = load_scenario(file, sets)?;
             let name = file.display().to_string();
             if let Some(r) = crate::sections::run(&sc, &name, &src) {
                 let r = r.map_err(RunError::Scenario)?;
@@ -224,7 +265,16 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                 }
                 return Ok(r.text);
             }
-            let r = crate::run::run_file(file, out.as_deref()).map_err(RunError::Scenario)?;
+            let r = crate::run::run_scenario(&sc, &name, &src).map_err(RunError::Scenario)?;
+            if let Some(dir) = out {
+                crate::run::write_outputs(&r, dir).map_err(|m| {
+                    RunError::Scenario(ScenarioError {
+                        file: name.clone(),
+                        at: None,
+                        message: m,
+                    })
+                })?;
+            }
             if inv.json {
                 return to_json(&r.report);
             }
@@ -234,7 +284,63 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             file,
             format,
             convention,
-        } => crate::export::export_file(file, *format, *convention).map_err(RunError::Scenario),
+            sets,
+        } => {
+            if sets.is_empty() {
+                return crate::export::export_file(file, *format, *convention)
+                    .map_err(RunError::Scenario);
+            }
+            let (sc, src) = load_scenario(file, sets)?;
+            let name = file.display().to_string();
+            if let Some(r) = crate::sections::export(&sc, &name, &src, *format, *convention) {
+                return r.map_err(RunError::Scenario);
+            }
+            // as export::export_file, on the overridden scenario
+            let d = crate::run::design(&sc, &name, &src).map_err(RunError::Scenario)?;
+            let title = if sc.name.is_empty() {
+                file.file_stem()
+                    .map_or("scenario".into(), |x| x.to_string_lossy().into_owned())
+            } else {
+                sc.name.clone()
+            };
+            crate::export::render(
+                &crate::export::Exported::from_design(&d),
+                &title,
+                *format,
+                *convention,
+            )
+            .map_err(|m| {
+                RunError::Scenario(ScenarioError {
+                    file: name,
+                    at: None,
+                    message: m,
+                })
+            })
+        }
+        Command::Sweep {
+            file,
+            spec,
+            sets,
+            out,
+        } => {
+            let name = file.display().to_string();
+            let (src, dir) = read_source(file)?;
+            let r = crate::sweep::sweep(&src, &name, &dir, &set_values(sets), spec, true)
+                .map_err(RunError::Scenario)?;
+            if let Some(d) = out {
+                crate::sweep::write_outputs(&r, spec.spacing, d).map_err(|m| {
+                    RunError::Scenario(ScenarioError {
+                        file: name.clone(),
+                        at: None,
+                        message: m,
+                    })
+                })?;
+            }
+            if inv.json {
+                return to_json(&r);
+            }
+            Ok(crate::sweep::render(&r))
+        }
         Command::ReproduceList => {
             let mut t = Table::new(["name", "reproduces"]).align(1, crate::report::Align::Left);
             for r in scenarios::REGISTRY {
@@ -265,6 +371,8 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             // index.html of crate::html) into `dir` if given.
             let mut reproduce_into = |dir: Option<&std::path::Path>| -> Result<(), RunError> {
                 let mut sections = Vec::new();
+                // one step per reproduction (a terminal only, crate::progress)
+                let bar = crate::progress::Progress::new(selected.len() as u64, "reproduce");
                 for r in &selected {
                     let before = dir.map(crate::html::svg_snapshot);
                     let o =
@@ -285,7 +393,9 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                         }
                         text.push_str(&o.text);
                     }
+                    bar.inc(1);
                 }
+                bar.finish();
                 if let (true, Some(d)) = (all, dir) {
                     crate::html::write_index(d, &sections).map_err(RunError::Failed)?;
                 }

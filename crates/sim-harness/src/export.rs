@@ -129,7 +129,7 @@ pub fn section_row(b: &Biquad<f64>, c: Convention) -> [f64; 5] {
 }
 
 /// The shortest decimal form that round-trips through `f32`.
-fn f32_lit(x: f64) -> String {
+pub fn f32_lit(x: f64) -> String {
     let v = x as f32;
     let s = format!("{v:?}");
     if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
@@ -199,10 +199,41 @@ fn tables(e: &Exported, c: Convention) -> Vec<(String, Vec<Vec<f64>>, String)> {
     t
 }
 
+/// One exported table: `(identifier, rows of numbers, comment)`.
+pub type ExportTable = (String, Vec<Vec<f64>>, String);
+
 /// Renders the export.
 pub fn render(
     e: &Exported,
     scenario: &str,
+    format: Format,
+    c: Convention,
+) -> Result<String, String> {
+    if format == Format::Json {
+        return render_json(e, c);
+    }
+    render_tables(scenario, e.sample_rate_hz, &tables(e, c), format, c)
+}
+
+/// `--format json` of any export struct: pretty JSON of the `f64` run-time structs, which are
+/// always in the papers convention (`--convention cmsis` is an error).
+pub fn render_json<T: Serialize>(e: &T, c: Convention) -> Result<String, String> {
+    if c == Convention::Cmsis {
+        return Err("--convention cmsis applies to c and rust; JSON is the run-time structs (papers convention)".into());
+    }
+    serde_json::to_string_pretty(e)
+        .map(|s| s + "\n")
+        .map_err(|x| x.to_string())
+}
+
+/// `--format c|rust` of `tables` (a C header of `static const float` arrays or a Rust module
+/// of `pub const` `f32` arrays) with the sign convention `c` and the sample rate (Hz) at the
+/// top; the one C/Rust writer of every `export` (paper sections included). `Format::Json` is
+/// an error here (use [`render_json`]).
+pub fn render_tables(
+    scenario: &str,
+    sample_rate_hz: f64,
+    tables: &[ExportTable],
     format: Format,
     c: Convention,
 ) -> Result<String, String> {
@@ -213,12 +244,7 @@ pub fn render(
     let mut o = String::new();
     match format {
         Format::Json => {
-            if c == Convention::Cmsis {
-                return Err("--convention cmsis applies to c and rust; JSON is the run-time structs (papers convention)".into());
-            }
-            return serde_json::to_string_pretty(e)
-                .map(|s| s + "\n")
-                .map_err(|x| x.to_string());
+            return Err("render_tables writes c and rust; JSON is render_json".into());
         }
         Format::C => {
             let guard = format!("NANOSERVO_{}_H", ident(scenario).to_ascii_uppercase());
@@ -235,9 +261,9 @@ pub fn render(
             let _ = writeln!(
                 o,
                 "#define NANOSERVO_SAMPLE_RATE_HZ {}f\n",
-                f32_lit(e.sample_rate_hz)
+                f32_lit(sample_rate_hz)
             );
-            for (id, rows, comment) in tables(e, c) {
+            for (id, rows, comment) in tables {
                 let up = id.to_ascii_uppercase();
                 let cols = rows.first().map_or(0, Vec::len);
                 let _ = writeln!(o, "/* {comment} */");
@@ -277,9 +303,9 @@ pub fn render(
             let _ = writeln!(
                 o,
                 "/// Sample rate, Hz.\npub const SAMPLE_RATE_HZ: f32 = {};\n",
-                f32_lit(e.sample_rate_hz)
+                f32_lit(sample_rate_hz)
             );
-            for (id, rows, comment) in tables(e, c) {
+            for (id, rows, comment) in tables {
                 let cols = rows.first().map_or(0, Vec::len);
                 let body: Vec<String> = rows
                     .iter()

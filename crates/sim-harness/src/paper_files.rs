@@ -29,6 +29,18 @@ pub const PAPER_FILES: &[PaperFile] = &[
         file: "afc_diso.toml",
         src: include_str!("../../../scenarios/afc_diso.toml"),
     },
+    PaperFile {
+        file: "dcf.toml",
+        src: include_str!("../../../scenarios/dcf.toml"),
+    },
+    PaperFile {
+        file: "hysteresis.toml",
+        src: include_str!("../../../scenarios/hysteresis.toml"),
+    },
+    PaperFile {
+        file: "miic.toml",
+        src: include_str!("../../../scenarios/miic.toml"),
+    },
 ];
 
 /// The scenario file `scenarios/{file}` (e.g. `"afc_diso.toml"`).
@@ -42,7 +54,10 @@ pub fn paper_file(file: &str) -> Result<PaperFile, String> {
 
 /// Parses `scenarios/{file}` with `overrides` applied (dotted paths, see
 /// [`overrides::apply`]); returns the scenario and the text it was parsed from.
-pub fn load(file: &str, overrides: &[(String, toml::Value)]) -> Result<(Scenario, String), ScenarioError> {
+pub fn load(
+    file: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<(Scenario, String), ScenarioError> {
     let p = paper_file(file).map_err(|m| ScenarioError {
         file: file.to_string(),
         at: None,

@@ -535,10 +535,28 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         shared_afc: Vec::new(),
         shared_afc_auto: false,
     };
+    // `afc_scheme` selects the banks that run (shared, per actuator).
+    let (use_shared, use_own) = match s.afc_scheme.as_ref().map(|x| (*x.get_ref(), x.span())) {
+        None | Some((sf::AfcScheme::All, _)) => (true, true),
+        Some((sf::AfcScheme::None, _)) => (false, false),
+        Some((sf::AfcScheme::Shared, sp)) if s.afc.is_none() => {
+            return ctx.err(sp, "afc_scheme = \"shared\" needs a shared [afc] bank")
+        }
+        Some((sf::AfcScheme::Shared, _)) => (true, false),
+        Some((sf::AfcScheme::PerActuator, sp))
+            if actuators.get_ref().iter().all(|a| a.afc.is_none()) =>
+        {
+            return ctx.err(
+                sp,
+                "afc_scheme = \"per_actuator\" needs an [actuator.afc] bank",
+            )
+        }
+        Some((sf::AfcScheme::PerActuator, _)) => (false, true),
+    };
     // θ auto needs the base loop, so the banks come after the chains.
     let base = d.clone();
     for (i, a) in actuators.get_ref().iter().enumerate() {
-        if let Some(spec) = &a.afc {
+        if let Some(spec) = a.afc.as_ref().filter(|_| use_own) {
             let ad = base
                 .actuators
                 .get(i)
@@ -556,7 +574,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
             }
         }
     }
-    if let Some(spec) = &s.afc {
+    if let Some(spec) = s.afc.as_ref().filter(|_| use_shared) {
         let l = FnResponse(|w: f64| base.base_loop(w));
         let auto = |wt: f64| afc_design::theta_eq15(&l, wt);
         let (b, au) = bank(&ctx, spec, fs, &auto)?;
@@ -587,7 +605,10 @@ pub struct LoopReport {
     pub stable: bool,
 }
 
-fn loop_report(
+/// Margins ([`margins`]), `max |S|` over `band` Hz ([`sensitivity_peak`]) of the loop gain
+/// `l` at sample rate `fs` Hz, and the stability of its closed loop `cl` (largest eigenvalue
+/// magnitude `< 1`). Used by `run` and `sweep`.
+pub fn loop_report(
     l: &impl FrequencyResponse<f64>,
     fs: f64,
     band: [f64; 2],
@@ -677,6 +698,23 @@ pub struct RunReport {
 }
 
 /// The run-time controller of a [`Design`] (implements [`sim::Controller`]).
+///
+/// # Anti-windup (actuators with a command limit)
+/// - **AFC banks** freeze as in [`afc_core::diso::DisoController`]: a bank that drives an
+///   actuator whose command was clipped in the previous tick does not learn in this tick
+///   ([`AfcChannel::tick_frozen`]: `p`, `q` held exactly, output and oscillator continue).
+///   A per-actuator bank freezes on its own actuator; the shared bank freezes when any
+///   actuator was clipped. (One tick of latency: the bank learns before the command exists.)
+/// - **Main controllers** use conditional integration (clamping): in a tick whose command is
+///   clipped, the controller's state update is undone when it would push the next command
+///   further past the violated limit (its zero-input response from the new state exceeds the
+///   one from the old state in that direction). For `C = k/(1 − z^-1)` this is the classic
+///   "stop integrating while saturated and the error drives further into the limit".
+///   `afc_core::diso::DisoController` does not clamp its controllers; this one does, because
+///   a scenario's controller may integrate (e.g. `scenarios/piezo_two_mode.toml`).
+///
+/// Nothing changes in a tick that follows an unclipped tick and is itself unclipped, so a run
+/// that never saturates is bit-identical to one without the mechanism.
 pub struct ScenarioController {
     design: Design,
     ctl_state: Vec<IirState<f64, CONTROLLER_CAPACITY>>,
@@ -688,6 +726,10 @@ pub struct ScenarioController {
     k: usize,
     /// ticks at a limit, per actuator
     pub saturated: Vec<usize>,
+    /// the command of each actuator was clipped in the last tick (drives the bank freeze)
+    last_saturated: Vec<bool>,
+    /// anti-windup on (the default; see the type docs)
+    anti_windup: bool,
 }
 
 impl ScenarioController {
@@ -715,8 +757,19 @@ impl ScenarioController {
             noise: noise.map(|n| (n.std, Rng::new(n.seed))),
             k: 0,
             saturated: vec![0; n],
+            last_saturated: vec![false; n],
+            anti_windup: true,
             design,
         }
+    }
+}
+
+impl ScenarioController {
+    /// The same controller with the anti-windup switched off (banks and controllers keep
+    /// integrating while clipped): for comparisons; `run` always uses it on.
+    pub fn without_anti_windup(mut self) -> Self {
+        self.anti_windup = false;
+        self
     }
 }
 
@@ -741,41 +794,69 @@ impl sim::Controller for ScenarioController {
         if let Some(e0) = e.first_mut() {
             *e0 = err;
         }
+        let freeze_shared = self.anti_windup && self.last_saturated.iter().any(|&x| x);
         let shared: f64 = self
             .design
             .shared_afc
             .iter()
             .zip(self.shared_state.iter_mut())
-            .map(|(c, s)| c.tick(s, err))
+            .map(|(c, s)| {
+                if freeze_shared {
+                    c.tick_frozen(s)
+                } else {
+                    c.tick(s, err)
+                }
+            })
             .sum();
         for (i, a) in self.design.actuators.iter().enumerate() {
-            let (Some(cs), Some(ns), Some(fs), Some(ui)) = (
+            let (Some(cs), Some(ns), Some(fs), Some(ui), Some(last)) = (
                 self.ctl_state.get_mut(i),
                 self.notch_state.get_mut(i),
                 self.afc_state.get_mut(i),
                 u.get_mut(i),
+                self.last_saturated.get_mut(i),
             ) else {
                 continue;
             };
+            let before = *cs;
             let mut v = a.controller.process(cs, err + shared);
+            let freeze = self.anti_windup && *last;
             v += a
                 .afc
                 .iter()
                 .zip(fs.iter_mut())
-                .map(|(c, s)| c.tick(s, err))
+                .map(|(c, s)| {
+                    if freeze {
+                        c.tick_frozen(s)
+                    } else {
+                        c.tick(s, err)
+                    }
+                })
                 .sum::<f64>();
             for (n, s) in a.notches.iter().zip(ns.iter_mut()) {
                 v = n.process(s, v);
             }
+            let mut hit = false;
             if let Some(lim) = &a.limit {
-                let (x, hit) = lim.apply_flagged(v);
-                v = x;
+                let (x, h) = lim.apply_flagged(v);
+                hit = h;
                 if hit {
+                    // conditional integration: undo the update if it drives further past
+                    // the violated limit (type docs)
+                    let past = v - x; // > 0: above max, < 0: below min
+                    let (mut s_new, mut s_old) = (*cs, before);
+                    let drift = a.controller.process(&mut s_new, 0.0)
+                        - a.controller.process(&mut s_old, 0.0);
+                    if self.anti_windup && drift * past > 0.0 {
+                        *cs = before;
+                    }
                     if let Some(c) = self.saturated.get_mut(i) {
                         *c += 1;
                     }
                 }
+                v = x;
             }
+            *last = hit;
             *ui = v;
         }
     }
@@ -927,6 +1008,15 @@ pub fn reference_samples(
                 v.push(level);
             }
             v
+        }
+        ReferenceKind::Raster | ReferenceKind::Star => {
+            return Err(located(
+                file,
+                src,
+                span,
+                "reference: kind = \"raster\" / \"star\" is a 2-axis (x, y) reference; \
+                 expected a [coupled] stage (an [[actuator]] stage has one output)",
+            ))
         }
         ReferenceKind::Csv => {
             let Some(p) = &r.path else {
@@ -1101,14 +1191,17 @@ pub fn run_scenario(s: &Scenario, file: &str, src: &str) -> Result<RunOutput, Sc
             .map_err(fail)?;
         let mut plant = sim::Diagonal(plants);
         let mut ctl = ScenarioController::new(d.clone(), s.disturbance.clone(), s.noise);
+        // a bar on a terminal only (crate::progress), one step per TICKS_PER_UPDATE ticks
+        let bar = crate::progress::Progress::new(crate::progress::sim_steps(n), "simulate");
         let tr = sim::simulate(
             &mut plant,
-            &mut ctl,
+            &mut crate::progress::Ticking::new(&mut ctl, &bar),
             1,
             |k, rr| rr[0] = r.get(k).copied().unwrap_or(0.0),
             n,
             1.0 / fs,
         );
+        bar.finish();
         let win = s
             .evaluate_last_s
             .map_or(n / 5, |w| ((w * fs).round() as usize).min(n))

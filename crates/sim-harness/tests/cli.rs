@@ -238,9 +238,121 @@ fn reproduce_all_json_has_afc_diso_contract_keys() {
 fn reproduce_all_table_names_paper_and_ours() {
     let out = nanoservo(&["reproduce", "all"]);
     assert!(out.status.success());
+    // stderr is a pipe here: no progress bar, no escape code, nothing at all
+    assert!(
+        out.stderr.is_empty(),
+        "{:?}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let s = String::from_utf8(out.stdout).unwrap();
+    assert!(!s.contains('\x1b') && !s.contains('\r'));
     assert!(
         s.contains("gain margin") && s.contains("17.39") && s.contains("known paper typo"),
         "{s}"
     );
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// With stderr piped (not a terminal) the progress bars of `run` (simulation) and `sweep`
+/// are completely silent: stderr is empty and no output holds an escape code or a carriage
+/// return.
+#[test]
+fn no_progress_bar_when_stderr_is_not_a_terminal() {
+    let f = scenario("piezo_two_mode.toml");
+    let runs: [&[&str]; 3] = [
+        &["run", &f],
+        &["run", &f, "--json"],
+        &[
+            "sweep",
+            &f,
+            "--param",
+            "actuator[0].afc.lambda",
+            "--from",
+            "0.1",
+            "--to",
+            "1",
+            "--steps",
+            "4",
+            "--simulate",
+            "--set",
+            "duration_s=0.2",
+        ],
+    ];
+    for args in runs {
+        let out = nanoservo(args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            out.stderr.is_empty(),
+            "{args:?}: {:?}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(!text.contains('\x1b') && !text.contains('\r'), "{args:?}");
+    }
+}
+
+/// `run --set` and `export --set` apply the overrides before parsing (repeatable, in order;
+/// both `--set P=V` and `--set=P=V`); the JSON shows the overridden values.
+#[test]
+fn set_overrides_values_for_run_and_export() {
+    let f = scenario("piezo_two_mode.toml");
+    let plain = stdout_json(&nanoservo(&["run", &f, "--json", "--set", "duration_s=0"]));
+    assert!(plain["simulation"].is_null());
+    let moved = stdout_json(&nanoservo(&[
+        "run",
+        &f,
+        "--json",
+        "--set",
+        "duration_s=0",
+        "--set=actuator[0].controller.num[0]=0.285",
+    ]));
+    // halving the loop gain adds 20 log10(2) = 6.02 dB of gain margin
+    let gm = |j: &serde_json::Value| j["base_loop"]["gain_margin_db"].as_f64().unwrap();
+    assert!(
+        (gm(&moved) - gm(&plain) - 20.0 * 2f64.log10()).abs() < 0.05,
+        "{} {}",
+        gm(&moved),
+        gm(&plain)
+    );
+    // later overrides win
+    let twice = stdout_json(&nanoservo(&[
+        "run",
+        &f,
+        "--json",
+        "--set",
+        "duration_s=0.1",
+        "--set",
+        "duration_s=0",
+    ]));
+    assert!(twice["simulation"].is_null());
+    let ex = stdout_json(&nanoservo(&[
+        "export",
+        &f,
+        "--format",
+        "json",
+        "--set",
+        "actuator[0].afc.lambda=0.25",
+    ]));
+    let text = ex.to_string();
+    assert!(text.contains("0.25"), "{text}");
+    let ex0 = stdout_json(&nanoservo(&["export", &f, "--format", "json"]));
+    assert_ne!(ex, ex0);
+    // a bad override is one line, exit 2
+    let out = nanoservo(&[
+        "export",
+        &f,
+        "--format",
+        "json",
+        "--set",
+        "actuator[0].nokey.x=1",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&out.stderr).lines().count(), 1);
 }

@@ -42,6 +42,10 @@ pub struct Scenario {
     /// A bank shared by all actuators (the AFC-DISO paper's "previous" scheme): fed by `e`,
     /// its output added to the error at every controller input. θ `auto` = eq. (15).
     pub afc: Option<Spanned<AfcSpec>>,
+    /// Which of the file's AFC banks run (`"all"`, the default; `"shared"`, `"per_actuator"`
+    /// or `"none"`), so one file can describe several schemes (the AFC-DISO paper's none /
+    /// previous / proposed). Absent: `"all"`.
+    pub afc_scheme: Option<Spanned<AfcScheme>>,
     /// The reference `r(k)` (default: zero).
     pub reference: Option<Spanned<Reference>>,
     /// Sinusoidal output disturbances added to the measured displacement.
@@ -174,6 +178,21 @@ pub struct Notch {
     pub a: Option<[f64; 3]>,
 }
 
+/// Which AFC banks of a file run ([`Scenario::afc_scheme`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AfcScheme {
+    /// Every bank the file has (shared and per-actuator).
+    #[default]
+    All,
+    /// Only the shared `[afc]` bank (the AFC-DISO "previous" scheme); the file must have it.
+    Shared,
+    /// Only the `[actuator.afc]` banks (the AFC-DISO "proposed" scheme); the file must have one.
+    PerActuator,
+    /// No bank (the base loop).
+    None,
+}
+
 /// An AFC bank: harmonics, step sizes, phases.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -221,7 +240,8 @@ pub enum Theta {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
-    /// `"zero"`, `"square"`, `"triangle"`, `"sine"`, `"prbs"` or `"csv"`.
+    /// `"zero"`, `"square"`, `"triangle"`, `"sine"`, `"prbs"`, `"csv"`, or the 2-axis
+    /// `"raster"` and `"star"` (a `[coupled]` stage only).
     pub kind: ReferenceKind,
     /// Peak amplitude (output units); square/triangle/sine/prbs.
     #[serde(default)]
@@ -244,9 +264,19 @@ pub struct Reference {
     pub path: Option<String>,
     /// CSV: 0-based column (default 0).
     pub column: Option<usize>,
+    /// Raster/star (2-axis kinds): one period of the figure (a raster frame, one star), s.
+    pub period_s: Option<f64>,
+    /// Raster: peak amplitude of the slow x-axis triangle (output units); `amplitude` is the
+    /// fast y axis'.
+    pub amplitude_x: Option<f64>,
+    /// Raster: fast-axis (y) triangle cycles per period (≥ 1).
+    pub lines: Option<usize>,
+    /// Star: number of points `n` (odd, ≥ 5) of the star polygon `{n/((n−1)/2)}`.
+    pub points: Option<usize>,
 }
 
-/// The waveform of a [`Reference`].
+/// The waveform of a [`Reference`]. `raster` and `star` are **2-axis** (x, y) references:
+/// only a `[coupled]` stage has two axes; with `[[actuator]]` they are an error.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ReferenceKind {
@@ -262,6 +292,12 @@ pub enum ReferenceKind {
     Prbs,
     /// Samples from a CSV file (held at the last value after its end).
     Csv,
+    /// 2-axis raster scan: x a triangle of `amplitude_x` with one cycle per `period_s`, y a
+    /// triangle of `amplitude` with `lines` cycles per period (both start at 0, rising).
+    Raster,
+    /// 2-axis star: the star polygon of `points` vertices on a circle of radius `amplitude`
+    /// (first vertex at 90°), traced at constant speed once per `period_s`.
+    Star,
 }
 
 /// A sinusoidal output disturbance `d(t) = amplitude · sin(2π f t + phase)`.

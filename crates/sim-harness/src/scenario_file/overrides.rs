@@ -108,7 +108,11 @@ pub fn parse_value(text: &str) -> Value {
 
 /// `src` with every `(path, value)` applied, as TOML text (comments are dropped; error
 /// positions then refer to the rewritten text, so the error names the override).
-pub fn apply(src: &str, file: &str, overrides: &[(String, Value)]) -> Result<String, ScenarioError> {
+pub fn apply(
+    src: &str,
+    file: &str,
+    overrides: &[(String, Value)],
+) -> Result<String, ScenarioError> {
     if overrides.is_empty() {
         return Ok(src.to_string());
     }
@@ -149,7 +153,14 @@ mod tests {
 
     #[test]
     fn typos_and_bad_indices_are_errors() {
-        for bad in ["act[2].name", "acts[0].name", "act[0].q.f", "act[x]", "a.b", ""] {
+        for bad in [
+            "act[2].name",
+            "acts[0].name",
+            "act[0].q.f",
+            "act[x]",
+            "a.b",
+            "",
+        ] {
             let r = apply(SRC, "f.toml", &[(bad.into(), parse_value("1"))]);
             assert!(r.is_err(), "{bad} accepted");
         }
@@ -158,7 +169,10 @@ mod tests {
     #[test]
     fn a_missing_last_key_is_created() {
         let out = apply(SRC, "f", &[("act[0].stroke".into(), parse_value("2.0"))]).unwrap();
-        assert_eq!(out.parse::<Table>().unwrap()["act"][0]["stroke"].as_float(), Some(2.0));
+        assert_eq!(
+            out.parse::<Table>().unwrap()["act"][0]["stroke"].as_float(),
+            Some(2.0)
+        );
     }
 
     #[test]

@@ -34,7 +34,6 @@ use afc_core::hysteresis_compensator::ChCoefficients;
 use afc_core::Biquad;
 use hysteresis::FirstOrderLowpass;
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 use toml::Spanned;
 
 /// What `run --json` prints for a `[hysteresis]` scenario.
@@ -374,7 +373,7 @@ impl ExportedHysteresis {
     }
 
     /// The tables of the C and Rust outputs: `(identifier, rows, comment)`.
-    fn tables(&self, c: Convention) -> Vec<(String, Vec<Vec<f64>>, String)> {
+    fn tables(&self, c: Convention) -> Vec<ex::ExportTable> {
         let mut t = Vec::new();
         if let (Some(th), Some(k), Some(inv_c), Some(bound)) =
             (self.theta, self.compensator, self.inv_c, self.w_h_bound_um)
@@ -436,108 +435,19 @@ impl ExportedHysteresis {
     }
 }
 
-/// The shortest decimal form that reads back to the same `f32`.
-fn f32_lit(x: f64) -> String {
-    let s = format!("{:?}", x as f32);
-    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
-        s
-    } else {
-        format!("{s}.0")
-    }
-}
-
 /// Renders the export of `e` for scenario `scenario` (C header, Rust module or JSON), with the
-/// sign convention at the top as [`crate::export::render`].
+/// sign convention at the top, through the one writer of every export
+/// ([`crate::export::render_tables`] / [`crate::export::render_json`]).
 pub fn render_export(
     e: &ExportedHysteresis,
     scenario: &str,
     format: Format,
     c: Convention,
 ) -> Result<String, String> {
-    let conv = match c {
-        Convention::Papers => ex::PAPERS_CONVENTION,
-        Convention::Cmsis => ex::CMSIS_CONVENTION,
-    };
-    let mut o = String::new();
-    match format {
-        Format::Json => {
-            if c == Convention::Cmsis {
-                return Err("--convention cmsis applies to c and rust; JSON is the run-time structs (papers convention)".into());
-            }
-            return serde_json::to_string_pretty(e)
-                .map(|s| s + "\n")
-                .map_err(|x| x.to_string());
-        }
-        Format::C => {
-            let guard = format!("NANOSERVO_{}_H", ex::ident(scenario).to_ascii_uppercase());
-            let _ = writeln!(
-                o,
-                "/* nanoservo export of scenario `{scenario}`; generated, do not edit."
-            );
-            let _ = writeln!(o, " * Sign convention: {conv}.");
-            let _ = writeln!(
-                o,
-                " * Values: nearest float of the double-precision design. */"
-            );
-            let _ = writeln!(o, "#ifndef {guard}\n#define {guard}\n");
-            let _ = writeln!(
-                o,
-                "#define NANOSERVO_SAMPLE_RATE_HZ {}f\n",
-                f32_lit(e.sample_rate_hz)
-            );
-            for (id, rows, comment) in e.tables(c) {
-                let cols = rows.first().map_or(0, Vec::len);
-                let body: Vec<String> = rows
-                    .iter()
-                    .map(|r| {
-                        let v: Vec<String> =
-                            r.iter().map(|x| format!("{}f", f32_lit(*x))).collect();
-                        format!("{{{}}}", v.join(", "))
-                    })
-                    .collect();
-                let _ = writeln!(o, "/* {comment} */");
-                let _ = writeln!(o, "#define {}_LEN {}", id.to_ascii_uppercase(), rows.len());
-                let _ = writeln!(
-                    o,
-                    "static const float {id}[{}][{cols}] = {{\n    {}\n}};\n",
-                    rows.len(),
-                    body.join(",\n    ")
-                );
-            }
-            let _ = writeln!(o, "#endif /* {guard} */");
-        }
-        Format::Rust => {
-            let _ = writeln!(
-                o,
-                "//! nanoservo export of scenario `{scenario}`; generated, do not edit."
-            );
-            let _ = writeln!(o, "//! Sign convention: {conv}.");
-            let _ = writeln!(o, "//! Values: nearest f32 of the f64 design.\n");
-            let _ = writeln!(
-                o,
-                "/// Sample rate, Hz.\npub const SAMPLE_RATE_HZ: f32 = {};\n",
-                f32_lit(e.sample_rate_hz)
-            );
-            for (id, rows, comment) in e.tables(c) {
-                let cols = rows.first().map_or(0, Vec::len);
-                let body: Vec<String> = rows
-                    .iter()
-                    .map(|r| {
-                        let v: Vec<String> = r.iter().map(|x| f32_lit(*x)).collect();
-                        format!("[{}]", v.join(", "))
-                    })
-                    .collect();
-                let _ = writeln!(
-                    o,
-                    "/// {comment}\npub const {}: [[f32; {cols}]; {}] = [{}];\n",
-                    id.to_ascii_uppercase(),
-                    rows.len(),
-                    body.join(", ")
-                );
-            }
-        }
+    if format == Format::Json {
+        return ex::render_json(e, c);
     }
-    Ok(o)
+    ex::render_tables(scenario, e.sample_rate_hz, &e.tables(c), format, c)
 }
 
 /// Every designed run-time constant of a `[hysteresis]` scenario in `format` (module docs).

@@ -1,0 +1,644 @@
+//! `nanoservo sweep FILE.toml --param PATH --from A --to B --steps N`: one scenario value
+//! swept over a grid, the design and stability analysis of `nanoservo run` at every value (in
+//! parallel on all cores), and the stability boundaries refined by bisection.
+//!
+//! # What is computed per value
+//! The value replaces `PATH` in the file's text ([`overrides::apply`], dotted paths such as
+//! `actuator[1].plant.modes[1].f0_hz` or `actuator[0].afc.lambda`), the text is parsed and
+//! designed ([`crate::run::design`]) and analysed with the loop report of `nanoservo run`
+//! ([`crate::run::loop_report`] through [`crate::run::run_scenario`]). The row reports **the
+//! loop that runs**: the loop with the AFC banks' LTI equivalents when the file has a bank,
+//! else the base loop ([`SweepReport::loop_name`]). With `--simulate` the scenario's
+//! simulation runs too and the row has its error RMS (over the file's evaluation window).
+//! A value the design rejects (λ ≤ 0, a mode or notch above Nyquist, an unstable matched
+//! pole, …) gives a row with `error` set and no numbers; the sweep goes on.
+//!
+//! # Stability boundaries
+//! Between two neighbouring grid values whose rows are both valid and differ in `stable`,
+//! the change is located by bisection on the closed-loop largest pole magnitude (`< 1`, as
+//! in `run`), in the grid's own coordinate (linear, or `log10` with `--log`), until the
+//! bracket is at most [`TOLERANCE_OF_STEP`] × that grid step wide. `at` is the middle of the
+//! final bracket, so the true change lies within `at ± tolerance/2`. `becomes` is the
+//! stability at `to` (going from `from` to `to`). A neighbour that is an error row breaks the
+//! pair (no boundary is reported across it).
+//!
+//! # Parallelism
+//! Every value (and every boundary's bisection) is independent; [`sweep`] with
+//! `parallel = true` runs them on rayon's pool (all cores) and gives exactly the result of
+//! the serial run (tested): no state is shared between values.
+
+use crate::progress::Progress;
+use crate::report::{num, Table};
+use crate::run;
+use crate::scenario_file::{self as sf, overrides, Scenario, ScenarioError};
+use crate::svg::{Axis, Figure, Panel, Series};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+use toml::Value;
+
+/// Bisection stops when the bracket is at most this fraction of the grid step.
+pub const TOLERANCE_OF_STEP: f64 = 1e-3;
+
+/// Grid spacing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spacing {
+    /// `from + (to − from) i/(N − 1)`.
+    Linear,
+    /// `from (to/from)^(i/(N − 1))` (`from`, `to` > 0).
+    Log,
+}
+
+/// What to sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSpec {
+    /// Dotted path of the swept value (an existing number in the file).
+    pub param: String,
+    /// First value (parameter units).
+    pub from: f64,
+    /// Last value (parameter units).
+    pub to: f64,
+    /// Number of values (≥ 2).
+    pub steps: usize,
+    /// Linear or logarithmic spacing.
+    pub spacing: Spacing,
+    /// Also run the scenario's simulation at every value (error RMS).
+    pub simulate: bool,
+}
+
+impl SweepSpec {
+    /// The grid: `steps` values from `from` to `to` (both included exactly).
+    pub fn values(&self) -> Vec<f64> {
+        let n = self.steps.max(1);
+        (0..n)
+            .map(|i| {
+                if i + 1 == n && n > 1 {
+                    return self.to;
+                }
+                let t = if n > 1 {
+                    i as f64 / (n - 1) as f64
+                } else {
+                    0.0
+                };
+                match self.spacing {
+                    Spacing::Linear => self.from + (self.to - self.from) * t,
+                    Spacing::Log => self.from * (self.to / self.from).powf(t),
+                }
+            })
+            .collect()
+    }
+}
+
+/// One swept value (JSON contract: `value`, `stable`, `gain_margin_db`, `phase_margin_deg`,
+/// `max_sensitivity_db`, `max_pole_magnitude`, `error_rms`, `error`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepRow {
+    /// The parameter value (parameter units).
+    pub value: f64,
+    /// Closed loop stable (largest pole magnitude < 1); `null` for an error row.
+    pub stable: Option<bool>,
+    /// Worst gain margin, dB (`null`: none, i.e. no phase crossover, or an error row).
+    pub gain_margin_db: Option<f64>,
+    /// Worst phase margin, degrees.
+    pub phase_margin_deg: Option<f64>,
+    /// `max |S|` over the analysis band, dB.
+    pub max_sensitivity_db: Option<f64>,
+    /// Largest closed-loop eigenvalue magnitude.
+    pub max_pole_magnitude: Option<f64>,
+    /// RMS of the simulated error over the evaluation window (output units); `null` without
+    /// `--simulate` (or when the file simulates 0 s).
+    pub error_rms: Option<f64>,
+    /// Why the value could not be designed (one line); `null` for a valid row.
+    pub error: Option<String>,
+}
+
+/// A change of stability between two neighbouring grid values.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Boundary {
+    /// Grid value before the change (parameter units).
+    pub from: f64,
+    /// Grid value after the change.
+    pub to: f64,
+    /// Bisection estimate of the change; the true change is within `at ± tolerance/2`
+    /// ([`TOLERANCE_OF_STEP`]).
+    pub at: f64,
+    /// Width of the final bisection bracket (parameter units).
+    pub tolerance: f64,
+    /// `"stable"` or `"unstable"`: the stability at `to`.
+    pub becomes: &'static str,
+}
+
+/// What `nanoservo sweep` reports (`--json` prints this object).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepReport {
+    /// The swept path.
+    pub param: String,
+    /// `"afc"` (loop with the banks' LTI equivalents) or `"base"`: which loop the rows
+    /// describe.
+    #[serde(rename = "loop")]
+    pub loop_name: &'static str,
+    /// The grid.
+    pub values: Vec<f64>,
+    /// One row per grid value.
+    pub rows: Vec<SweepRow>,
+    /// Stability changes, in grid order.
+    pub boundaries: Vec<Boundary>,
+}
+
+/// The swept key must exist in the file and hold a number: returns whether it is an
+/// integer (the values are then written as integers, and a non-integral value is an error
+/// row).
+fn check_param(src: &str, file: &str, path: &str) -> Result<bool, ScenarioError> {
+    let fail = |m: String| ScenarioError {
+        file: file.to_string(),
+        at: None,
+        message: m,
+    };
+    let table: toml::Table = src.parse().map_err(|e: toml::de::Error| ScenarioError {
+        file: file.to_string(),
+        at: e.span().map(|r| sf::line_col(src, r.start)),
+        message: e.message().to_string(),
+    })?;
+    let mut cur: Option<&Value> = None;
+    for part in path.split('.') {
+        let (key, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        let t = match cur {
+            None => &table,
+            Some(v) => v.as_table().ok_or_else(|| {
+                fail(format!(
+                    "--param `{path}`: `{key}` is below a value that is not a table"
+                ))
+            })?,
+        };
+        cur = Some(
+            t.get(key)
+                .ok_or_else(|| fail(format!("--param `{path}`: no key `{key}` in the file")))?,
+        );
+        while let Some(body) = rest.strip_prefix('[') {
+            let close = body
+                .find(']')
+                .ok_or_else(|| fail(format!("--param `{path}`: expected `[index]`")))?;
+            let i: usize = body[..close].parse().map_err(|_| {
+                fail(format!(
+                    "--param `{path}`: `{}` is not an index",
+                    &body[..close]
+                ))
+            })?;
+            let a = cur.and_then(Value::as_array).ok_or_else(|| {
+                fail(format!(
+                    "--param `{path}`: [{i}] of a value that is not an array"
+                ))
+            })?;
+            cur = Some(a.get(i).ok_or_else(|| {
+                fail(format!("--param `{path}`: index {i} out of 0..{}", a.len()))
+            })?);
+            rest = &body[close + 1..];
+        }
+        if !rest.is_empty() {
+            return Err(fail(format!("--param `{path}`: expected `[index]`")));
+        }
+    }
+    match cur {
+        Some(Value::Float(_)) => Ok(false),
+        Some(Value::Integer(_)) => Ok(true),
+        Some(Value::Array(_)) => Err(fail(format!(
+            "--param `{path}`: is an array, not a number (sweep one element, e.g. `{path}[0]`)"
+        ))),
+        Some(v) => Err(fail(format!(
+            "--param `{path}`: is a {}, not a number",
+            v.type_str()
+        ))),
+        None => Err(fail(format!("--param `{path}`: empty path"))),
+    }
+}
+
+/// The prepared sweep: the file's text with the `--set` overrides applied.
+struct Ctx<'a> {
+    src: String,
+    file: &'a str,
+    base_dir: &'a Path,
+    param: &'a str,
+    integer: bool,
+}
+
+impl Ctx<'_> {
+    /// The scenario at `value` (an error message on one line if it does not parse).
+    fn scenario(&self, value: f64) -> Result<(Scenario, String), String> {
+        let v = if self.integer {
+            if value.fract() != 0.0 || !value.is_finite() || value.abs() > 9.0e15 {
+                return Err(format!("{} is an integer; {value} is not", self.param));
+            }
+            Value::Integer(value as i64)
+        } else {
+            Value::Float(value)
+        };
+        let src = overrides::apply(&self.src, self.file, &[(self.param.to_string(), v)])
+            .map_err(|e| e.to_string())?;
+        let s = sf::parse(&src, self.file, self.base_dir).map_err(|e| e.to_string())?;
+        Ok((s, src))
+    }
+
+    fn row(&self, value: f64, simulate: bool) -> SweepRow {
+        let mut row = SweepRow {
+            value,
+            stable: None,
+            gain_margin_db: None,
+            phase_margin_deg: None,
+            max_sensitivity_db: None,
+            max_pole_magnitude: None,
+            error_rms: None,
+            error: None,
+        };
+        let out = self.scenario(value).and_then(|(mut s, src)| {
+            if !simulate {
+                s.duration_s = 0.0;
+            }
+            run::run_scenario(&s, self.file, &src).map_err(|e| e.to_string())
+        });
+        match out {
+            Err(e) => row.error = Some(e.replace('\n', " ")),
+            Ok(o) => {
+                let r = o.report;
+                let l = r.afc_loop.as_ref().unwrap_or(&r.base_loop);
+                row.stable = Some(l.stable);
+                row.gain_margin_db = Some(l.gain_margin_db).filter(|g| g.is_finite());
+                row.phase_margin_deg = Some(l.phase_margin_deg).filter(|p| p.is_finite());
+                row.max_sensitivity_db = Some(l.max_sensitivity_db);
+                row.max_pole_magnitude = Some(l.closed_loop_max_pole_magnitude);
+                row.error_rms = r.simulation.map(|s| s.error_rms);
+            }
+        }
+        row
+    }
+
+    /// Stability at `value` only (the bisection): the design and the closed loop that `run`
+    /// decides stability with.
+    fn stable(&self, value: f64) -> Result<bool, String> {
+        let (s, src) = self.scenario(value)?;
+        let d = run::design(&s, self.file, &src).map_err(|e| e.to_string())?;
+        let cl = d.closed_loop(d.has_afc())?;
+        Ok(cl.max_pole_magnitude() < 1.0)
+    }
+}
+
+/// The grid coordinate of a value and back (identity, or `log10`).
+fn to_coord(spacing: Spacing, v: f64) -> f64 {
+    match spacing {
+        Spacing::Linear => v,
+        Spacing::Log => v.log10(),
+    }
+}
+fn from_coord(spacing: Spacing, c: f64) -> f64 {
+    match spacing {
+        Spacing::Linear => c,
+        Spacing::Log => 10f64.powf(c),
+    }
+}
+
+/// Bisection between grid values `a` (stability `sa`) and `b`; stops at a bracket of
+/// [`TOLERANCE_OF_STEP`] × `|b − a|` (in parameter units), or where a value in between
+/// cannot be designed (the bracket so far is reported).
+fn refine(ctx: &Ctx<'_>, spacing: Spacing, a: f64, b: f64, sa: bool, sb: bool) -> Boundary {
+    let tol = TOLERANCE_OF_STEP * (b - a).abs();
+    let (mut lo, mut hi) = (a, b);
+    // at most 200 halvings (a zero-width or non-finite bracket stops at once)
+    for _ in 0..200 {
+        let width = (hi - lo).abs();
+        if width <= tol || width.is_nan() {
+            break;
+        }
+        let mid = from_coord(
+            spacing,
+            0.5 * (to_coord(spacing, lo) + to_coord(spacing, hi)),
+        );
+        if mid == lo || mid == hi {
+            break;
+        }
+        match ctx.stable(mid) {
+            Ok(s) if s == sa => lo = mid,
+            Ok(_) => hi = mid,
+            Err(_) => break,
+        }
+    }
+    Boundary {
+        from: a,
+        to: b,
+        at: 0.5 * (lo + hi),
+        tolerance: (hi - lo).abs(),
+        becomes: if sb { "stable" } else { "unstable" },
+    }
+}
+
+/// Runs the sweep on scenario text `src` (`file` for messages, `base_dir` for CSV
+/// references) after applying `sets` (`--set`), serially or on all cores.
+///
+/// Errors (exit code 2 on the command line): the file does not parse, uses a paper section
+/// instead of `[[actuator]]`, the path is not a number in the file, or the grid is invalid.
+pub fn sweep(
+    src: &str,
+    file: &str,
+    base_dir: &Path,
+    sets: &[(String, Value)],
+    spec: &SweepSpec,
+    parallel: bool,
+) -> Result<SweepReport, ScenarioError> {
+    let fail = |m: String| ScenarioError {
+        file: file.to_string(),
+        at: None,
+        message: m,
+    };
+    if spec.steps < 2 {
+        return Err(fail(format!("--steps must be >= 2, got {}", spec.steps)));
+    }
+    if !(spec.from.is_finite() && spec.to.is_finite()) || spec.from == spec.to {
+        return Err(fail(format!(
+            "--from {} --to {}: expected two different finite values",
+            spec.from, spec.to
+        )));
+    }
+    if spec.spacing == Spacing::Log && !(spec.from > 0.0 && spec.to > 0.0) {
+        return Err(fail("--log needs --from and --to > 0".to_string()));
+    }
+    let src = overrides::apply(src, file, sets)?;
+    let s0 = sf::parse(&src, file, base_dir)?;
+    for (present, section) in [
+        (s0.hysteresis.is_some(), "[hysteresis]"),
+        (s0.dual_stage.is_some(), "[dual_stage]"),
+        (s0.coupled.is_some(), "[coupled]"),
+    ] {
+        if present {
+            return Err(fail(format!(
+                "sweep supports [[actuator]] scenario files; this file describes its stage with {section}"
+            )));
+        }
+    }
+    let integer = check_param(&src, file, &spec.param)?;
+    let ctx = Ctx {
+        src,
+        file,
+        base_dir,
+        param: &spec.param,
+        integer,
+    };
+    let values = spec.values();
+    let bar = Progress::new(values.len() as u64, "sweep");
+    let eval = |v: &f64| {
+        let r = ctx.row(*v, spec.simulate);
+        bar.inc(1);
+        r
+    };
+    let rows: Vec<SweepRow> = if parallel {
+        values.par_iter().map(eval).collect()
+    } else {
+        values.iter().map(eval).collect()
+    };
+    bar.finish();
+    let pairs: Vec<(f64, f64, bool, bool)> = rows
+        .windows(2)
+        .filter_map(|w| match (w[0].stable, w[1].stable) {
+            (Some(a), Some(b)) if a != b => Some((w[0].value, w[1].value, a, b)),
+            _ => None,
+        })
+        .collect();
+    let bisect = |p: &(f64, f64, bool, bool)| refine(&ctx, spec.spacing, p.0, p.1, p.2, p.3);
+    let boundaries = if parallel {
+        pairs.par_iter().map(bisect).collect()
+    } else {
+        pairs.iter().map(bisect).collect()
+    };
+    // which loop: the nominal design's (banks present, as `run` decides); if the nominal
+    // file itself does not design, the file's structure
+    let has_bank = match run::design(&s0, file, &ctx.src) {
+        Ok(d) => d.has_afc(),
+        Err(_) => {
+            s0.afc.is_some()
+                || s0
+                    .actuator
+                    .as_ref()
+                    .is_some_and(|a| a.get_ref().iter().any(|x| x.afc.is_some()))
+        }
+    };
+    let loop_name = if has_bank { "afc" } else { "base" };
+    Ok(SweepReport {
+        param: spec.param.clone(),
+        loop_name,
+        values,
+        rows,
+        boundaries,
+    })
+}
+
+/// Decimals that resolve `step` to about 3 significant digits.
+fn decimals(step: f64) -> usize {
+    if !(step.is_finite() && step > 0.0) {
+        return 3;
+    }
+    (2.0 - step.log10().floor()).clamp(0.0, 12.0) as usize
+}
+
+fn opt(x: Option<f64>, prec: usize) -> String {
+    x.map_or_else(|| "-".to_string(), |v| num(v, prec))
+}
+
+/// The human-readable table and boundaries.
+pub fn render(r: &SweepReport) -> String {
+    let step = r
+        .values
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(f64::INFINITY, f64::min);
+    let dv = decimals(step);
+    let loop_text = match r.loop_name {
+        "afc" => "with AFC (LTI equivalent)",
+        _ => "base loop",
+    };
+    let mut t = Table::new([
+        r.param.as_str(),
+        "stable",
+        "GM [dB]",
+        "PM [deg]",
+        "max|S| [dB]",
+        "max |pole|",
+        "error RMS",
+        "error",
+    ])
+    .title(format!(
+        "sweep of `{}` over {} values, loop: {loop_text}",
+        r.param,
+        r.values.len()
+    ))
+    .align(7, crate::report::Align::Left);
+    for row in &r.rows {
+        t.row([
+            num(row.value, dv),
+            match row.stable {
+                Some(true) => "yes".to_string(),
+                Some(false) => "NO".to_string(),
+                None => "-".to_string(),
+            },
+            match (row.error.is_none(), row.gain_margin_db) {
+                (true, None) => "inf".to_string(),
+                (_, g) => opt(g, 2),
+            },
+            opt(row.phase_margin_deg, 2),
+            opt(row.max_sensitivity_db, 2),
+            opt(row.max_pole_magnitude, 7),
+            opt(row.error_rms, 5),
+            row.error
+                .as_ref()
+                .map_or(String::new(), |e| format!("design error: {e}")),
+        ]);
+    }
+    let mut out = t.render();
+    out.push('\n');
+    if r.boundaries.is_empty() {
+        out.push_str(
+            "stability boundaries: none (no change of stability between neighbouring values)\n",
+        );
+    } else {
+        out.push_str(&format!(
+            "stability boundaries (bisection to {TOLERANCE_OF_STEP:e} of the grid step):\n"
+        ));
+        for b in &r.boundaries {
+            let da = decimals(b.tolerance.max(f64::MIN_POSITIVE)).max(dv);
+            out.push_str(&format!(
+                "  between {} and {}: becomes {} at {} (± {})\n",
+                num(b.from, dv),
+                num(b.to, dv),
+                b.becomes,
+                num(b.at, da),
+                num(0.5 * b.tolerance, da + 1)
+            ));
+        }
+    }
+    out
+}
+
+fn csv_cell(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |v| format!("{v}"))
+}
+
+/// `sweep.csv`: one line per row, `value,stable,gain_margin_db,phase_margin_deg,
+/// max_sensitivity_db,max_pole_magnitude,error_rms,error` (empty cells for nulls; the
+/// error message quoted).
+pub fn csv(r: &SweepReport) -> String {
+    let mut s = String::from(
+        "value,stable,gain_margin_db,phase_margin_deg,max_sensitivity_db,max_pole_magnitude,error_rms,error\n",
+    );
+    for row in &r.rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{}\n",
+            row.value,
+            row.stable.map_or(String::new(), |b| b.to_string()),
+            csv_cell(row.gain_margin_db),
+            csv_cell(row.phase_margin_deg),
+            csv_cell(row.max_sensitivity_db),
+            csv_cell(row.max_pole_magnitude),
+            csv_cell(row.error_rms),
+            row.error
+                .as_ref()
+                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "\"\""))),
+        ));
+    }
+    s
+}
+
+/// `sweep.svg`: `max |S|` (dB) against the parameter, stable values as markers on the line,
+/// each boundary as a dashed vertical line at `at`.
+pub fn svg(r: &SweepReport, spacing: Spacing) -> String {
+    let ok: Vec<&SweepRow> = r
+        .rows
+        .iter()
+        .filter(|x| x.max_sensitivity_db.is_some_and(f64::is_finite))
+        .collect();
+    let xs: Vec<f64> = ok.iter().map(|x| x.value).collect();
+    let ys: Vec<f64> = ok.iter().filter_map(|x| x.max_sensitivity_db).collect();
+    let x_axis = match spacing {
+        Spacing::Linear => Axis::linear(&r.param),
+        Spacing::Log => Axis::log(&r.param),
+    };
+    let mut p = Panel::new(
+        "max |S| over the analysis band",
+        x_axis,
+        Axis::linear("max |S| [dB]"),
+    );
+    p.push(Series::line("max |S|", xs.clone(), ys.clone()));
+    let (sx, sy): (Vec<f64>, Vec<f64>) = ok
+        .iter()
+        .filter(|x| x.stable == Some(true))
+        .filter_map(|x| x.max_sensitivity_db.map(|y| (x.value, y)))
+        .unzip();
+    p.push(Series::markers("stable", sx, sy));
+    let (lo, hi) = ys
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| {
+            (a.min(y), b.max(y))
+        });
+    if lo.is_finite() && hi.is_finite() {
+        for b in &r.boundaries {
+            p.push(Series::dashed(
+                // short: the legend column is about 20 characters wide
+                &format!(
+                    "{} at {}",
+                    b.becomes,
+                    num(b.at, decimals(b.at.abs() * 1e-2))
+                ),
+                vec![b.at, b.at],
+                vec![lo, hi],
+            ));
+        }
+    }
+    Figure::new(&format!("sweep of {}", r.param))
+        .panel(p)
+        .render()
+}
+
+/// Writes `sweep.csv` and `sweep.svg` into `dir`, all or nothing ([`crate::staging`]).
+pub fn write_outputs(r: &SweepReport, spacing: Spacing, dir: &Path) -> Result<(), String> {
+    crate::staging::write_staged(dir, |tmp| {
+        for (name, text) in [("sweep.csv", csv(r)), ("sweep.svg", svg(r, spacing))] {
+            std::fs::write(tmp.join(name), text)
+                .map_err(|e| format!("cannot write {name}: {e}"))?;
+        }
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_include_both_ends() {
+        let mut s = SweepSpec {
+            param: "x".into(),
+            from: 0.1,
+            to: 0.3,
+            steps: 3,
+            spacing: Spacing::Linear,
+            simulate: false,
+        };
+        assert_eq!(s.values(), vec![0.1, 0.2, 0.3]);
+        s.spacing = Spacing::Log;
+        s.from = 1.0;
+        s.to = 100.0;
+        let v = s.values();
+        assert_eq!((v[0], v[2]), (1.0, 100.0));
+        assert!((v[1] - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn param_must_be_an_existing_number() {
+        let src = "a = 1.0\nn = 3\nv = [1.0, 2.0]\n[t]\nx = \"s\"\n";
+        assert_eq!(check_param(src, "f", "a"), Ok(false));
+        assert_eq!(check_param(src, "f", "n"), Ok(true));
+        assert_eq!(check_param(src, "f", "v[1]"), Ok(false));
+        for bad in ["b", "v", "v[2]", "t.x", "t.y", "a.b", "v[x]", "v[0]x"] {
+            let e = check_param(src, "f", bad).unwrap_err();
+            assert!(e.message.contains("--param"), "{bad}: {e}");
+        }
+    }
+}
