@@ -121,10 +121,7 @@ fn raster_with_odd_line_count_lets_miic_learn_the_coupling() {
     let r = results();
     let (s, src) = sim_harness::paper_files::load(
         "miic.toml",
-        &[(
-            "coupled.paper.raster.reference.lines".into(),
-            toml::Value::Integer(5),
-        )],
+        &[("reference.lines".into(), toml::Value::Integer(5))],
     )
     .unwrap();
     let sw = s
@@ -135,7 +132,9 @@ fn raster_with_odd_line_count_lets_miic_learn_the_coupling() {
         .paper
         .as_ref()
         .unwrap();
-    let reference = &sw.get_ref().raster.get_ref().reference;
+    // Table 2's raster has no template of its own: it is the top-level [reference]
+    assert!(sw.get_ref().raster.get_ref().reference.is_none());
+    let reference = s.reference.as_ref().unwrap();
     assert_eq!(reference.get_ref().lines, Some(5));
     let setup = miic::Setup::from_scenario(&s, "miic.toml", &src).unwrap();
     assert_eq!(setup, r.setup);

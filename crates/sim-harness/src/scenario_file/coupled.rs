@@ -203,8 +203,9 @@ pub struct FrequencySweep {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PeriodSweep {
-    /// The reference template (`kind` raster/star; `period_s` is ignored).
-    pub reference: Spanned<Reference>,
+    /// The reference template (`kind` raster/star; `period_s` is ignored). Absent: the file's
+    /// top-level `[reference]` (so the raster that `run` simulates is written once).
+    pub reference: Option<Spanned<Reference>>,
     /// Periods, s.
     pub periods_s: Vec<f64>,
     /// Configurations run at each period.

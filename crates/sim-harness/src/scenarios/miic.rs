@@ -36,7 +36,7 @@
 //!   for C3's large x error. With an odd count the y harmonics fall on x's (nonzero) odd
 //!   harmonics and, in this linear simulation, MIIC's x axis learns the coupling away as well
 //!   (C3 ≈ C4; first run, 5 lines: 3.7 nm for both at 0.112 s); the override
-//!   `coupled.paper.raster.reference.lines = 5` shows it (tested);
+//!   `reference.lines = 5` (the top-level raster, which Table 2's periods reuse) shows it (tested);
 //! * star (Table 3, `kind = "star"`): a pentagram (five-pointed star polygon) of circumradius
 //!   10 µm, traced at constant speed, one star per period; its x range is
 //!   `2·10·sin 72° = 19.02 µm`, the paper's "x axis scan range 19.02 µm".
@@ -1183,8 +1183,17 @@ pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results
         ));
     }
     for (table, sw) in sweeps.iter().enumerate() {
+        let template =
+            match (&sw.reference, &s.reference) {
+                (Some(r), _) | (None, Some(r)) => r,
+                (None, None) => return Err(plain(
+                    file,
+                    "coupled.paper.raster/star: expected a `reference` template or a top-level \
+                     [reference]",
+                )),
+            };
         for (i, t) in sw.periods_s.iter().enumerate() {
-            let traj = trajectory(&setup, &sw.reference, Some(*t), None, file, src)?;
+            let traj = trajectory(&setup, template, Some(*t), None, file, src)?;
             let tag = 100 * (table as u64 + 2) + i as u64;
             plan.push((
                 table + 1,
