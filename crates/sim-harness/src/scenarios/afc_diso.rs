@@ -753,15 +753,21 @@ pub fn render(r: &AfcDisoReport) -> String {
     out
 }
 
-/// The Sections IV–V table (paper beside ours).
-pub fn render_closed_loop(r: &AfcDisoReport) -> String {
+/// The Sections IV–V table (paper beside ours); the title names `setup`'s rate, reference and
+/// run length.
+pub fn render_closed_loop(r: &AfcDisoReport, setup: &Setup) -> String {
     let c = &r.closed_loop;
     let p = &r.paper_closed_loop;
     let get = |name: &str| c.schemes.iter().find(|s| s.name == name);
-    let mut t = Table::new(["quantity", "paper", "ours", "note"]).title(
-        "AFC-DISO Sections IV-V: closed loop at 2 kHz, 10 Hz square wave +-5 um, 60 s \
+    let run_s = setup.n_ticks as f64 * setup.ts;
+    let mut t = Table::new(["quantity", "paper", "ours", "note"]).title(format!(
+        "AFC-DISO Sections IV-V: closed loop at {} kHz, {} Hz square wave +-{} um, {} s \
          (proposed = Table 6 injected before the notch cascades)",
-    );
+        setup.fs_hz / 1000.0,
+        setup.reference_hz,
+        setup.reference_amplitude_um,
+        run_s
+    ));
     let o = |x: Option<f64>, prec: usize| opt_num(x, prec);
     t.row([
         "GM with previous AFC, L_tpa [dB]".to_string(),
@@ -860,7 +866,7 @@ pub fn render_closed_loop(r: &AfcDisoReport) -> String {
             format!("convergence time, {} [s]", s.name),
             format!("about {}", num(p.convergence_time_s, 0)),
             s.convergence_time_s
-                .map_or_else(|| "not within 60 s".to_string(), |v| num(v, 1)),
+                .map_or_else(|| format!("not within {run_s} s"), |v| num(v, 1)),
             "all harmonics < 0.3 um in every later 1-s window".to_string(),
         ]);
     }
@@ -934,7 +940,7 @@ pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> 
     let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
     let mut text = render(&r);
     text.push('\n');
-    text.push_str(&render_closed_loop(&r));
+    text.push_str(&render_closed_loop(&r, setup));
     if let Some(dir) = out {
         let files = output::write(dir, setup, &c)?;
         text.push_str(&format!(
