@@ -411,13 +411,7 @@ fn bank(
 /// Designs every coefficient of a parsed scenario (`src` and `file` for error locations).
 pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioError> {
     let ctx = Ctx { file, src };
-    let fs = *s.sample_rate_hz.get_ref();
-    if !(fs.is_finite() && fs > 0.0) {
-        return ctx.err(
-            s.sample_rate_hz.span(),
-            format!("sample_rate_hz = {fs}: expected a finite value > 0"),
-        );
-    }
+    let fs = s.sample_rate(file, src)?;
     let ts = 1.0 / fs;
     let Some(actuators) = s.actuator.as_ref().filter(|a| !a.get_ref().is_empty()) else {
         let span = s.actuator.as_ref().map_or(0..0, toml::Spanned::span);

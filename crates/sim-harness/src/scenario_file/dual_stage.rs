@@ -378,15 +378,7 @@ impl DualStageSection {
         file: &str,
         src: &str,
     ) -> Result<DualStageSetup, ScenarioError> {
-        let fs = *s.sample_rate_hz.get_ref();
-        if !(fs.is_finite() && fs > 0.0) {
-            return Err(located(
-                file,
-                src,
-                s.sample_rate_hz.span(),
-                format!("sample_rate_hz = {fs}: expected > 0 Hz"),
-            ));
-        }
+        let fs = s.sample_rate(file, src)?;
         if !(s.duration_s.is_finite() && s.duration_s >= 0.0) {
             return Err(ScenarioError {
                 file: file.to_string(),

@@ -69,6 +69,23 @@ pub struct Scenario {
     pub base_dir: PathBuf,
 }
 
+impl Scenario {
+    /// `sample_rate_hz`, Hz, checked finite and > 0 (the one check every stage kind uses).
+    pub fn sample_rate(&self, file: &str, src: &str) -> Result<f64, ScenarioError> {
+        let fs = *self.sample_rate_hz.get_ref();
+        if fs.is_finite() && fs > 0.0 {
+            Ok(fs)
+        } else {
+            Err(located(
+                file,
+                src,
+                self.sample_rate_hz.span(),
+                format!("sample_rate_hz = {fs}: expected a finite value > 0 Hz"),
+            ))
+        }
+    }
+}
+
 /// One actuator: plant, controller, notches, limits, optional per-actuator AFC bank.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

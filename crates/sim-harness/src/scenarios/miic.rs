@@ -215,15 +215,7 @@ impl Setup {
     ) -> Result<Self, ScenarioError> {
         cf::validate(section, file, src)?;
         let c = section.get_ref();
-        let fs = *s.sample_rate_hz.get_ref();
-        if !(fs.is_finite() && fs > 0.0) {
-            return Err(located(
-                file,
-                src,
-                s.sample_rate_hz.span(),
-                format!("sample_rate_hz = {fs}: expected > 0"),
-            ));
-        }
+        let fs = s.sample_rate(file, src)?;
         if let Some(a) = &s.afc {
             return Err(located(
                 file,
