@@ -1434,18 +1434,3 @@ fn write_into(out: &RunOutput, dir: &Path) -> Result<(), String> {
     let json = serde_json::to_string_pretty(&out.report).map_err(|e| e.to_string())?;
     w("report.json", &(json + "\n"))
 }
-
-/// `nanoservo run FILE [--out DIR]`: parse, design, analyse, simulate, write.
-pub fn run_file(path: &Path, out_dir: Option<&Path>) -> Result<RunOutput, ScenarioError> {
-    let (s, src) = sf::parse_file(path)?;
-    let file = path.display().to_string();
-    let out = run_scenario(&s, &file, &src)?;
-    if let Some(dir) = out_dir {
-        write_outputs(&out, dir).map_err(|m| ScenarioError {
-            file,
-            at: None,
-            message: m,
-        })?;
-    }
-    Ok(out)
-}
