@@ -272,11 +272,25 @@ fn discretize(
                     .collect(),
             )
             .map_err(fail)?;
+            let g = match pl.added_mass_ratio {
+                Some(mu) => g.mass_loaded(mu).map_err(fail)?,
+                None => g,
+            };
             let ss = g.c2d_zoh(ts).map_err(fail)?;
             let modes = g.c2d_zoh_modes(ts).map_err(fail)?;
             Ok((DiscretePlant::Modal { model: g, modes }, ss))
         }
         kind => {
+            if pl.added_mass_ratio.is_some() {
+                return Err(located(
+                    ctx.file,
+                    ctx.src,
+                    span.clone(),
+                    format!(
+                        "plant of kind {kind:?}: `added_mass_ratio` applies to kind = \"modal\""
+                    ),
+                ));
+            }
             let cont: StateSpace = match kind {
                 PlantKind::Tf => Tf::new(
                     pl.num.clone().ok_or_else(|| need("num"))?,

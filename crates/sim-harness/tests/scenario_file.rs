@@ -124,6 +124,18 @@ fn bad_scenario_files_give_one_located_message() {
         m.starts_with("bad.toml:7:") && m.contains("theta_deg has 1 values for 2"),
         "{m}"
     );
+    // a negative added mass, located at the plant table (line 4)
+    let m = bad(&format!("{GOOD_HEAD}added_mass_ratio = -0.5\n"));
+    assert!(m.starts_with("bad.toml:4:") && m.contains("-0.5"), "{m}");
+    // added mass on a plant that has no modes to load
+    let m = bad(&GOOD_HEAD.replace(
+        "kind = \"modal\"\nmodes = [{ f0_hz = 100.0, zeta = 0.05, alpha = 1000.0 }]\n",
+        "kind = \"tf\"\nnum = [1.0]\nden = [1.0, 1.0]\nadded_mass_ratio = 0.1\n",
+    ));
+    assert!(
+        m.starts_with("bad.toml:4:") && m.contains("added_mass_ratio"),
+        "{m}"
+    );
     // missing sample rate
     let m = bad(&GOOD_HEAD.replace("sample_rate_hz = 1000.0\n", ""));
     assert!(m.contains("missing field `sample_rate_hz`"), "{m}");

@@ -419,3 +419,63 @@ fn sweep_command_json_and_files() {
     );
     assert!(text.contains("stability boundaries"), "{text}");
 }
+
+/// The AFC-DISO paper's robustness test through the scenario file: sweeping the upper piezo's
+/// added mass `actuator[1].plant.added_mass_ratio` (μ, created by `--set`-style override) with
+/// each `afc_scheme` must find the first instability where `reproduce afc-diso` finds it
+/// (its own code: `Setup::instability_mass_ratio`, grid 0.05 + bisection to 1e-4, on the
+/// mass-loaded ModalSum it builds itself). Tolerance: the reproduction's 1e-4 plus the sweep's
+/// bisection tolerance (1e-3 of its 0.1 grid step).
+#[test]
+fn added_mass_boundary_equals_the_reproductions_instability_mass_ratio() {
+    let report = sim_harness::scenarios::afc_diso::run(None).unwrap();
+    let schemes = report.json["closed_loop"]["schemes"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let mu_of = |name: &str| {
+        schemes
+            .iter()
+            .find(|s| s["name"] == name)
+            .and_then(|s| s["instability_mass_ratio"].as_f64())
+            .unwrap()
+    };
+    for (scheme, name) in [
+        ("none", "none"),
+        ("shared", "previous"),
+        ("per_actuator", "proposed"),
+    ] {
+        let sets = [
+            ("afc_scheme".to_string(), toml::Value::String(scheme.into())),
+            (
+                "actuator[1].plant.added_mass_ratio".to_string(),
+                toml::Value::Float(0.0),
+            ),
+        ];
+        let r = sweep(
+            AFC_DISO,
+            "afc_diso.toml",
+            &scenarios_dir(),
+            &sets,
+            &spec("actuator[1].plant.added_mass_ratio", 0.0, 1.5, 16),
+            true,
+        )
+        .unwrap();
+        assert_eq!(
+            r.rows[0].stable,
+            Some(true),
+            "{scheme}: unstable without added mass"
+        );
+        let first = r
+            .boundaries
+            .iter()
+            .find(|b| b.becomes == "unstable")
+            .unwrap_or_else(|| panic!("{scheme}: no instability up to μ = 1.5"));
+        let want = mu_of(name);
+        assert!(
+            (first.at - want).abs() <= 1e-4 + first.tolerance,
+            "{scheme}: sweep {} vs reproduction {want}",
+            first.at
+        );
+    }
+}

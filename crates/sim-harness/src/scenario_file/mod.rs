@@ -122,6 +122,11 @@ pub struct Plant {
     pub kind: PlantKind,
     /// `modal`: the modes `α / (s² + 2ζω0 s + ω0²)`, `ω0 = 2π f0_hz`.
     pub modes: Option<Vec<ModeEntry>>,
+    /// `modal`: added mass as a ratio μ of the modal mass (≥ 0, default 0): every modal
+    /// frequency scales by `1/√(1+μ)`, DC gain and ζ unchanged
+    /// ([`diso_plant::ModalSum::mass_loaded`]; the AFC-DISO paper's robustness test). The
+    /// parameter `nanoservo sweep --param actuator[i].plant.added_mass_ratio` varies.
+    pub added_mass_ratio: Option<f64>,
     /// `tf`: numerator, descending powers of `s`.
     pub num: Option<Vec<f64>>,
     /// `tf`: denominator, descending powers of `s`.
