@@ -306,6 +306,15 @@ pub fn render_tables(
                 f32_lit(sample_rate_hz)
             );
             for (id, rows, comment) in tables {
+                if rows.is_empty() {
+                    // as the C header: a length, no zero-width array
+                    let _ = writeln!(
+                        o,
+                        "/// {comment} (none in this scenario)\npub const {}_LEN: usize = 0;\n",
+                        id.to_ascii_uppercase()
+                    );
+                    continue;
+                }
                 let cols = rows.first().map_or(0, Vec::len);
                 let body: Vec<String> = rows
                     .iter()

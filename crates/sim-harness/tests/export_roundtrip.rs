@@ -213,3 +213,84 @@ fn exported_rust_module_compiles() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Every scenario file in `scenarios/` (the `[[actuator]]` files and the three paper sections)
+/// exports a C header that `gcc -std=c99 -pedantic -Werror` accepts and a Rust module that
+/// `rustc -D warnings` accepts, in both sign conventions (an empty table, e.g. the shared bank
+/// of a per-actuator scheme, is a length and no array in both). Skips what is not installed.
+#[test]
+fn every_scenario_file_exports_c_and_rust_that_compile() {
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let have = |cmd: &str| Command::new(cmd).arg("--version").output().is_ok();
+    let (have_gcc, have_rustc) = (have("gcc"), have(&rustc));
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 5, "{files:?}");
+    let d = tmp("every");
+    for f in &files {
+        let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
+        for conv in [Convention::Papers, Convention::Cmsis] {
+            let c = sim_harness::export::export_file(f, Format::C, conv).unwrap();
+            let r = sim_harness::export::export_file(f, Format::Rust, conv).unwrap();
+            assert!(
+                c.contains("Sign convention") && r.contains("Sign convention"),
+                "{stem}"
+            );
+            if have_gcc {
+                std::fs::write(d.join("coeffs.h"), &c).unwrap();
+                std::fs::write(
+                    d.join("main.c"),
+                    "#include \"coeffs.h\"\nint main(void) { return (int)(NANOSERVO_SAMPLE_RATE_HZ < 0.0f); }\n",
+                )
+                .unwrap();
+                let st = Command::new("gcc")
+                    .current_dir(&d)
+                    .args([
+                        "-std=c99",
+                        "-pedantic",
+                        "-Wall",
+                        "-Werror",
+                        "-Wno-unused-const-variable",
+                        "-fsyntax-only",
+                        "main.c",
+                    ])
+                    .output()
+                    .unwrap();
+                assert!(
+                    st.status.success(),
+                    "{stem} {conv:?} gcc: {}",
+                    String::from_utf8_lossy(&st.stderr)
+                );
+            }
+            if have_rustc {
+                std::fs::write(d.join("coeffs.rs"), &r).unwrap();
+                let st = Command::new(&rustc)
+                    .current_dir(&d)
+                    .args([
+                        "--crate-type",
+                        "lib",
+                        "--edition",
+                        "2021",
+                        "-D",
+                        "warnings",
+                        "--emit",
+                        "metadata",
+                        "coeffs.rs",
+                    ])
+                    .output()
+                    .unwrap();
+                assert!(
+                    st.status.success(),
+                    "{stem} {conv:?} rustc: {}",
+                    String::from_utf8_lossy(&st.stderr)
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
