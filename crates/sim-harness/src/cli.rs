@@ -19,7 +19,7 @@ USAGE:
       [--json]
       discretize the modal sum  sum A/(s^2+2 Z w0 s+w0^2), w0 = 2 pi F0, and print its
       frequency response (phase unwrapped from 0 Hz)
-  nanoservo reproduce all|<name> [--json] [--out DIR]
+  nanoservo reproduce all|<name> [--set PATH=VALUE]... [--json] [--out DIR]
       paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
       --out DIR also writes figures (SVG) and traces (CSV) into DIR
   nanoservo reproduce list
@@ -133,6 +133,9 @@ pub enum Command {
         name: String,
         /// `--out DIR`: where to write figures and traces
         out: Option<std::path::PathBuf>,
+        /// `--set PATH=VALUE` overrides of the reproduction's paper file, in order (one
+        /// reproduction only)
+        sets: Vec<(String, String)>,
     },
     /// `reproduce list`.
     ReproduceList,
@@ -448,14 +451,19 @@ where
             Command::ReproduceList
         }
         ["reproduce", name] => {
-            raw.check_allowed("reproduce", &["out"])?;
+            raw.check_allowed("reproduce", &["out", "set"])?;
             let out = match raw.value("out") {
                 Some("") => return err("--out needs a directory"),
                 v => v.map(std::path::PathBuf::from),
             };
+            let sets = raw.sets()?;
+            if *name == "all" && !sets.is_empty() {
+                return err("--set applies to one reproduction (its paper file), not to `all`");
+            }
             Command::Reproduce {
                 name: (*name).to_string(),
                 out,
+                sets,
             }
         }
         ["reproduce"] => return err("`reproduce` needs a name: all, or see `reproduce list`"),

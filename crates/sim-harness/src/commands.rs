@@ -348,7 +348,8 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             }
             Ok(t.render())
         }
-        Command::Reproduce { name, out } => {
+        Command::Reproduce { name, out, sets } => {
+            let overrides = set_values(sets);
             let all = name == "all";
             let selected: Vec<&scenarios::Reproduction> = if all {
                 scenarios::REGISTRY.iter().collect()
@@ -375,8 +376,8 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                 let bar = crate::progress::Progress::new(selected.len() as u64, "reproduce");
                 for r in &selected {
                     let before = dir.map(crate::html::svg_snapshot);
-                    let o =
-                        (r.run)(dir).map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
+                    let o = (r.run)(&overrides, dir)
+                        .map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
                     if let (true, Some(d), Some(b)) = (all, dir, &before) {
                         sections.push(crate::html::Section {
                             name: r.name.to_string(),
@@ -423,8 +424,15 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             if inv.json {
                 // `reproduce all --json` prints {"NAME": {...}, ...}.
                 to_json(&serde_json::Value::Object(json))
-            } else {
+            } else if sets.is_empty() {
                 Ok(text)
+            } else {
+                let list: Vec<String> = sets.iter().map(|(p, v)| format!("{p} = {v}")).collect();
+                Ok(format!(
+                    "NOTE: the paper's setup with overrides: {} (the \"paper\" columns are the \
+                     paper's values for its own setup)\n\n{text}",
+                    list.join(", ")
+                ))
             }
         }
     }

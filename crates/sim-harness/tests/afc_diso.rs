@@ -145,7 +145,7 @@ fn notches_as_printed_sum_make_the_loop_unstable() {
 /// The JSON object keeps the contract keys as direct keys and the paper values apart.
 #[test]
 fn report_json_has_contract_keys_and_paper_object() {
-    let out = (sim_harness::scenarios::find("afc-diso").unwrap().run)(None).unwrap();
+    let out = (sim_harness::scenarios::find("afc-diso").unwrap().run)(&[], None).unwrap();
     let j = out.json;
     for k in common::CONTRACT_KEYS {
         assert!(j[k].is_number(), "{k}: {}", j[k]);

@@ -356,3 +356,37 @@ fn set_overrides_values_for_run_and_export() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&out.stderr).lines().count(), 1);
 }
+
+/// `reproduce NAME --set PATH=VALUE` runs the reproduction on its paper file with the override:
+/// halving the DCF paper's γ (`dual_stage.two_dof.gamma`) changes the computed J of every
+/// Table 1 step while the paper column stays the paper's; the text says the setup was
+/// overridden; `reproduce all --set` is a usage error (exit 2).
+#[test]
+fn reproduce_with_set_overrides_the_paper_file() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let o = nanoservo(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let base = json(&["reproduce", "dcf", "--json"]);
+    let changed = json(&[
+        "reproduce",
+        "dcf",
+        "--set",
+        "dual_stage.two_dof.gamma=0.25",
+        "--json",
+    ]);
+    let steps = |v: &serde_json::Value| v["steps"].as_array().unwrap().clone();
+    let (b, c) = (steps(&base), steps(&changed));
+    assert_eq!(b.len(), c.len());
+    for (rb, rc) in b.iter().zip(&c) {
+        assert_ne!(rb["j"], rc["j"], "{rb} vs {rc}");
+        assert_eq!(rb["paper_j"], rc["paper_j"]);
+    }
+    let o = nanoservo(&["reproduce", "dcf", "--set", "dual_stage.two_dof.gamma=0.25"]);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).starts_with("NOTE: the paper's setup with overrides")
+    );
+    let o = nanoservo(&["reproduce", "all", "--set", "a=1"]);
+    assert_eq!(o.status.code(), Some(2));
+}

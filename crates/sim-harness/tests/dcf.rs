@@ -14,7 +14,7 @@ fn results() -> &'static DcfResults {
 /// the listed fields, and every value is computed (finite numbers).
 #[test]
 fn json_has_the_issue_keys() {
-    let out = dcf::run(None).unwrap();
+    let out = dcf::run(&[], None).unwrap();
     let j = &out.json;
     for k in [
         "state_feedback_poles_hz",

@@ -191,7 +191,7 @@ fn realistic_mismatch_still_reduces_error() {
 #[test]
 fn json_keys_and_output_files() {
     let dir = std::env::temp_dir().join(format!("nanoservo-hyst-{}", std::process::id()));
-    let out = (sim_harness::scenarios::find("hysteresis").unwrap().run)(Some(&dir)).unwrap();
+    let out = (sim_harness::scenarios::find("hysteresis").unwrap().run)(&[], Some(&dir)).unwrap();
     let j = &out.json;
     let mut keys: Vec<&String> = j.as_object().unwrap().keys().collect();
     keys.sort();

@@ -179,7 +179,7 @@ fn json_has_the_issue_keys() {
 #[test]
 fn out_dir_gets_figures_and_convergence_csv() {
     let dir = std::env::temp_dir().join(format!("nanoservo-miic-{}", std::process::id()));
-    let out = miic::run(Some(&dir)).unwrap();
+    let out = miic::run(&[], Some(&dir)).unwrap();
     assert!(out.text.contains("Table 1"));
     for f in [
         "fig05_plant.svg",

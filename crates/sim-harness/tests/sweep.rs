@@ -428,7 +428,7 @@ fn sweep_command_json_and_files() {
 /// bisection tolerance (1e-3 of its 0.1 grid step).
 #[test]
 fn added_mass_boundary_equals_the_reproductions_instability_mass_ratio() {
-    let report = sim_harness::scenarios::afc_diso::run(None).unwrap();
+    let report = sim_harness::scenarios::afc_diso::run(&[], None).unwrap();
     let schemes = report.json["closed_loop"]["schemes"]
         .as_array()
         .unwrap()

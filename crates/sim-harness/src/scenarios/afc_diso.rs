@@ -934,8 +934,17 @@ pub fn render_closed_loop(r: &AfcDisoReport, setup: &Setup) -> String {
 
 /// Registry entry point: the report as JSON and as text; with `out`, also the CSV traces and
 /// SVG figures written there.
-pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let setup = Setup::paper()?;
+pub fn run(
+    overrides: &[(String, toml::Value)],
+    out: Option<&std::path::Path>,
+) -> Result<ReproductionOutput, String> {
+    let loaded;
+    let setup = if overrides.is_empty() {
+        Setup::paper()?
+    } else {
+        loaded = Setup::load(overrides)?;
+        &loaded
+    };
     let (r, c) = reproduce_with_traces_from(setup)?;
     let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
     let mut text = render(&r);

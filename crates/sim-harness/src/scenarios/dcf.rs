@@ -756,8 +756,11 @@ fn dd_t(d: &TwoDofDesign, s: afc_core::Complex<f64>, i: usize) -> afc_core::Comp
 }
 
 /// `nanoservo reproduce dcf`.
-pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let dd = load_design(&[])?;
+pub fn run(
+    overrides: &[(String, toml::Value)],
+    out: Option<&std::path::Path>,
+) -> Result<ReproductionOutput, String> {
+    let dd = load_design(overrides)?;
     let (r, traces) = compute_from(&dd)?;
     let mut text = render(&r, &dd.setup);
     if let Some(dir) = out {

@@ -1158,8 +1158,11 @@ pub fn render(r: &Report, setup: &Setup) -> String {
 }
 
 /// Registry entry point: the paper file's setup, reproduced.
-pub fn run_reproduction(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let setup = paper_setup()?;
+pub fn run_reproduction(
+    overrides: &[(String, toml::Value)],
+    out: Option<&std::path::Path>,
+) -> Result<ReproductionOutput, String> {
+    let setup = paper_setup_with(overrides).map_err(|e| e.to_string())?;
     let (r, traces, series) = reproduce(&setup)?;
     let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
     let mut text = render(&r, &setup);

@@ -1124,7 +1124,12 @@ pub fn run_case(
 
 /// Runs the whole reproduction from `scenarios/miic.toml` (a few seconds in release).
 pub fn reproduce() -> Result<Results, String> {
-    let (s, src) = crate::paper_files::load("miic.toml", &[]).map_err(|e| e.to_string())?;
+    reproduce_with(&[])
+}
+
+/// [`reproduce`] with `overrides` (dotted paths) applied to the file.
+pub fn reproduce_with(overrides: &[(String, toml::Value)]) -> Result<Results, String> {
+    let (s, src) = crate::paper_files::load("miic.toml", overrides).map_err(|e| e.to_string())?;
     reproduce_scenario(&s, "scenarios/miic.toml", &src).map_err(|e| e.to_string())
 }
 
@@ -1551,8 +1556,11 @@ pub fn render(r: &Results) -> String {
 }
 
 /// `reproduce miic`: runs, renders, and with `out` writes figures and convergence data.
-pub fn run(out: Option<&std::path::Path>) -> Result<ReproductionOutput, String> {
-    let r = reproduce()?;
+pub fn run(
+    overrides: &[(String, toml::Value)],
+    out: Option<&std::path::Path>,
+) -> Result<ReproductionOutput, String> {
+    let r = reproduce_with(overrides)?;
     let json = to_json(&r);
     let mut text = render(&r);
     if let Some(dir) = out {

@@ -8,6 +8,9 @@ pub mod dcf;
 pub mod hysteresis;
 pub mod miic;
 
+/// One override of a paper file: a dotted path and its new value.
+pub type Override = (String, toml::Value);
+
 /// What a reproduction prints: its JSON object and its human-readable table(s).
 #[derive(Clone, Debug)]
 pub struct ReproductionOutput {
@@ -25,8 +28,10 @@ pub struct Reproduction {
     pub name: &'static str,
     /// What it reproduces (paper, sections, tables).
     pub title: &'static str,
-    /// Runs it; with `Some(dir)` it also writes its files (figures, traces) into `dir`.
-    pub run: fn(Option<&std::path::Path>) -> Result<ReproductionOutput, String>,
+    /// Runs it on its paper file (`scenarios/<paper>.toml`) with the given overrides (dotted
+    /// paths, `reproduce NAME --set PATH=VALUE`; none = the paper's setup); with `Some(dir)` it
+    /// also writes its files (figures, traces) into `dir`.
+    pub run: fn(&[Override], Option<&std::path::Path>) -> Result<ReproductionOutput, String>,
 }
 
 /// Every reproduction, in the order `reproduce all` runs them.
