@@ -9,16 +9,14 @@ use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
 use dcf::design::{DisoPlant, TwoDofDesign};
 use dcf::{DsaController, DsaState};
 use num_traits::Float;
-use reliability_support::{harmonics, to_f32, Adaptive, Loop, HYST_TS};
+use reliability_support::{harmonics, hyst_setup, to_f32, Adaptive, Loop};
 use sim_harness::metrics::std_dev;
 use sim_harness::scenarios::afc_diso::closed_loop::{
     controller, plant, square_wave, Scheme, N_TICKS,
 };
 use sim_harness::scenarios::afc_diso::TS;
 use sim_harness::scenarios::dcf::{self as dcf_scn, DsaPlant};
-use sim_harness::scenarios::hysteresis::{
-    reference, HysteresisPlant, ADAPTIVE_LAMBDA, STATIONARY_PERIODS,
-};
+use sim_harness::scenarios::hysteresis::{set_reference, HysteresisPlant};
 use sim_harness::sim::{simulate, Controller, Trace};
 
 fn afc_run<F: Float>(ctl: afc_core::diso::DisoController<F, 11, 6, 5>) -> Trace {
@@ -90,11 +88,8 @@ impl<F: Float> Controller for Comp<F> {
 
 fn matched_error<F: Float>() -> f64 {
     let row = 2;
-    let r = reference(
-        row,
-        sim_harness::scenarios::hysteresis::signals::BLEND_FRACTION,
-    )
-    .unwrap();
+    let setup = hyst_setup();
+    let r = set_reference(&setup, row).unwrap();
     let [a, b, g] = hysteresis::TABLE_I[row].theta;
     let f = |x: f64| F::from(x).unwrap();
     let mut c = Comp {
@@ -111,8 +106,8 @@ fn matched_error<F: Float>() -> f64 {
         &mut c,
         1,
         |k, v| v[0] = r.at(k),
-        STATIONARY_PERIODS * n,
-        HYST_TS,
+        setup.stationary_periods.unwrap() * n,
+        setup.ts,
     );
     tr.e[0][tr.len() - n..]
         .iter()
@@ -136,17 +131,14 @@ fn hysteresis_matched_compensation_f32_error_below_1e_4_um() {
 
 fn adaptive_theta<F: Float + num_traits::FloatConst>(seconds: f64) -> ([f64; 3], f64) {
     let row = 2;
-    let r = reference(
-        row,
-        sim_harness::scenarios::hysteresis::signals::BLEND_FRACTION,
-    )
-    .unwrap();
+    let setup = hyst_setup();
+    let r = set_reference(&setup, row).unwrap();
     let mut p = HysteresisPlant::new(hysteresis::TABLE_I[row].params().unwrap());
-    let mut c = Adaptive::<F>::new(ADAPTIVE_LAMBDA);
-    let periods = (seconds / (r.len() as f64 * HYST_TS)).round() as usize;
+    let mut c = Adaptive::<F>::new();
+    let periods = (seconds / (r.len() as f64 * setup.ts)).round() as usize;
     let mut e = 0.0;
     for _ in 0..periods {
-        let tr = simulate(&mut p, &mut c, 1, |k, v| v[0] = r.at(k), r.len(), HYST_TS);
+        let tr = simulate(&mut p, &mut c, 1, |k, v| v[0] = r.at(k), r.len(), setup.ts);
         e = tr.e[0].iter().fold(0.0, |m: f64, x| m.max(x.abs()));
     }
     (c.theta(), e)

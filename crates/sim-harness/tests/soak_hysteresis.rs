@@ -7,8 +7,8 @@
 
 mod reliability_support;
 
-use reliability_support::{Adaptive, HYST_TS};
-use sim_harness::scenarios::hysteresis::{reference, HysteresisPlant, ADAPTIVE_LAMBDA};
+use reliability_support::{hyst_setup, Adaptive};
+use sim_harness::scenarios::hysteresis::{set_reference, HysteresisPlant};
 use sim_harness::sim::simulate;
 use std::time::Instant;
 
@@ -30,15 +30,12 @@ fn per_minute<F: num_traits::Float + num_traits::FloatConst>(
     minutes: usize,
 ) -> (Vec<([f64; 3], f64)>, f64) {
     let t0 = Instant::now();
-    let r = reference(
-        ROW,
-        sim_harness::scenarios::hysteresis::signals::BLEND_FRACTION,
-    )
-    .unwrap();
+    let setup = hyst_setup();
+    let r = set_reference(&setup, ROW).unwrap();
     let params = hysteresis::TABLE_I[ROW].params().unwrap();
     let mut plant = HysteresisPlant::new(params);
-    let mut c = Adaptive::<F>::new(ADAPTIVE_LAMBDA);
-    let per_min = (60.0 / (r.len() as f64 * HYST_TS)).round() as usize;
+    let mut c = Adaptive::<F>::new();
+    let per_min = (60.0 / (r.len() as f64 * setup.ts)).round() as usize;
     let mut out = Vec::new();
     for _ in 0..minutes {
         let mut max_e = 0.0_f64;
@@ -49,7 +46,7 @@ fn per_minute<F: num_traits::Float + num_traits::FloatConst>(
                 1,
                 |k, v| v[0] = r.at(k),
                 r.len(),
-                HYST_TS,
+                setup.ts,
             );
             max_e = tr.e[0].iter().fold(0.0, |a: f64, e| a.max(e.abs()));
         }

@@ -1,7 +1,6 @@
-//! `hysteresis::TABLE_I` (crates/hysteresis/src/table_i.rs) and the reproduction's constant
-//! mirror (crates/sim-harness/src/scenarios/hysteresis/paper.rs) are generated from
-//! `scenarios/hysteresis.toml`; this test fails when either is out of date
-//! (`UPDATE_GENERATED=1 cargo test -p sim-harness --test sourcegen_hysteresis` rewrites them).
+//! `hysteresis::TABLE_I` (crates/hysteresis/src/table_i.rs) is generated from
+//! `scenarios/hysteresis.toml`; this test fails when it is out of date
+//! (`UPDATE_GENERATED=1 cargo test -p sim-harness --test sourcegen_hysteresis` rewrites it).
 
 use sim_harness::sourcegen::{self, hysteresis as gen};
 
@@ -10,13 +9,6 @@ fn table_i_is_generated_from_the_scenario_file() {
     let text = gen::generate_table_i().unwrap();
     assert!(text.starts_with(sourcegen::HEADER));
     sourcegen::ensure(gen::TABLE_I_PATH, &text).unwrap();
-}
-
-#[test]
-fn paper_constants_are_generated_from_the_scenario_file() {
-    let text = gen::generate_paper_consts().unwrap();
-    assert!(text.starts_with(sourcegen::HEADER));
-    sourcegen::ensure(gen::PAPER_CONSTS_PATH, &text).unwrap();
 }
 
 /// The generated table is the file's sets, value for value, in file order (the compiled

@@ -52,7 +52,6 @@
 //!   measured period.
 
 pub mod output;
-pub mod paper;
 pub mod signals;
 
 use crate::report::{num, Table};
@@ -70,10 +69,6 @@ use hysteresis::{
 };
 use serde::Serialize;
 use signals::{prbs_period, Gauss, SmoothedTriangle};
-
-pub use paper::{
-    ADAPTIVE_LAMBDA, ID_LAMBDA, ID_P0, ID_THETA0, REGRESSOR_FC_HZ, STATIONARY_PERIODS,
-};
 
 /// Table II of the paper: (reference, linear feed-forward error µm, compensated error µm).
 pub const PAPER_TABLE2: [(&str, f64, f64); 5] = [

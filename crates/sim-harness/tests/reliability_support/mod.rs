@@ -146,27 +146,30 @@ pub struct Adaptive<F: num_traits::Float> {
 }
 
 impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
-    /// The reproduction's adaptive settings (generic start `ID_THETA0`, `P(0) = ID_P0`,
-    /// `R0 = 10‖P(0)‖`, regressor filters at `REGRESSOR_FC_HZ`) with forgetting factor `lambda`
-    /// (1/s), all rounded to `F`.
-    pub fn new(lambda: f64) -> Self {
-        use sim_harness::scenarios::hysteresis::{ID_P0, ID_THETA0, REGRESSOR_FC_HZ};
+    /// The reproduction's adaptive settings from `scenarios/hysteresis.toml` (generic start
+    /// θ̂(0), `P(0)`, `R0`, regressor filters at the file's cut-off, the adaptive loop's
+    /// forgetting factor), all rounded to `F`.
+    pub fn new() -> Self {
+        let setup = hyst_setup();
+        let id = setup.identification.as_ref().unwrap();
+        let lambda = setup.adaptive.as_ref().unwrap().lambda;
         let f = |x: f64| F::from(x).unwrap();
-        let norm0 = ID_P0.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let [a, b, g] = ID_THETA0;
+        let ts = setup.ts;
+        let [a, b, g] = id.theta0;
         Self {
             comp: afc_core::HysteresisCompensator::new(
                 afc_core::ChCoefficients::from_ch(f(a), f(b), f(g)).unwrap(),
                 F::zero(),
             ),
-            regressor: hysteresis::FilteredRegressor::new(f(REGRESSOR_FC_HZ), f(HYST_TS)).unwrap(),
+            regressor: hysteresis::FilteredRegressor::new(f(id.regressor_cutoff_hz), f(ts))
+                .unwrap(),
             rls: hysteresis::Rls::new(
-                ID_THETA0.map(f),
-                ID_P0.map(f),
+                id.theta0.map(f),
+                id.p0.map(f),
                 hysteresis::RlsConfig {
                     lambda: f(lambda),
-                    r0: f(10.0 * norm0),
-                    dt: f(HYST_TS),
+                    r0: f(id.r0),
+                    dt: f(ts),
                 },
             )
             .unwrap(),
@@ -180,8 +183,11 @@ impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
     }
 }
 
-/// Sample time of the hysteresis reproduction (50 kHz), s.
-pub const HYST_TS: f64 = sim_harness::scenarios::hysteresis::signals::TS;
+/// The hysteresis reproduction's setup, `scenarios/hysteresis.toml` (sample time, references,
+/// identification and adaptive settings).
+pub fn hyst_setup() -> sim_harness::scenario_file::hysteresis::Setup {
+    sim_harness::scenarios::hysteresis::paper_setup().unwrap()
+}
 
 impl<F: num_traits::Float + num_traits::FloatConst> Controller for Adaptive<F> {
     fn errors(&self) -> usize {

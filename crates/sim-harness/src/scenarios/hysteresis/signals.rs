@@ -4,8 +4,6 @@ use crate::scenario_file::hysteresis::PrbsSettings;
 use afc_core::{Biquad, Df2tState};
 use diso_plant::{c2d, Tf};
 
-pub use super::paper::{BLEND_FRACTION, FS_HZ, TS};
-
 /// A triangle wave of amplitude `amp` (µm) and frequency `freq` (Hz), starting at 0 going up,
 /// with the windows `±blend·T` around each extremum replaced by the even quartic (the quintic
 /// with zero odd coefficients) matching value, slope and curvature of the linear parts at the
@@ -153,14 +151,17 @@ impl Gauss {
 mod tests {
     use super::*;
 
-    /// The blended triangle: linear part reaches amp(1 − 4 blend), peak amp(1 − 1.5 blend),
-    /// continuous at the window ends (the quartic matches value there).
+    /// The blended triangle (5 µm, 5 Hz, blend 0.025, sampled at 50 kHz): linear part reaches
+    /// amp(1 − 4 blend), peak amp(1 − 1.5 blend), continuous at the window ends (the quartic
+    /// matches value there).
     #[test]
     fn smoothed_triangle_shape() {
+        const FS_HZ: f64 = 50_000.0;
+        const TS: f64 = 1.0 / FS_HZ;
         let tri = SmoothedTriangle {
             amp: 5.0,
             freq: 5.0,
-            blend: BLEND_FRACTION,
+            blend: 0.025,
         };
         assert!(tri.value(0.0).abs() < 1e-12);
         assert!((tri.value(0.05) - tri.peak()).abs() < 1e-12);
