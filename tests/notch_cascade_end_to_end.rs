@@ -5,15 +5,10 @@
 use nanoservo::core::{FrequencyResponse, SosCascade, SosState};
 use nanoservo::plant::notch::matched_notch;
 
-const FS: f64 = 2000.0;
+use nanoservo::plant::presets::afc_diso::{LOWER_NOTCHES_TABLE3A as TABLE3A, TS};
 
-/// Table 3a rows: (f0 Hz, ζ_num, ζ_den).
-const TABLE3A: [(f64, f64, f64); 4] = [
-    (112.0, 0.02, 0.40),
-    (387.0, 0.02, 0.50),
-    (467.0, 0.02, 0.50),
-    (230.0, 0.01, 0.50),
-];
+/// Sample rate of the AFC-DISO paper, Hz.
+const FS: f64 = 1.0 / TS;
 
 fn cascade_f32() -> SosCascade<f32, 4> {
     let sections = TABLE3A.map(|(f0, zn, zd)| {

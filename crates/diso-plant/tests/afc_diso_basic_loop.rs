@@ -8,7 +8,8 @@
 
 use diso_plant::notch::matched_notch;
 use diso_plant::presets::afc_diso::{
-    lower_piezo, upper_piezo, LOWER_NOTCHES_TABLE3A, TS, UPPER_NOTCHES_TABLE4A,
+    lower_piezo, upper_piezo, C_MLP_DEN, C_MLP_NUM, C_MUP_DEN, C_MUP_NUM, LOWER_NOTCHES_TABLE3A,
+    TS, UPPER_NOTCHES_TABLE4A,
 };
 use diso_plant::{DiscreteSs, DiscreteTf};
 
@@ -23,20 +24,11 @@ fn controller(main: DiscreteTf, notches: &[(f64, f64, f64); 4]) -> DiscreteSs {
 
 #[test]
 fn basic_loop_with_zoh_plants_is_closed_loop_stable() {
-    let c_mlp = DiscreteTf::new(
-        vec![1.86, -1.14, -1.86, 1.14],
-        vec![1.0, -2.52, 2.04, -0.52],
-        TS,
-    )
-    .unwrap()
-    .minreal()
-    .unwrap();
-    let c_mup = DiscreteTf::new(
-        vec![74.85, -59.07, -74.85, 59.07],
-        vec![1.0, -2.10, 1.45, -0.33],
-        TS,
-    )
-    .unwrap();
+    let c_mlp = DiscreteTf::new(C_MLP_NUM.to_vec(), C_MLP_DEN.to_vec(), TS)
+        .unwrap()
+        .minreal()
+        .unwrap();
+    let c_mup = DiscreteTf::new(C_MUP_NUM.to_vec(), C_MUP_DEN.to_vec(), TS).unwrap();
     c_mup.check_stable().unwrap();
     let c_lp = controller(c_mlp, &LOWER_NOTCHES_TABLE3A);
     let c_up = controller(c_mup, &UPPER_NOTCHES_TABLE4A);
