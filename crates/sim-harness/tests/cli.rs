@@ -3,6 +3,7 @@
 mod common;
 
 use diso_plant::ContinuousResponse;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn nanoservo(args: &[&str]) -> Output {
@@ -389,4 +390,50 @@ fn reproduce_with_set_overrides_the_paper_file() {
     );
     let o = nanoservo(&["reproduce", "all", "--set", "a=1"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// On a terminal (a pseudo-terminal from util-linux `script`) `sweep` draws its progress bar on
+/// stderr (`sweep [=>…] k/N`), and with `--json` it stays silent even there; stdout (sent to a
+/// file) holds only the table / the JSON. Skips where `script` is not installed.
+#[test]
+fn progress_bar_is_drawn_on_a_terminal_and_never_with_json() {
+    if Command::new("script").arg("--version").output().is_err() {
+        eprintln!("note: util-linux `script` not found; terminal test skipped");
+        return;
+    }
+    let bin = env!("CARGO_BIN_EXE_nanoservo");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/piezo_two_mode.toml");
+    let dir = std::env::temp_dir().join(format!("nanoservo-pty-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let on_tty = |json: bool| -> (String, String) {
+        let stdout = dir.join(if json { "out.json" } else { "out.txt" });
+        let cmd = format!(
+            "{bin} sweep {} --param 'actuator[0].afc.lambda' --from 0.5 --to 3 --steps 30{} > {}",
+            file.display(),
+            if json { " --json" } else { "" },
+            stdout.display()
+        );
+        let o = Command::new("script")
+            .args(["-qec", &cmd, "/dev/null"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            std::fs::read_to_string(stdout).unwrap(),
+        )
+    };
+    let (terminal, table) = on_tty(false);
+    assert!(
+        terminal.contains("sweep [") && terminal.contains("/30"),
+        "{terminal:?}"
+    );
+    assert!(
+        !table.contains('\x1b') && table.contains("stability boundaries"),
+        "{table}"
+    );
+    let (terminal, json) = on_tty(true);
+    assert!(!terminal.contains("sweep ["), "{terminal:?}");
+    serde_json::from_str::<serde_json::Value>(&json).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
 }
