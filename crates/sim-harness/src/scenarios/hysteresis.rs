@@ -10,8 +10,8 @@
 //! [`Setup`] by
 //! [`crate::scenario_file::hysteresis::validate`]. Only the paper's *reported* results
 //! ([`PAPER_TABLE2`], [`PAPER_TABLE3`], [`PAPER_PRBS_CASE`]) and the evaluation criteria
-//! ([`ID_CRITERION`], [`RECOVERY_UM`]) are in this module. [`paper`] is a generated mirror of a
-//! few file values for code that needs constants (the reliability tests).
+//! ([`ID_CRITERION`], [`RECOVERY_UM`]) are in this module; everything else that needs a setup
+//! value (the reliability and soak tests included) reads the file through [`paper_setup`].
 //!
 //! # What is simulated
 //! The plant is the Coleman-Hodgdon model (1) with a parameter set ([`hysteresis::ChPlant`],
