@@ -366,6 +366,12 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                     }
                 }
             };
+            if !overrides.is_empty() {
+                // a bad path or value is the user's mistake (exit 2), found before any work
+                for r in &selected {
+                    crate::paper_files::load(r.file, &overrides).map_err(RunError::Scenario)?;
+                }
+            }
             let mut json = serde_json::Map::new();
             let mut text = String::new();
             // Runs the selected reproductions, writing their files (and, for `all`, the

@@ -82,5 +82,9 @@ mod tests {
             load(p.file, &[]).unwrap();
         }
         assert!(paper_file("nope.toml").is_err());
+        // every reproduction names a paper file that is compiled in
+        for r in crate::scenarios::REGISTRY {
+            assert!(paper_file(r.file).is_ok(), "{}: {}", r.name, r.file);
+        }
     }
 }

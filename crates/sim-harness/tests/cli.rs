@@ -390,6 +390,20 @@ fn reproduce_with_set_overrides_the_paper_file() {
     );
     let o = nanoservo(&["reproduce", "all", "--set", "a=1"]);
     assert_eq!(o.status.code(), Some(2));
+    // a typo in the path or a value of the wrong type: one located line, exit 2
+    for bad in [
+        "dual_stage.two_dof.gama=0.25",
+        "dual_stage.two_dof.gamma=oops",
+    ] {
+        let o = nanoservo(&["reproduce", "dcf", "--set", bad]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.starts_with("nanoservo: error: scenarios/dcf.toml"),
+            "{err}"
+        );
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    }
 }
 
 /// On a terminal (a pseudo-terminal from util-linux `script`) `sweep` draws its progress bar on

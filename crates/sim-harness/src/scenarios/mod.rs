@@ -28,6 +28,8 @@ pub struct Reproduction {
     pub name: &'static str,
     /// What it reproduces (paper, sections, tables).
     pub title: &'static str,
+    /// Its paper file in `scenarios/` ([`crate::paper_files`]), the whole setup.
+    pub file: &'static str,
     /// Runs it on its paper file (`scenarios/<paper>.toml`) with the given overrides (dotted
     /// paths, `reproduce NAME --set PATH=VALUE`; none = the paper's setup); with `Some(dir)` it
     /// also writes its files (figures, traces) into `dir`.
@@ -38,18 +40,22 @@ pub struct Reproduction {
 pub const REGISTRY: &[Reproduction] = &[Reproduction {
     name: "afc-diso",
     title: "AFC-DISO paper, Sections II-V: notches, base loop, AFC closed loop (Tables 3-8, Figs. 5-14)",
+    file: "afc_diso.toml",
     run: afc_diso::run,
 }, Reproduction {
     name: "hysteresis",
     title: "Hysteresis paper: Coleman-Hodgdon compensation and identification at 50 kHz (Tables I-III, Figs. 3-5)",
+    file: "hysteresis.toml",
     run: hysteresis::run_reproduction,
 }, Reproduction {
     name: "dcf",
     title: "DCF paper: 2-DOF DCF design, PTOS switching, Table 1, Figs. 4-6, 9-10 (5 kHz)",
+    file: "dcf.toml",
     run: dcf::run,
 }, Reproduction {
     name: "miic",
     title: "MIIC paper: coupled 2-axis stage, DFDC + MIIC, Tables 1-3, Figs. 5-7, 9-15 (10 kHz)",
+    file: "miic.toml",
     run: miic::run,
 }];
 
