@@ -387,7 +387,7 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                     if let (true, Some(d), Some(b)) = (all, dir, &before) {
                         sections.push(crate::html::Section {
                             name: r.name.to_string(),
-                            title: r.title.to_string(),
+                            title: format!("{} (setup: scenarios/{})", r.title, r.file),
                             text: o.text.clone(),
                             figures: crate::html::new_figures(d, b),
                         });
