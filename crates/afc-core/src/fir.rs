@@ -9,7 +9,7 @@ use num_traits::Float;
 /// `H(z) = h0 + h1 z^-1 + ... + h_{N-1} z^-(N-1)`: `N` taps, `y[k] = Σ_i h_i x[k-i]`.
 ///
 /// Cost per sample: `N` multiply-adds, no data movement (the delay line in [`FirState`] is a
-/// ring buffer read as two contiguous slices).
+/// ring buffer read as two contiguous slices, each a plain dot-product loop).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -108,11 +108,22 @@ impl<F: Float, const N: usize> Fir<F, N> {
         if let Some(slot) = state.buf.get_mut(state.pos) {
             *slot = finite_or_zero(x);
         }
-        let y = self
-            .taps
+        // Two contiguous dot products (the ring read as newest..end, then 0..pos) with one
+        // accumulator: the same sums in the same order as over `history()`, without a branch
+        // per tap.
+        let (older, newest) = state
+            .buf
+            .split_at_checked(state.pos)
+            .unwrap_or((&[], &state.buf));
+        let (h_newest, h_older) = self.taps.split_at(newest.len().min(N));
+        let acc = h_newest
             .iter()
-            .zip(state.history())
-            .fold(F::zero(), |acc, (&h, v)| acc + h * v);
+            .zip(newest)
+            .fold(F::zero(), |acc, (&h, &v)| acc + h * v);
+        let y = h_older
+            .iter()
+            .zip(older)
+            .fold(acc, |acc, (&h, &v)| acc + h * v);
         if y.is_finite() {
             y
         } else {
@@ -135,6 +146,31 @@ mod tests {
     use super::*;
     use crate::testing::{dft_of_impulse_response, isclose};
     use std::vec::Vec;
+
+    /// The two-slice dot product is the same sum, in the same order, as `Σ h_i x[k−i]` over
+    /// `history()` (newest first): exactly equal for every ring position (7 taps, 40 samples,
+    /// so the write position wraps several times), f32 and f64.
+    #[test]
+    fn two_slice_sum_is_bit_identical_to_the_sum_over_history() {
+        fn check<F: Float + core::fmt::Debug>() {
+            let taps: [F; 7] =
+                core::array::from_fn(|i| F::from(0.37 / (1.0 + i as f64) - 0.05).unwrap());
+            let fir = Fir::new(taps).unwrap();
+            let mut s = FirState::default();
+            for k in 0..40 {
+                let x = F::from(((k * 7919) % 201) as f64 / 100.0 - 1.0).unwrap();
+                let y = fir.process(&mut s, x);
+                let want = taps
+                    .iter()
+                    .zip(s.history())
+                    .fold(F::zero(), |acc, (&h, v)| acc + h * v);
+                // exact equality (no tolerance): the same operations in the same order
+                assert_eq!(y, want, "tick {k}");
+            }
+        }
+        check::<f32>();
+        check::<f64>();
+    }
 
     fn taps60() -> [f64; 60] {
         core::array::from_fn(|i| {
