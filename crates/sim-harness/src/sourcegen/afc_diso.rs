@@ -52,26 +52,6 @@ fn table(b: &BankTable, what: &str) -> Result<(Vec<(u32, f64)>, f64), String> {
     Ok((p, l))
 }
 
-/// Greedy word wrap of `text` into lines of at most `width` characters (a longer word gets a
-/// line of its own).
-fn wrap(text: &str, width: usize) -> Vec<String> {
-    let mut lines = Vec::new();
-    let mut cur = String::new();
-    for w in text.split_whitespace() {
-        if !cur.is_empty() && cur.chars().count() + 1 + w.chars().count() > width {
-            lines.push(std::mem::take(&mut cur));
-        }
-        if !cur.is_empty() {
-            cur.push(' ');
-        }
-        cur.push_str(w);
-    }
-    if !cur.is_empty() {
-        lines.push(cur);
-    }
-    lines
-}
-
 /// Which crate a file is for (docs and the set of constants differ).
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Target {
@@ -95,14 +75,7 @@ fn generate(target: Target) -> Result<String, String> {
             Target::AfcCore => "crates/afc-core/src/testing/afc_diso_paper.rs",
         }
     );
-    let mut item = |doc: &[String], decl: String| {
-        for d in doc {
-            for line in wrap(d, 96) {
-                let _ = writeln!(o, "/// {line}");
-            }
-        }
-        let _ = writeln!(o, "{decl}\n");
-    };
+    let mut item = |doc: &[String], decl: String| super::item(&mut o, doc, &decl);
     let presets = target == Target::Presets;
     item(
         &[format!(

@@ -30,9 +30,7 @@ pub fn generate_paper_data() -> Result<String, String> {
         o,
         "// The DCF paper's setup from scenarios/{PAPER_FILE}, `include!`d by crates/dcf/src/design.rs.\n"
     );
-    let mut item = |doc: &str, decl: String| {
-        let _ = writeln!(o, "/// {doc}\n{decl}\n");
-    };
+    let mut item = |doc: &str, decl: String| super::item(&mut o, &[doc], &decl);
     item(
         "LM gain `k₁` of `G₁ = k₁/s²`, µm/(s²·V) (eq. (17)).",
         format!("pub const PAPER_K1: f64 = {};", lit(st.k1)),

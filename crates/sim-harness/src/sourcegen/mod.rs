@@ -39,6 +39,40 @@ pub fn lit_array(xs: &[f64]) -> String {
     format!("[{}]", v.join(", "))
 }
 
+/// Greedy word wrap of `text` into lines of at most `width` characters (a longer word gets a
+/// line of its own).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut cur = String::new();
+    for w in text.split_whitespace() {
+        if !cur.is_empty() && cur.chars().count() + 1 + w.chars().count() > width {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push(' ');
+        }
+        cur.push_str(w);
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+/// Appends one generated item to `o`: each paragraph of `doc` as `///` lines wrapped at 96
+/// characters, then `decl` and a blank line.
+pub fn item(o: &mut String, doc: &[impl AsRef<str>], decl: &str) {
+    for d in doc {
+        for line in wrap(d.as_ref(), 96) {
+            o.push_str("/// ");
+            o.push_str(&line);
+            o.push('\n');
+        }
+    }
+    o.push_str(decl);
+    o.push_str("\n\n");
+}
+
 /// Compares `content` with the file at `rel` (relative to the workspace root); rewrites it
 /// when `UPDATE_GENERATED` is set, otherwise returns an error naming the file.
 pub fn ensure(rel: &str, content: &str) -> Result<(), String> {
