@@ -176,6 +176,25 @@ fn exported_json_loads_back_into_the_same_runtime_structs() {
     }
 }
 
+/// `rustc -D warnings` on `dir/coeffs.rs` as a library (metadata only).
+fn rustc_metadata(rustc: &str, dir: &Path) -> std::process::Output {
+    Command::new(rustc)
+        .current_dir(dir)
+        .args([
+            "--crate-type",
+            "lib",
+            "--edition",
+            "2021",
+            "-D",
+            "warnings",
+            "--emit",
+            "metadata",
+            "coeffs.rs",
+        ])
+        .output()
+        .unwrap()
+}
+
 /// The Rust export is a module that compiles (`rustc --crate-type lib`), skipped without rustc.
 #[test]
 fn exported_rust_module_compiles() {
@@ -191,21 +210,7 @@ fn exported_rust_module_compiles() {
         render(&e, "piezo-two-mode", Format::Rust, Convention::Papers).unwrap(),
     )
     .unwrap();
-    let st = Command::new(&rustc)
-        .current_dir(&d)
-        .args([
-            "--crate-type",
-            "lib",
-            "--edition",
-            "2021",
-            "-D",
-            "warnings",
-            "--emit",
-            "metadata",
-            "coeffs.rs",
-        ])
-        .output()
-        .unwrap();
+    let st = rustc_metadata(&rustc, &d);
     assert!(
         st.status.success(),
         "rustc: {}",
@@ -269,21 +274,7 @@ fn every_scenario_file_exports_c_and_rust_that_compile() {
             }
             if have_rustc {
                 std::fs::write(d.join("coeffs.rs"), &r).unwrap();
-                let st = Command::new(&rustc)
-                    .current_dir(&d)
-                    .args([
-                        "--crate-type",
-                        "lib",
-                        "--edition",
-                        "2021",
-                        "-D",
-                        "warnings",
-                        "--emit",
-                        "metadata",
-                        "coeffs.rs",
-                    ])
-                    .output()
-                    .unwrap();
+                let st = rustc_metadata(&rustc, &d);
                 assert!(
                     st.status.success(),
                     "{stem} {conv:?} rustc: {}",
