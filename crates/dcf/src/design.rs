@@ -315,9 +315,8 @@ fn to_c(m: &DMatrix<f64>) -> CMat {
 }
 
 fn first_unstable(m: &DMatrix<f64>) -> Option<Complex<f64>> {
-    m.complex_eigenvalues()
-        .iter()
-        .copied()
+    diso_plant::ss::eigenvalues(m)
+        .into_iter()
         .filter(|z| z.re >= 0.0 || z.re.is_nan())
         .max_by(|p, q| p.re.total_cmp(&q.re))
 }
@@ -383,12 +382,12 @@ impl Dcf {
 
     /// Eigenvalues of `A − BF` (rad/s).
     pub fn state_feedback_poles(&self) -> Vec<Complex<f64>> {
-        self.af.complex_eigenvalues().iter().copied().collect()
+        diso_plant::ss::eigenvalues(&self.af)
     }
 
     /// Eigenvalues of `A − LC` (rad/s).
     pub fn observer_poles(&self) -> Vec<Complex<f64>> {
-        self.al.complex_eigenvalues().iter().copied().collect()
+        diso_plant::ss::eigenvalues(&self.al)
     }
 
     /// `A − BF`.

@@ -397,11 +397,18 @@ impl DiscreteSs {
     }
 
     /// Spectral radius `max |λ_i(A)|` (0 for a static gain); < 1 ⇔ asymptotically stable.
+    /// NaN when the eigenvalues have no answer (a non-finite `A`; see [`crate::ss::eigenvalues`]).
     pub fn max_pole_magnitude(&self) -> f64 {
         self.eigenvalues()
             .iter()
             .map(|z| z.norm())
-            .fold(0.0, f64::max)
+            .fold(0.0, |m, r| {
+                if r.is_nan() || m.is_nan() {
+                    f64::NAN
+                } else {
+                    m.max(r)
+                }
+            })
     }
 
     /// `Err(UnstableDiscretePole)` for the first eigenvalue of `A` with `|z| ≥ 1`.
@@ -588,7 +595,12 @@ fn same_ts(left: f64, right: f64) -> Result<(), PlantError> {
 }
 
 pub(crate) fn check_poles_stable(poles: &[Complex<f64>]) -> Result<(), PlantError> {
-    match poles.iter().enumerate().find(|(_, z)| z.norm() >= 1.0) {
+    // A NaN pole (the eigen-solver had no answer) is not a stable one.
+    match poles
+        .iter()
+        .enumerate()
+        .find(|(_, z)| z.norm() >= 1.0 || z.norm().is_nan())
+    {
         Some((index, z)) => Err(PlantError::UnstableDiscretePole {
             index,
             magnitude: z.norm(),

@@ -213,25 +213,53 @@ pub(crate) fn resolvent_response(
     }
 }
 
-/// Eigenvalues of a square matrix (empty for 0×0), taken after balancing.
+/// Eigenvalues of a square matrix (empty for 0×0), taken after balancing; `n` NaNs when there
+/// is no answer.
 ///
 /// The matrix is first balanced by a diagonal similarity `D⁻¹ A D` with powers of two
-/// (Parlett–Reinsch in the 2-norm, nalgebra's `balance_parlett_reinsch`, the scaling step of
-/// LAPACK's `dgebal`): exact, eigenvalue-preserving, and it makes row and column norms
-/// comparable, so a matrix assembled from blocks of very different scales (a plant in µm/V
-/// beside a controller in V/µm, a companion matrix with coefficients up to 1e12) has its
-/// eigenvalues computed to `ε·‖D⁻¹AD‖` instead of `ε·‖A‖`. Then nalgebra's real Schur form
-/// (Francis double-shift QR), which does not balance by itself.
-pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
-    if a.nrows() == 0 {
+/// (Parlett–Reinsch in the 2-norm, the scaling step of LAPACK's `dgebal`; see [`balanced`]):
+/// exact, eigenvalue-preserving, and it makes row and column norms comparable, so a matrix
+/// assembled from blocks of very different scales (a plant in µm/V beside a controller in
+/// V/µm, a companion matrix with coefficients up to 1e12) has its eigenvalues computed to
+/// `ε·‖D⁻¹AD‖` instead of `ε·‖A‖`. Then nalgebra's real Schur form (Francis double-shift QR),
+/// which does not balance by itself, with its iterations bounded by
+/// [`max_schur_iterations`]: nalgebra's `complex_eigenvalues` iterates without bound and never
+/// returns on a matrix with a NaN entry. A matrix with a non-finite entry, or one whose QR
+/// iteration does not converge within the bound, gives `n` eigenvalues `NaN + NaN·i`, which
+/// every consumer of this crate counts as "not inside the unit circle" (never as stable).
+///
+/// ```
+/// use diso_plant::ss::eigenvalues;
+/// use nalgebra::DMatrix;
+/// let a = DMatrix::from_row_slice(2, 2, &[0.5, 1.0, 0.0, -0.25]);
+/// let mut re: Vec<f64> = eigenvalues(&a).iter().map(|z| z.re).collect();
+/// re.sort_by(f64::total_cmp);
+/// assert_eq!(re, [-0.25, 0.5]);
+/// let poisoned = DMatrix::from_row_slice(3, 3, &[0.5, 1.0, 0.0, 0.0, f64::NAN, 1.0, 0.2, 0.0, 0.3]);
+/// assert!(eigenvalues(&poisoned).iter().all(|z| z.re.is_nan() && z.im.is_nan()));
+/// ```
+pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    let n = a.nrows();
+    let none = || vec![Complex::new(f64::NAN, f64::NAN); n];
+    if n == 0 {
         return Vec::new();
     }
-    balanced(a)
+    if !a.is_square() || a.iter().any(|v| !v.is_finite()) {
+        return none();
+    }
+    match balanced(a)
         .0
-        .complex_eigenvalues()
-        .iter()
-        .copied()
-        .collect()
+        .try_schur(f64::EPSILON, max_schur_iterations(n))
+    {
+        Some(schur) => schur.complex_eigenvalues().iter().copied().collect(),
+        None => none(),
+    }
+}
+
+/// The most QR iterations [`eigenvalues`] lets the Schur decomposition of an `n × n` matrix
+/// take: LAPACK's `dlahqr` allows `30·max(10, n)` per eigenvalue, so `30·max(10, n)·n` in all.
+pub fn max_schur_iterations(n: usize) -> usize {
+    30 * n.max(10) * n.max(1)
 }
 
 /// `(D⁻¹ A D, d)`: `a` balanced by powers of two (see [`eigenvalues`]), `d` the diagonal of `D`.

@@ -79,7 +79,13 @@ impl PoleCount {
     /// assert_eq!(c.stability(), Stability::Marginal);
     /// ```
     pub fn of(poles: &[Complex<f64>]) -> Self {
-        let count = |r: f64| poles.iter().filter(|z| z.norm() > r).count();
+        // A NaN pole (no answer from the eigen-solver) counts as beyond both circles.
+        let count = |r: f64| {
+            poles
+                .iter()
+                .filter(|z| z.norm() > r || z.norm().is_nan())
+                .count()
+        };
         Self {
             beyond_inner: count(1.0 - MARGINAL_BAND),
             beyond_outer: count(1.0 + MARGINAL_BAND),
@@ -304,8 +310,14 @@ impl ClosedLoopStability {
         let max_pole = eigenvalues
             .iter()
             .copied()
-            .fold(Complex::new(0.0, 0.0), |m, z| {
-                if z.norm() > m.norm() || (z.norm() == m.norm() && z.im > m.im) {
+            .fold(Complex::new(0.0_f64, 0.0), |m, z| {
+                // A NaN pole wins, so an eigen-solver without answer is never reported as 0.
+                if m.norm().is_nan() {
+                    m
+                } else if z.norm().is_nan()
+                    || z.norm() > m.norm()
+                    || (z.norm() == m.norm() && z.im > m.im)
+                {
                     z
                 } else {
                     m

@@ -129,3 +129,40 @@ fn verdict_needs_both_criteria() {
         (0.0, "stable")
     );
 }
+
+#[test]
+fn a_pole_without_answer_is_never_counted_stable() {
+    let nan = Complex::new(f64::NAN, f64::NAN);
+    let eig = [Complex::new(0.5, 0.0), nan, Complex::new(0.9, 0.0)];
+    let count = PoleCount::of(&eig);
+    assert_eq!((count.beyond_inner, count.beyond_outer), (1, 1));
+    assert_eq!(count.stability(), Stability::Unstable);
+    let s = ClosedLoopStability::new(&eig, Ok(PoleCount::of(&[Complex::new(0.5, 0.0)])));
+    assert!(s.max_pole_magnitude().is_nan());
+    assert_eq!(s.verdict(), Verdict::Unresolved);
+}
+
+#[test]
+fn a_non_finite_closed_loop_matrix_returns_without_answer() {
+    // nalgebra's own `complex_eigenvalues` never returns on this matrix.
+    let a = nalgebra::DMatrix::from_row_slice(
+        3,
+        3,
+        &[0.5, 1.0, 0.0, 0.0, f64::NAN, 1.0, 0.2, 0.0, 0.3],
+    );
+    let eig = crate::ss::eigenvalues(&a);
+    assert_eq!(eig.len(), 3);
+    assert!(PoleCount::of(&eig).stability() == Stability::Unstable);
+    // A user's state space with such an `A` is refused before any analysis.
+    let refused = crate::DiscreteSs::new(
+        a,
+        nalgebra::DMatrix::zeros(3, 1),
+        nalgebra::DMatrix::zeros(1, 3),
+        nalgebra::DMatrix::zeros(1, 1),
+        1e-3,
+    );
+    assert!(matches!(
+        refused,
+        Err(crate::PlantError::NonFinite { what: "A", .. })
+    ));
+}

@@ -357,10 +357,17 @@ impl DualStageDesign {
         a.view_mut((0, np), (np, n)).copy_from(&(bd * &ku_s));
         a.view_mut((np, 0), (n, np)).copy_from(&s_p);
         a.view_mut((np, np), (n, n)).copy_from(&s_s);
-        Ok(a.complex_eigenvalues()
+        // NaN when the eigenvalues have no answer (a non-finite matrix), never a silent 0.
+        Ok(diso_plant::ss::eigenvalues(&a)
             .iter()
             .map(|z| z.norm())
-            .fold(0.0, f64::max))
+            .fold(0.0, |m, r| {
+                if r.is_nan() || m.is_nan() {
+                    f64::NAN
+                } else {
+                    m.max(r)
+                }
+            }))
     }
 }
 
