@@ -2,8 +2,8 @@
 //! (Table 3a) with the design-time crate, cast them to `f32` as firmware would, run them as a
 //! run-time `SosCascade`, and check the time response against the designed frequency response.
 
-use nanoservo::core::{FrequencyResponse, SosCascade, SosState};
 use nanoservo::plant::notch::matched_notch;
+use nanoservo::runtime::{FrequencyResponse, SosCascade, SosState};
 
 use nanoservo::plant::presets::afc_diso::{LOWER_NOTCHES_TABLE3A as TABLE3A, TS};
 

@@ -1,0 +1,4 @@
+//! Integration tests of `afc-core`, one test binary (one link instead of one per file).
+
+mod reliability_runtime;
+mod reliability_validation;

@@ -1,0 +1,4 @@
+//! Integration tests of `hysteresis`, one test binary (one link instead of one per file).
+
+mod reliability_runtime;
+mod reliability_validation;
