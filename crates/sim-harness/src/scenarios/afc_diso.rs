@@ -748,7 +748,7 @@ pub fn render(r: &AfcDisoReport) -> String {
     ));
     out.push_str("decisions:\n");
     for d in &r.decisions {
-        out.push_str(&format!("  - {d}\n"));
+        out.push_str(&crate::report::wrap(d, crate::report::TEXT_WIDTH, "  - "));
     }
     out
 }

@@ -1548,13 +1548,17 @@ pub fn render(r: &Results) -> String {
         ));
         s.push('\n');
     }
-    s.push_str(&format!(
+    s.push_str(&crate::report::wrap(
+        &format!(
         "Notes: simulated linear plant of eqs. (24)-(25) (no hysteresis), coupling preset '{}' \
              (the paper gives no P_xy, P_yx), {} nm rms sensor noise. C1 is DC-calibrated open \
              loop. An independent simulation also finds the feedback-only loop (C2) 1.4-3x worse \
              than the paper's measured C2; C2 < C1 need not hold here.\n",
         r.setup.coupling_name,
         1e3 * r.setup.noise_rms
+        ),
+        crate::report::TEXT_WIDTH,
+        "",
     ));
     s
 }
