@@ -188,3 +188,70 @@ fn out_dir_gets_csv_and_svg() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = closed_loop::SCHEMES;
 }
+
+/// The paper's controllers (Tables 5 and 6, f64 and their f32 cast) give exactly the bits
+/// recorded from the tick of commit 1fbe510: every command, AFC signal and clip flag of
+/// 20 000 ticks of an error sequence with NaN/±inf samples and bursts that clip the commands,
+/// digested (FNV-1a). The C port of the f32 controller is held to the same bits, so a change
+/// of the arithmetic or of its order (e.g. a faster walk over the banks) fails here.
+#[test]
+fn paper_controllers_give_the_recorded_bits_in_f32_and_f64() {
+    use closed_loop::Scheme;
+    use sim_harness::run::SimController;
+    fn digest<F: num_traits::Float>(ctl: &SimController<F>) -> u64 {
+        let mut h = 0xcbf2_9ce4_8422_2325_u64;
+        let mut clipped = 0u32;
+        let mut word = |w: u64| {
+            for b in w.to_le_bytes() {
+                h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+            }
+        };
+        let mut st = ctl.new_state();
+        for k in 0..20_000u32 {
+            let t = f64::from(k);
+            let e = match k % 997 {
+                5 => f64::NAN,
+                6 => f64::INFINITY,
+                7 => f64::NEG_INFINITY,
+                100..=120 => 80.0 * (t * 0.1).sin(),
+                _ => 5.0 * (t * std::f64::consts::TAU / 200.0).sin() + 0.3 * (t * 0.77).cos(),
+            };
+            let out = ctl.tick(&mut st, F::from(e).unwrap());
+            clipped += u32::from(out.saturated.iter().any(|&s| s));
+            for i in 0..2 {
+                word(out.commands[i].to_f64().unwrap().to_bits());
+                word(out.afc[i].to_f64().unwrap().to_bits());
+                word(u64::from(out.saturated[i]));
+            }
+        }
+        assert!(clipped > 0, "the bursts must reach the limits");
+        h
+    }
+    let mut got = Vec::new();
+    for scheme in [
+        Scheme::Previous,
+        Scheme::Proposed,
+        Scheme::ProposedControllerInput,
+        Scheme::ProposedRedesigned,
+    ] {
+        let ctl = closed_loop::controller(scheme).unwrap();
+        let c32: SimController<f32> = ctl.cast().unwrap();
+        got.push((scheme.name(), digest(&*ctl), digest(&c32)));
+    }
+    eprintln!("{got:#x?}");
+    let recorded: [(&str, u64, u64); 4] = [
+        ("previous", 0xda6217c4365d6a3c, 0x372784d9afb00e9b),
+        ("proposed", 0xe9788a04d52d37f0, 0x4af876704fe295ca),
+        (
+            "proposed_controller_input",
+            0xaf01310df4e3df5c,
+            0x6f2ba6294eb4e1a3,
+        ),
+        (
+            "proposed_redesigned",
+            0x14371bacd744129b,
+            0x395107b49ee219ff,
+        ),
+    ];
+    assert_eq!(got, recorded);
+}
