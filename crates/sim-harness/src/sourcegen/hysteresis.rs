@@ -4,7 +4,7 @@
 //! (the reproduction, the reliability and soak tests) reads the file
 //! ([`crate::scenarios::hysteresis::paper_setup`]).
 //!
-//! Checked by `crates/sim-harness/tests/sourcegen_hysteresis.rs`.
+//! Checked by `crates/sim-harness/tests/it/sourcegen_hysteresis.rs`.
 
 use super::{lit, lit_array, HEADER};
 use crate::scenario_file::hysteresis::{SetReference, Setup};

@@ -1,8 +1,6 @@
 //! AFC-DISO Sections IV–V: the closed loop with AFC (Tables 5–8) against the paper, each with
 //! a reasoned tolerance. The whole reproduction runs once (`OnceLock`) and is shared.
 
-mod common;
-
 use sim_harness::scenarios::afc_diso::closed_loop::{
     self, ClosedLoopResults, SchemeResult, CRITERION_UM, N_TICKS,
 };
@@ -149,7 +147,7 @@ fn json_closed_loop_keys_present_and_finite() {
         "theta_table5_rms_error_deg",
         "theta_table6_rms_error_deg",
     ];
-    for k in common::CONTRACT_KEYS.into_iter().chain(more) {
+    for k in crate::common::CONTRACT_KEYS.into_iter().chain(more) {
         assert!(j[k].as_f64().is_some_and(f64::is_finite), "{k}: {}", j[k]);
     }
     assert!(j["notches"].is_array());

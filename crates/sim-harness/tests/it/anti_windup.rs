@@ -7,7 +7,7 @@ use sim_harness::scenario_file::{self as sf, overrides};
 use sim_harness::sim::{self, ModalPlant};
 use std::path::Path;
 
-const TWO_MODE: &str = include_str!("../../../scenarios/piezo_two_mode.toml");
+const TWO_MODE: &str = include_str!("../../../../scenarios/piezo_two_mode.toml");
 const FS: f64 = 10_000.0;
 
 fn scenario(sets: &[(&str, &str)]) -> (sf::Scenario, String) {

@@ -1,7 +1,5 @@
 //! The AFC-DISO reproduction (Sections II–III) against the paper, with reasoned tolerances.
 
-mod common;
-
 use afc_core::FrequencyResponse;
 use diso_plant::DiscreteSs;
 use sim_harness::scenarios::afc_diso::{self, BaseLoop, FS_HZ, TS};
@@ -147,7 +145,7 @@ fn notches_as_printed_sum_make_the_loop_unstable() {
 fn report_json_has_contract_keys_and_paper_object() {
     let out = (sim_harness::scenarios::find("afc-diso").unwrap().run)(&[], None).unwrap();
     let j = out.json;
-    for k in common::CONTRACT_KEYS {
+    for k in crate::common::CONTRACT_KEYS {
         assert!(j[k].is_number(), "{k}: {}", j[k]);
         assert!(j["paper"].get(k).is_some(), "paper.{k}");
     }

@@ -3,8 +3,6 @@
 //! [`sim_harness::sim::Controller`] (the plant stays `f64`: it is the physics, the controller
 //! is what the firmware runs).
 
-#![allow(dead_code)]
-
 use sim_harness::metrics::harmonic_amplitude;
 use sim_harness::run::{ControllerLoop, SimController};
 use sim_harness::scenarios::afc_diso::closed_loop::{Ctl, HARMONICS_HZ};

@@ -5,9 +5,7 @@
 //!
 //! Release only (the CI command is `cargo test --workspace --release`).
 
-mod reliability_support;
-
-use reliability_support::{hyst_setup, Adaptive};
+use crate::reliability_support::{hyst_setup, Adaptive};
 use sim_harness::scenarios::hysteresis::{set_reference, HysteresisPlant};
 use sim_harness::sim::simulate;
 use std::time::Instant;

@@ -3,13 +3,11 @@
 //! physics in both), steady-state figures side by side. Every tolerance is argued before the
 //! run; where `f32` cannot meet a figure the test says which and why.
 
-mod reliability_support;
-
+use crate::reliability_support::{harmonics, hyst_setup, to_f32, Adaptive, Loop};
 use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
 use dcf::design::{DisoPlant, TwoDofDesign};
 use dcf::{DsaController, DsaState};
 use num_traits::Float;
-use reliability_support::{harmonics, hyst_setup, to_f32, Adaptive, Loop};
 use sim_harness::metrics::std_dev;
 use sim_harness::scenarios::afc_diso::closed_loop::{
     controller, plant, square_wave, Scheme, N_TICKS,

@@ -11,8 +11,8 @@ use sim_harness::sweep::{sweep, Spacing, SweepReport, SweepSpec};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const TWO_MODE: &str = include_str!("../../../scenarios/piezo_two_mode.toml");
-const AFC_DISO: &str = include_str!("../../../scenarios/afc_diso.toml");
+const TWO_MODE: &str = include_str!("../../../../scenarios/piezo_two_mode.toml");
+const AFC_DISO: &str = include_str!("../../../../scenarios/afc_diso.toml");
 
 fn scenarios_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")

@@ -1,7 +1,5 @@
 //! The `nanoservo` binary, run as a process.
 
-mod common;
-
 use diso_plant::ContinuousResponse;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -225,7 +223,7 @@ fn help_exits_0() {
 fn reproduce_all_json_has_afc_diso_contract_keys() {
     let j = stdout_json(&nanoservo(&["reproduce", "all", "--json"]));
     let a = &j["afc-diso"];
-    for k in common::CONTRACT_KEYS {
+    for k in crate::common::CONTRACT_KEYS {
         assert!(a[k].is_number(), "{k}: {a}");
     }
     assert!(a["paper"].is_object());

@@ -6,9 +6,7 @@
 //! Runs in release only (`cargo test --workspace --release`, the CI command); ignored in debug
 //! builds, where it would take hours.
 
-mod reliability_support;
-
-use reliability_support::{harmonics, to_f32, Loop};
+use crate::reliability_support::{harmonics, to_f32, Loop};
 use sim_harness::scenarios::afc_diso::closed_loop::{controller, plant, square_wave, Scheme};
 use sim_harness::scenarios::afc_diso::TS;
 use sim_harness::sim::simulate;

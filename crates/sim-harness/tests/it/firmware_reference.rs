@@ -4,10 +4,10 @@
 //! 10 Hz square wave): the firmware checks itself against the host's `f32` run of the same code
 //! (its `build.rs`); these tests tie that code to the simulation of the reproduction.
 
-#[path = "../../../firmware/cortex-m4/src/closed_loop.rs"]
+#[path = "../../../../firmware/cortex-m4/src/closed_loop.rs"]
 #[allow(dead_code)]
 mod closed_loop;
-#[path = "../../../firmware/cortex-m4/host/coefficients.rs"]
+#[path = "../../../../firmware/cortex-m4/host/coefficients.rs"]
 #[allow(dead_code)]
 mod coefficients;
 

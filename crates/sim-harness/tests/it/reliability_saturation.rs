@@ -6,14 +6,12 @@
 //!   state kept).
 //! - DCF: the PA input `u₂` limited to 1 V instead of 5 V on steps inside the PA range.
 
-mod reliability_support;
-
+use crate::reliability_support::Loop;
 use afc_core::miso::MisoController;
 use dcf::design::{DisoPlant, TwoDofDesign};
 use dcf::{DsaController, DsaState};
 use diso_plant::presets::afc_diso as preset;
 use diso_plant::presets::afc_diso::UPPER_STROKE_UM;
-use reliability_support::Loop;
 use sim_harness::metrics::convergence_time;
 use sim_harness::scenarios::afc_diso::closed_loop::{
     controller, plant, square_wave, Ctl, Scheme, CRITERION_UM, HARMONICS_HZ, PERIOD,
