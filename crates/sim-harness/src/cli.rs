@@ -31,6 +31,11 @@ USAGE:
   nanoservo export FILE.toml --format c|rust|json [--convention papers|cmsis]
       [--set PATH=VALUE]...
       every designed coefficient of the scenario, sign convention at the top
+  nanoservo export FILE.toml --format c-module --prefix P --out DIR [--cmsis]
+      [--set PATH=VALUE]...
+      the [[actuator]] stage's complete f32 controller (what `run --float f32` simulates)
+      as a C99 module DIR/P.h + DIR/P.c: P_init(&s) once, P_tick(&s, e, u) per sample;
+      --cmsis: the cascades call CMSIS-DSP's arm_biquad_cascade_df2T_f32
   nanoservo sweep FILE.toml --param PATH --from A --to B --steps N [--log] [--simulate]
       [--set PATH=VALUE]... [--json] [--out DIR]
       design and stability of an [[actuator]] scenario at N values of PATH (linear, or
@@ -163,6 +168,15 @@ pub enum Command {
         /// `--set PATH=VALUE` overrides, in order
         sets: Vec<(String, String)>,
     },
+    /// `export FILE --format c-module --prefix P --out DIR [--cmsis]`.
+    ExportCModule {
+        /// the scenario file
+        file: std::path::PathBuf,
+        /// `--prefix`, `--out`, `--cmsis`
+        options: crate::export::c_module::CModuleOptions,
+        /// `--set PATH=VALUE` overrides, in order
+        sets: Vec<(String, String)>,
+    },
     /// `sweep FILE --param PATH --from A --to B --steps N`.
     Sweep {
         /// the scenario file
@@ -205,11 +219,12 @@ const VALUE_OPTIONS: &[&str] = &[
     "to",
     "float",
     "steps",
+    "prefix",
 ];
 /// Value options that may be given more than once (in order).
 const REPEATABLE: &[&str] = &["set"];
 /// Options that take no value.
-const FLAGS: &[&str] = &["json", "help", "log", "simulate"];
+const FLAGS: &[&str] = &["json", "help", "log", "simulate", "cmsis"];
 /// Flags that only `sweep` takes.
 const SWEEP_FLAGS: &[&str] = &["log", "simulate"];
 
@@ -395,6 +410,11 @@ where
             return err(format!("option --{f} only applies to `sweep`"));
         }
     }
+    if raw.flag("cmsis")
+        && (pos.first() != Some(&"export") || raw.value("format") != Some("c-module"))
+    {
+        return err("option --cmsis only applies to `export --format c-module`");
+    }
     let command = match pos.as_slice() {
         [] => return err("missing command (try `nanoservo --help`)"),
         ["help"] => Command::Help,
@@ -535,6 +555,26 @@ where
                 out: raw.out()?,
             }
         }
+        ["export", file] if raw.value("format") == Some("c-module") => {
+            raw.check_allowed(
+                "export --format c-module",
+                &["format", "prefix", "out", "set"],
+            )?;
+            let prefix = raw.required("export --format c-module", "prefix")?;
+            crate::export::c_module::check_prefix(prefix).map_err(UsageError)?;
+            let Some(out) = raw.out()? else {
+                return err("`export --format c-module` needs --out DIR");
+            };
+            Command::ExportCModule {
+                file: std::path::PathBuf::from(file),
+                options: crate::export::c_module::CModuleOptions {
+                    prefix: prefix.to_string(),
+                    out,
+                    cmsis: raw.flag("cmsis"),
+                },
+                sets: raw.sets()?,
+            }
+        }
         ["export", file] => {
             raw.check_allowed("export", &["format", "convention", "set"])?;
             let format = match raw.required("export", "format")? {
@@ -543,7 +583,7 @@ where
                 "json" => crate::export::Format::Json,
                 other => {
                     return err(format!(
-                        "--format: unknown format '{other}' (expected c, rust or json)"
+                        "--format: unknown format '{other}' (expected c, rust, json or c-module)"
                     ))
                 }
             };

@@ -323,6 +323,16 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                 })
             })
         }
+        Command::ExportCModule {
+            file,
+            options,
+            sets,
+        } => {
+            let (sc, src) = load_scenario(file, sets)?;
+            let [h, c] = crate::export::c_module::export(&sc, file, &src, options)
+                .map_err(RunError::Scenario)?;
+            Ok(format!("wrote {} and {}\n", h.display(), c.display()))
+        }
         Command::Sweep {
             file,
             spec,

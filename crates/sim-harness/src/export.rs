@@ -1,5 +1,6 @@
 //! `nanoservo export FILE.toml --format c|rust|json [--convention papers|cmsis]`: every
-//! coefficient a scenario designs, for firmware.
+//! coefficient a scenario designs, for firmware. (`--format c-module`, the complete controller
+//! as a C module, is [`c_module`].)
 //!
 //! Exported per actuator: the main controller as `gain` + second-order sections (the
 //! cancellation-safe [`afc_core::Iir`] factorization of `diso_plant::iir`), the notch cascade
@@ -20,6 +21,8 @@
 //!   `arm_biquad_cascade_df1_f32` expect (feedback coefficients added).
 //!
 //! JSON is always the papers convention (it is the run-time structs).
+
+pub mod c_module;
 
 use crate::run::{self, Design, SimBank, CONTROLLER_CAPACITY};
 use crate::scenario_file::{self as sf, ScenarioError};
