@@ -259,14 +259,13 @@ fn bank_data(o: &mut String, name: &str, b: &Bank, fs_hz: f64, what: &str) {
     );
 }
 
-/// `e + (a + b)` of the addends present (the Rust tick adds `−0`, the exact identity, for an
-/// absent one, so leaving it out changes nothing).
+/// `x + (a + b)` of the addends present, as the Rust tick groups them (it adds `−0`, the
+/// exact identity, for an absent one, so leaving it out changes nothing).
 fn plus(x: &str, terms: &[&str]) -> String {
     match terms {
         [] => x.to_string(),
         [t] => format!("{x} + {t}"),
-        [a, b] => format!("{x} + ({a} + {b})"),
-        _ => unreachable!("two banks at most"),
+        _ => format!("{x} + ({})", terms.join(" + ")),
     }
 }
 
