@@ -12,6 +12,8 @@
 //! It also puts `memory.x` on the linker search path and compiles CMSIS-DSP's DF2T biquad (C)
 //! for the peer benchmarks (`host/cmsis_dsp.rs`).
 
+#[path = "host/c_module.rs"]
+mod c_module;
 #[path = "src/closed_loop.rs"]
 #[allow(dead_code)]
 mod closed_loop;
@@ -34,11 +36,13 @@ fn main() {
         "src/closed_loop.rs",
         "host/coefficients.rs",
         "host/cmsis_dsp.rs",
+        "host/c_module.rs",
         "build.rs",
     ] {
         println!("cargo:rerun-if-changed={f}");
     }
     cmsis_dsp::build();
+    c_module::build(&out);
 
     let c = coefficients::loop_coefficients().expect("coefficients");
     let ctl = closed_loop::controller(&c).expect("controller");

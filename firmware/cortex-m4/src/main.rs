@@ -22,6 +22,7 @@
 #![no_std]
 #![no_main]
 
+mod c_module;
 mod closed_loop;
 mod cmsis;
 mod generated;
@@ -136,7 +137,7 @@ fn run() -> bool {
     let peers_ok = closed_loop::chain::<0>(&COEFFS.lower).is_ok_and(|l| peers::check(l.notch()));
     benches(&COEFFS);
     sizes();
-    let ok = loop_ok && peers_ok;
+    let ok = loop_ok && peers_ok && (tracing || c_module::check());
     hprintln!("{}", if ok { "PASS" } else { "FAIL" });
     ok
 }
@@ -385,6 +386,11 @@ fn benches(c: &LoopCoefficients) {
     if let Ok(ctl) = closed_loop::proposed_controller(c, &PROPOSED_LOWER, &PROPOSED_UPPER) {
         run!(afc_diso_proposed_tick, ctl, ctl.new_state());
     }
+    report(
+        "c_module_afc_diso_tick",
+        measure(&c_module::Module, &mut (), c_module::c_module_afc_diso_tick),
+        e,
+    );
     let taps: [f32; 60] = core::array::from_fn(|i| 1.0 / (1.0 + i as f32));
     if let Ok(fir) = Fir::new(taps) {
         run!(fir60, fir, FirState::default());
