@@ -468,15 +468,11 @@ fn cmsis_module_replays_bit_identical() {
     }
 }
 
-/// NaN, ±inf and overflowing errors (the non-finite policy and the overflow recovery): the C
-/// module against the Rust `f32` controller ticked directly, plain and CMSIS.
-#[test]
-fn non_finite_errors_and_overflow_match_the_rust_controller() {
-    if !have("gcc") {
-        return;
-    }
-    let out = simulate_f32(&root().join("scenarios/afc_diso.toml"));
-    let (trace_e, _) = trace_f32(&out);
+/// The errors of `out`'s trace with NaN, ±inf, an overflowing burst and a deeply saturating
+/// stretch put in: the C module (plain and CMSIS) against the Rust `f32` controller ticked
+/// directly.
+fn non_finite_case(case: &str, out: &RunOutput) {
+    let (trace_e, _) = trace_f32(out);
     let mut e: Vec<f32> = trace_e[..6000].to_vec();
     e[100] = f32::NAN;
     e[200] = f32::INFINITY;
@@ -498,24 +494,50 @@ fn non_finite_errors_and_overflow_match_the_rust_controller() {
         for (r, &u) in rust.iter_mut().zip(&o.commands) {
             r.push(u);
         }
-        recovered += usize::from(o.commands[..n].iter().all(|&u| u == 0.0) && x.abs() > 1e37);
+        // a recovery leaves every register at rest
+        let rest = st
+            .chain(0)
+            .unwrap()
+            .notch()
+            .sections()
+            .iter()
+            .chain(st.chain(0).unwrap().controller().sections());
+        recovered += usize::from(x.abs() > 1e37 && rest.clone().all(|s| s.registers() == [0.0; 2]));
     }
     assert!(
-        recovered >= 2,
-        "the burst made the Rust controller recover ({recovered} ticks)"
+        recovered >= 1,
+        "{case}: the burst made the Rust controller recover ({recovered} ticks)"
     );
     let tree = cmsis_sources();
     for cmsis in [None, tree.as_deref()] {
-        let case = if cmsis.is_some() {
-            "non-finite-cmsis"
-        } else {
-            "non-finite"
-        };
-        let dir = tmp(case);
-        write_module(&dir, "ctl", &module(&out, "ctl", cmsis.is_some()));
+        let case = format!("{case}{}", if cmsis.is_some() { "-cmsis" } else { "" });
+        let dir = tmp(&case);
+        write_module(&dir, "ctl", &module(out, "ctl", cmsis.is_some()));
         let exe = build(&dir, &["ctl"], cmsis);
-        compare(case, &rust, &replay(&exe, &e));
+        compare(&case, &rust, &replay(&exe, &e));
     }
+}
+
+/// NaN, ±inf and overflowing errors (the non-finite policy and the overflow recovery), on the
+/// AFC-DISO file and on the two-actuator stage with a limit that excludes 0 (a recovered
+/// command is then the limit, and clipped).
+#[test]
+fn non_finite_errors_and_overflow_match_the_rust_controller() {
+    if !have("gcc") {
+        return;
+    }
+    non_finite_case(
+        "non-finite-afc_diso",
+        &simulate_f32(&root().join("scenarios/afc_diso.toml")),
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/c_module/two_saturated.toml");
+    let src = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("command_limit = [-0.8, 1.5]", "command_limit = [0.1, 1.5]");
+    assert!(src.contains("[0.1, 1.5]"));
+    let s = sf::parse(&src, "two_saturated_offset_limit", path.parent().unwrap()).unwrap();
+    let out = run::run_scenario(&s, "two_saturated_offset_limit", &src, FloatType::F32).unwrap();
+    non_finite_case("non-finite-offset-limit", &out);
 }
 
 /// Two modules with different prefixes link into one program and each gives its own
