@@ -366,9 +366,48 @@ fn read_trace(path: &Path, names: &[String]) -> (Vec<f32>, Vec<Vec<f32>>) {
     (e, u)
 }
 
+/// `nanoservo export FILE --format c-module` and `nanoservo run FILE --float f32 --out` with
+/// the overrides `sets`, then the module replays `trace.csv`'s `e` and must give its `u_*`.
+fn cli_replay(case: &str, path: &Path, sets: &[&str]) {
+    let dir = tmp(&format!("file-{case}"));
+    let p = path.to_str().unwrap();
+    let set_args: Vec<&str> = sets.iter().flat_map(|s| ["--set", *s]).collect();
+    let d = dir.to_str().unwrap();
+    let mut export = vec![
+        "export", p, "--format", "c-module", "--prefix", "ctl", "--out", d,
+    ];
+    export.extend(&set_args);
+    let o = nanoservo(&export);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run_dir = dir.join("run");
+    let mut run = vec![
+        "run",
+        p,
+        "--float",
+        "f32",
+        "--out",
+        run_dir.to_str().unwrap(),
+    ];
+    run.extend(&set_args);
+    let r = nanoservo(&run);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (s, _) = sf::parse_file(path).unwrap();
+    let names: Vec<String> = s
+        .actuator
+        .unwrap()
+        .into_inner()
+        .into_iter()
+        .map(|a| a.name)
+        .collect();
+    let (e, u) = read_trace(&run_dir.join("trace.csv"), &names);
+    let exe = build(&dir, &["ctl"], None);
+    compare(case, &u, &replay(&exe, &e));
+}
+
 /// Every file under `scenarios/`: the ones c-module supports are exported and run through
-/// the command line (`export --format c-module`, `run --float f32 --out`) and their
-/// `trace.csv` replayed; the others are refused with a message naming what is supported.
+/// the command line and their `trace.csv` replayed (the AFC-DISO file also in its previous
+/// scheme, the shared 11-channel bank at the controller inputs: `--set afc_scheme=shared`);
+/// the others are refused with a message naming what is supported.
 #[test]
 fn scenario_files_replay_bit_identical() {
     if !have("gcc") {
@@ -377,13 +416,18 @@ fn scenario_files_replay_bit_identical() {
     let mut replayed = 0;
     for path in toml_files(&root().join("scenarios")) {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
-        let dir = tmp(&format!("file-{stem}"));
-        let p = path.to_str().unwrap();
-        let d = dir.to_str().unwrap();
-        let export = nanoservo(&[
-            "export", p, "--format", "c-module", "--prefix", "ctl", "--out", d,
-        ]);
         if !supported(&path) {
+            let dir = tmp(&format!("file-{stem}"));
+            let export = nanoservo(&[
+                "export",
+                path.to_str().unwrap(),
+                "--format",
+                "c-module",
+                "--prefix",
+                "ctl",
+                "--out",
+                dir.to_str().unwrap(),
+            ]);
             let err = String::from_utf8_lossy(&export.stderr);
             assert_eq!(export.status.code(), Some(2), "{stem}: {err}");
             assert!(
@@ -392,36 +436,17 @@ fn scenario_files_replay_bit_identical() {
             );
             continue;
         }
-        assert!(
-            export.status.success(),
-            "{}",
-            String::from_utf8_lossy(&export.stderr)
-        );
-        let run_dir = dir.join("run");
-        let r = nanoservo(&[
-            "run",
-            p,
-            "--float",
-            "f32",
-            "--out",
-            run_dir.to_str().unwrap(),
-        ]);
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-        let (s, _) = sf::parse_file(&path).unwrap();
-        let names: Vec<String> = s
-            .actuator
-            .unwrap()
-            .into_inner()
-            .into_iter()
-            .map(|a| a.name)
-            .collect();
-        let (e, u) = read_trace(&run_dir.join("trace.csv"), &names);
-        let exe = build(&dir, &["ctl"], None);
-        compare(&stem, &u, &replay(&exe, &e));
+        cli_replay(&stem, &path, &[]);
         replayed += 1;
     }
     // afc_diso.toml and piezo_two_mode.toml
     assert!(replayed >= 2, "{replayed} scenario files replayed");
+    let afc_diso = root().join("scenarios/afc_diso.toml");
+    cli_replay(
+        "afc_diso-previous-scheme",
+        &afc_diso,
+        &["afc_scheme=shared"],
+    );
 }
 
 /// Generated stages with 1, 2 and 3 actuators; saturation inactive (1), active (2, 3).
