@@ -12,9 +12,11 @@
 //!
 //! - [`model`]: what is read off the `f32` controller (one job: the numbers and plans);
 //! - [`header`]: `P.h` (state type, the two calls);
-//! - [`source`]: `P.c` (the tick).
+//! - [`helpers`]: the C twins of the afc-core functions the tick calls;
+//! - [`source`]: `P.c` (the data, the recovery, `P_init`, `P_tick`).
 
 pub mod header;
+pub mod helpers;
 pub mod model;
 pub mod source;
 
