@@ -8,7 +8,7 @@
 //! AFC banks' learning constants and integer-phase oscillator plans, the command limits. The
 //! C code performs the Rust `f32` tick's operations in the same order, so compiled with
 //! `-ffp-contract=off` (and without `-ffast-math`) it gives the same commands
-//! (`tests/c_module.rs` replays simulated errors through both).
+//! (`tests/it/c_module.rs` replays simulated errors through both).
 //!
 //! - [`model`]: what is read off the `f32` controller (one job: the numbers and plans);
 //! - [`header`]: `P.h` (state type, the two calls);

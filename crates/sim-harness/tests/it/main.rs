@@ -6,6 +6,7 @@ mod reliability_support;
 mod afc_diso;
 mod afc_diso_closed_loop;
 mod anti_windup;
+mod c_module;
 mod cli;
 mod dcf;
 mod export_roundtrip;
