@@ -201,8 +201,8 @@ def to_control(num, den, fs):
 def loops():
     """Discrete loops at 2 kHz, `k·(1−p)·z^-d / ((1 − z^-1)(1 − p z^-1))` (an integrator, a
     first-order lag, d samples of delay): one gain crossover, one or two phase crossovers,
-    all margins positive; and the ZOH of an integrator with a 200 Hz lag (no phase
-    crossover: GM infinite in both). Only loops for which python-control's exact ('poly')
+    all margins positive; the ZOH of an integrator with a 200 Hz lag (no phase crossover:
+    GM infinite in both); the README's notch loop. Only loops for which python-control's exact ('poly')
     method applies: where it falls back to a frequency grid ('frd', with a warning) the
     reference is not exact, and the test turns that warning into a failure."""
     fs = 2000.0
@@ -212,7 +212,12 @@ def loops():
     for k in (0.05, 0.2, 0.5):
         out.append((np.array([0.0, 0.0, k]), np.array([1.0, -1.0]), fs))  # k z^-2 / (1 − z^-1)
     pn, pd = ns.c2d([1.0], [1 / (2 * np.pi * 200), 1.0], fs)
-    out.append((np.polymul([0.0, 0.2], pn), np.polymul([1.0, -1.0], pd), fs))
+    out.append((np.convolve([0.0, 0.2], pn), np.convolve([1.0, -1.0], pd), fs))
+    # the README's loop: k z^-2 / (1 − z^-1) with the paper's 112 Hz notch (three phase
+    # crossovers)
+    b, a = ns.design_notch(fs, 112.0, 0.02, 0.4)
+    for k in (0.1, 0.2):
+        out.append((np.convolve([0.0, 0.0, k], b), np.convolve([1.0, -1.0], a), fs))
     return out
 
 
