@@ -75,6 +75,36 @@ class Fir:
     @property
     def dtype(self) -> np.dtype: ...
 
+class HysteresisCompensator:
+    """Inverse Coleman-Hodgdon compensator (hysteresis paper, eqs. (14)/(17)): reference r
+    (µm) in, command u_h = (r − ŵ_h)/c (V) out, ŵ_h integrated over each increment of r
+    (RK3). (alpha [1/V], beta [µm/V], gamma [µm/V²]) with alpha > 0, beta > 0,
+    beta < gamma/alpha <= 2 beta; r0 the starting reference (µm), at rest."""
+
+    def __init__(
+        self, alpha: float, beta: float, gamma: float, r0: float = 0.0, dtype: _DType = None
+    ) -> None: ...
+    def process(self, r: _Signal) -> np.ndarray:
+        """One tick per sample of r (µm); returns u_h (V) in the block's dtype."""
+    def tick(self, r: float) -> float: ...
+    def reset(self) -> None:
+        """ŵ_h = 0, previous reference r0, status "initial" (coefficients in use kept)."""
+    def propose(self, alpha: float, beta: float, gamma: float) -> bool:
+        """A new set between ticks: True if accepted, False if refused (last valid kept)."""
+    @property
+    def status(self) -> str:
+        """"initial", "accepted" or "holding last valid: <rule>"."""
+    @property
+    def rejected_count(self) -> int: ...
+    @property
+    def w_h(self) -> float:
+        """ŵ_h (µm) after the last tick."""
+    @property
+    def coefficients(self) -> Dict[str, float]:
+        """{"a", "b", "c", "alpha", "beta", "gamma"} in use (eq. (4))."""
+    @property
+    def dtype(self) -> np.dtype: ...
+
 def design_notch(fs_hz: float, f0_hz: float, zeta_num: float, zeta_den: float) -> Tuple[_Array, _Array]:
     """Matched-z notch `(s² + 2 ζn ω0 s + ω0²)/(s² + 2 ζd ω0 s + ω0²)`, ω0 = 2π f0, DC gain 1,
     at fs_hz: `(b, a)` with `a[0] = 1` (`nanoservo design notch --json`)."""

@@ -9,6 +9,7 @@
 mod arrays;
 mod blocks;
 mod design;
+mod hysteresis;
 mod scenarios;
 
 use pyo3::prelude::*;
@@ -20,6 +21,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<blocks::Biquad>()?;
     m.add_class::<blocks::SosCascade>()?;
     m.add_class::<blocks::Fir>()?;
+    m.add_class::<hysteresis::HysteresisCompensator>()?;
     m.add_function(wrap_pyfunction!(design::design_notch, m)?)?;
     m.add_function(wrap_pyfunction!(design::c2d, m)?)?;
     m.add_function(wrap_pyfunction!(design::freqresp, m)?)?;
