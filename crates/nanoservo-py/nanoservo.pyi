@@ -105,6 +105,26 @@ class HysteresisCompensator:
     @property
     def dtype(self) -> np.dtype: ...
 
+class MisoController:
+    """The N-actuator controller (afc_core's MisoController, as the firmware and `nanoservo
+    run` run it) of an [[actuator]] scenario file, designed as `nanoservo run` designs it:
+    one tick takes the error e = r − y (µm) and returns every actuator's command (V)."""
+
+    @staticmethod
+    def from_scenario(
+        path: _Path, overrides: _Overrides = None, dtype: _DType = None
+    ) -> "MisoController": ...
+    def process(self, e: _Signal) -> np.ndarray:
+        """One tick per sample of e; commands of shape (len(e), n_actuators)."""
+    def tick(self, e: float) -> List[float]: ...
+    def reset(self) -> None:
+        """Filter registers and learned AFC coefficients back at rest."""
+    @property
+    def actuators(self) -> List[str]:
+        """The actuators' names, in the order of the command columns."""
+    @property
+    def dtype(self) -> np.dtype: ...
+
 def design_notch(fs_hz: float, f0_hz: float, zeta_num: float, zeta_den: float) -> Tuple[_Array, _Array]:
     """Matched-z notch `(s² + 2 ζn ω0 s + ω0²)/(s² + 2 ζd ω0 s + ω0²)`, ω0 = 2π f0, DC gain 1,
     at fs_hz: `(b, a)` with `a[0] = 1` (`nanoservo design notch --json`)."""

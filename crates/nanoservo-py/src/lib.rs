@@ -8,6 +8,7 @@
 
 mod arrays;
 mod blocks;
+mod controller;
 mod design;
 mod hysteresis;
 mod scenarios;
@@ -22,6 +23,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<blocks::SosCascade>()?;
     m.add_class::<blocks::Fir>()?;
     m.add_class::<hysteresis::HysteresisCompensator>()?;
+    m.add_class::<controller::MisoController>()?;
     m.add_function(wrap_pyfunction!(design::design_notch, m)?)?;
     m.add_function(wrap_pyfunction!(design::c2d, m)?)?;
     m.add_function(wrap_pyfunction!(design::freqresp, m)?)?;

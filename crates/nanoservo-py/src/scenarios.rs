@@ -72,22 +72,30 @@ fn toml_text(v: &Bound<'_, PyAny>, top: bool) -> PyResult<String> {
     )))
 }
 
-/// `--set PATH=VALUE` arguments from a dict `{path: value}`.
-fn set_args(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
-    let mut args = Vec::new();
+/// The overrides `{path: value}` as `(PATH, VALUE)` text pairs of `--set PATH=VALUE`.
+pub fn set_pairs(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
+    let mut pairs = Vec::new();
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
             let k: String = k
                 .extract()
                 .map_err(|_| PyValueError::new_err("override paths must be strings"))?;
-            args.push("--set".into());
-            args.push(format!("{k}={}", toml_text(&v, true)?));
+            pairs.push((k, toml_text(&v, true)?));
         }
     }
-    Ok(args)
+    Ok(pairs)
 }
 
-fn path_arg(path: PathBuf) -> PyResult<String> {
+/// `--set PATH=VALUE` arguments from a dict `{path: value}`.
+fn set_args(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+    Ok(set_pairs(overrides)?
+        .into_iter()
+        .flat_map(|(k, v)| ["--set".to_string(), format!("{k}={v}")])
+        .collect())
+}
+
+/// A path as the UTF-8 text the command line takes.
+pub fn path_arg(path: PathBuf) -> PyResult<String> {
     path.to_str()
         .map(str::to_string)
         .ok_or_else(|| PyValueError::new_err(format!("path {path:?} is not valid UTF-8")))
