@@ -105,6 +105,35 @@ class HysteresisCompensator:
     @property
     def dtype(self) -> np.dtype: ...
 
+class AfcBank:
+    """AFC channels (AFC-DISO paper, eqs. (12)/(13)), one per frequency (Hz, whole harmonics
+    of a common period at fs_hz, at most 32), step sizes lambdas (> 0), phases thetas_deg
+    (degrees); leakage 0, no amplitude limit. LTI equivalent of channel i, eq. (14):
+    λ (cos θ − cos(ωT + θ) z^-1) / (1 − 2 cos ωT z^-1 + z^-2)."""
+
+    def __init__(
+        self,
+        freqs_hz: Sequence[float],
+        fs_hz: float,
+        lambdas: Sequence[float],
+        thetas_deg: Sequence[float],
+        dtype: _DType = None,
+    ) -> None: ...
+    def process(self, e: _Signal) -> np.ndarray:
+        """One tick per error sample; the bank's output u in the block's dtype."""
+    def reset(self) -> None: ...
+    @property
+    def period(self) -> int:
+        """The common period M, samples."""
+    @property
+    def harmonics(self) -> List[int]:
+        """Each channel's harmonic h of the period (f = h·fs/M)."""
+    @property
+    def coefficients(self) -> Tuple[_Array, _Array]:
+        """The learned (p, q) of every channel."""
+    @property
+    def dtype(self) -> np.dtype: ...
+
 class MisoController:
     """The N-actuator controller (afc_core's MisoController, as the firmware and `nanoservo
     run` run it) of an [[actuator]] scenario file, designed as `nanoservo run` designs it:

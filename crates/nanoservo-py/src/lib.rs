@@ -6,6 +6,7 @@
 //! with the same one-line messages. Shapes and lengths are checked before any library call,
 //! so no Rust panic reaches Python.
 
+mod afc;
 mod arrays;
 mod blocks;
 mod controller;
@@ -24,6 +25,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<blocks::Fir>()?;
     m.add_class::<hysteresis::HysteresisCompensator>()?;
     m.add_class::<controller::MisoController>()?;
+    m.add_class::<afc::AfcBank>()?;
     m.add_function(wrap_pyfunction!(design::design_notch, m)?)?;
     m.add_function(wrap_pyfunction!(design::c2d, m)?)?;
     m.add_function(wrap_pyfunction!(design::freqresp, m)?)?;
