@@ -33,6 +33,7 @@ TICKS = [
     ("afc_bank11", "AFC bank, 11 channels (Table 5)", None),
     ("afc_diso_tick", "**AFC-DISO controller, previous scheme** (Table 5, whole `MisoController`)", 600),
     ("afc_diso_proposed_tick", "**AFC-DISO controller, proposed scheme** (Table 6, 6 + 5 channels)", 600),
+    ("c_module_afc_diso_tick", "`scenarios/afc_diso.toml` (proposed scheme) as the `export --format c-module` C module (arm-none-eabi-gcc, `-ffp-contract=off`)", None),
     ("fir60", "60-tap FIR, `Fir::process`", 150),
     ("hysteresis_compensator", "hysteresis compensator (eqs. (14)/(17), RK3)", None),
     ("rls3", "RLS update, 3 parameters", None),
