@@ -18,7 +18,8 @@ fn staging_dir(dir: &Path) -> PathBuf {
 }
 
 /// Runs `write(tmp)` on a fresh temporary folder, then moves its files into `dir` (created
-/// if missing; other files already in `dir` are kept, same-named files are replaced).
+/// if missing; other files already in `dir` are kept, same-named files are replaced, a
+/// sub-folder is merged into its namesake by the same rules).
 ///
 /// Errors (as one line of text): the writer's own error, or a destination that cannot be
 /// replaced (e.g. a folder where a file is to go) — in both cases nothing in `dir` changes.
@@ -47,21 +48,34 @@ fn commit(tmp: &Path, dir: &Path) -> Result<(), String> {
             .map_err(|e| format!("cannot rename into {}: {e}", dir.display()));
     }
     let mut moves = Vec::new();
+    plan_moves(tmp, dir, &mut moves)?;
+    for (src, dest) in moves {
+        std::fs::rename(&src, &dest)
+            .map_err(|e| format!("cannot move {} into place: {e}", dest.display()))?;
+    }
+    Ok(())
+}
+
+/// Adds to `moves` the renames that put the entries of `tmp` into the existing folder `dir`:
+/// a file replaces a file of the same name, a folder goes in whole if `dir` has none of its
+/// name and is merged into it entry by entry (the same rules, recursively) if it has one
+/// (`reproduce all --out DIR` twice: `DIR/afc-diso/` is refilled). A folder where a file is to
+/// go, or a file where a folder is to go, is an error, found before anything moves.
+fn plan_moves(tmp: &Path, dir: &Path, moves: &mut Vec<(PathBuf, PathBuf)>) -> Result<(), String> {
     for entry in std::fs::read_dir(tmp).map_err(|e| e.to_string())? {
         let entry = entry.map_err(|e| e.to_string())?;
-        let dest = dir.join(entry.file_name());
-        let src_is_dir = entry.path().is_dir();
-        if dest.exists() && (dest.is_dir() || src_is_dir) {
+        let (src, dest) = (entry.path(), dir.join(entry.file_name()));
+        let (src_is_dir, dest_is_dir) = (src.is_dir(), dest.is_dir());
+        if src_is_dir && dest_is_dir {
+            plan_moves(&src, &dest, moves)?;
+        } else if !dest.exists() || !(src_is_dir || dest_is_dir) {
+            moves.push((src, dest));
+        } else {
             return Err(format!(
                 "cannot replace {}: a folder and a file of the same name",
                 dest.display()
             ));
         }
-        moves.push((entry.path(), dest));
-    }
-    for (src, dest) in moves {
-        std::fs::rename(&src, &dest)
-            .map_err(|e| format!("cannot move {} into place: {e}", dest.display()))?;
     }
     Ok(())
 }
@@ -110,6 +124,38 @@ mod tests {
             "nothing may be moved in on failure"
         );
         std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// `reproduce all --out DIR` into a DIR that has the paper folders already: each is
+    /// refilled (same names replaced, others kept); a file where a folder goes is an error
+    /// before anything moves.
+    #[test]
+    fn sub_folders_merge_into_existing_ones() {
+        let d = scratch("merge");
+        let write = |t: &Path, body: &str| {
+            std::fs::create_dir_all(t.join("paper")).map_err(|e| e.to_string())?;
+            std::fs::write(t.join("paper").join("a.csv"), body).map_err(|e| e.to_string())?;
+            std::fs::write(t.join("index.html"), body).map_err(|e| e.to_string())
+        };
+        write_staged(&d, |t| write(t, "x")).unwrap();
+        std::fs::write(d.join("paper").join("old.csv"), "kept").unwrap();
+        write_staged(&d, |t| write(t, "y")).unwrap();
+        let read = |p: &str| std::fs::read_to_string(d.join(p)).unwrap();
+        assert_eq!(read("paper/a.csv"), "y");
+        assert_eq!(read("index.html"), "y");
+        assert_eq!(read("paper/old.csv"), "kept");
+
+        let f = scratch("merge-file");
+        std::fs::create_dir_all(&f).unwrap();
+        std::fs::write(f.join("paper"), "a file").unwrap();
+        let r = write_staged(&f, |t| write(t, "z"));
+        assert!(r.is_err_and(|e| e.contains("paper")));
+        assert!(
+            !f.join("index.html").exists(),
+            "nothing may be moved in on failure"
+        );
+        std::fs::remove_dir_all(&d).unwrap();
+        std::fs::remove_dir_all(&f).unwrap();
     }
 
     #[test]
