@@ -21,7 +21,8 @@ USAGE:
       frequency response (phase unwrapped from 0 Hz)
   nanoservo reproduce all|<name> [--set PATH=VALUE]... [--json] [--out DIR]
       paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
-      --out DIR also writes figures (SVG) and traces (CSV) into DIR
+      --out DIR also writes figures (SVG) and traces (CSV) into DIR/<name>/ (all: one
+      folder per paper, DIR/afc-diso/ ... DIR/miic/, and DIR/index.html)
   nanoservo reproduce list
   nanoservo run FILE.toml [--set PATH=VALUE]... [--float f64|f32] [--json] [--out DIR]
       scenario file (see scenarios/README.md): design what is `auto`, margins and

@@ -380,22 +380,22 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             }
             let mut json = serde_json::Map::new();
             let mut text = String::new();
-            // Runs the selected reproductions, writing their files (and, for `all`, the
-            // index.html of crate::html) into `dir` if given.
+            // Runs the selected reproductions, writing each one's files into `dir/NAME/` (and,
+            // for `all`, the index.html of crate::html into `dir`) if given.
             let mut reproduce_into = |dir: Option<&std::path::Path>| -> Result<(), RunError> {
                 let mut sections = Vec::new();
                 // one step per reproduction (a terminal only, crate::progress)
                 let bar = crate::progress::Progress::new(selected.len() as u64, "reproduce");
                 for r in &selected {
-                    let before = dir.map(crate::html::svg_snapshot);
-                    let o = (r.run)(&overrides, dir)
+                    let folder = dir.map(|d| r.folder(d));
+                    let o = (r.run)(&overrides, folder.as_deref())
                         .map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
-                    if let (true, Some(d), Some(b)) = (all, dir, &before) {
+                    if let (true, Some(d)) = (all, &folder) {
                         sections.push(crate::html::Section {
                             name: r.name.to_string(),
                             title: format!("{} (setup: scenarios/{})", r.title, r.file),
                             text: o.text.clone(),
-                            figures: crate::html::new_figures(d, b),
+                            figures: crate::html::figures(d),
                         });
                     }
                     if inv.json {

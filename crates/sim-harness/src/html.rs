@@ -1,10 +1,10 @@
 //! `reproduce all --out DIR` also writes `DIR/index.html`: one self-contained page (no
 //! network, no scripts) with, per reproduction, its paper-vs-ours tables (the text report)
-//! and its figures, the SVG files the reproduction wrote, inlined.
+//! and its figures, the SVG files the reproduction wrote into its folder `DIR/NAME/`
+//! ([`crate::scenarios::Reproduction::folder`]), inlined, each captioned with a link to its
+//! file (`afc-diso/fig05_base_loop.svg`).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
 
 /// The page title (also checked by the headless-browser test).
 pub const TITLE: &str = "nanoservo: paper reproductions";
@@ -12,42 +12,30 @@ pub const TITLE: &str = "nanoservo: paper reproductions";
 /// One reproduction on the page.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Section {
-    /// registry name (`afc-diso`, …), the anchor
+    /// registry name (`afc-diso`, …): the anchor, and the sub-folder of `DIR` holding its files
     pub name: String,
     /// what it reproduces
     pub title: String,
     /// the text report (paper vs ours tables)
     pub text: String,
-    /// `(file name, SVG text)` of its figures, by file name
+    /// `(file name in the folder, SVG text)` of its figures, by file name
     pub figures: Vec<(String, String)>,
 }
 
-/// `(modified, length)` of every `*.svg` in `dir` (empty if it does not exist).
-pub fn svg_snapshot(dir: &Path) -> BTreeMap<PathBuf, (Option<SystemTime>, u64)> {
-    let mut m = BTreeMap::new();
-    if let Ok(rd) = std::fs::read_dir(dir) {
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.extension().is_some_and(|x| x == "svg") {
-                if let Ok(md) = e.metadata() {
-                    m.insert(p, (md.modified().ok(), md.len()));
-                }
-            }
-        }
-    }
-    m
-}
-
-/// The SVG files of `dir` that are new or changed since `before` (what one reproduction
-/// wrote), read and sorted by name.
-pub fn new_figures(
-    dir: &Path,
-    before: &BTreeMap<PathBuf, (Option<SystemTime>, u64)>,
-) -> Vec<(String, String)> {
-    svg_snapshot(dir)
+/// Every `*.svg` of `folder` (one reproduction's folder, freshly written), read and sorted by
+/// file name; none if the folder does not exist.
+pub fn figures(folder: &Path) -> Vec<(String, String)> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(folder)
         .into_iter()
-        .filter(|(p, v)| before.get(p) != Some(v))
-        .filter_map(|(p, _)| {
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .filter_map(|p| {
             let name = p.file_name()?.to_string_lossy().into_owned();
             Some((name, std::fs::read_to_string(&p).ok()?))
         })
@@ -81,8 +69,8 @@ pub fn render(sections: &[Section]) -> String {
     o.push_str("</nav>\n<p>Every number is computed by <code>nanoservo reproduce all</code>; the tables give the paper's printed value beside ours.</p>\n");
     for s in sections {
         o.push_str(&format!(
-            "<section id=\"{}\">\n<h2>{}: {}</h2>\n<pre>{}</pre>\n",
-            escape(&s.name),
+            "<section id=\"{0}\">\n<h2>{0}: {1}</h2>\n<p>Files (figures, CSV traces): \
+             <a href=\"{0}/\">{0}/</a></p>\n<pre>{2}</pre>\n",
             escape(&s.name),
             escape(&s.title),
             escape(&s.text)
@@ -90,10 +78,10 @@ pub fn render(sections: &[Section]) -> String {
         for (name, svg) in &s.figures {
             // inline: drop an XML prolog if any, keep the <svg> element
             let body = svg.find("<svg").and_then(|i| svg.get(i..)).unwrap_or("");
+            let file = escape(&format!("{}/{name}", s.name));
             o.push_str(&format!(
-                "<figure>\n{}\n<figcaption>{}</figcaption>\n</figure>\n",
+                "<figure>\n{}\n<figcaption><a href=\"{file}\">{file}</a></figcaption>\n</figure>\n",
                 body.trim_end(),
-                escape(name)
             ));
         }
         o.push_str("</section>\n");

@@ -140,12 +140,18 @@ fn out_dir_gets_csv_and_svg() {
     let dir = std::env::temp_dir().join(format!("nanoservo-dcf-{}", std::process::id()));
     let (_, traces) = dcf::compute().unwrap();
     let files = dcf::write_outputs(&dir, &traces).unwrap();
-    for fig in ["fig4", "fig5", "fig6", "fig9", "fig10"] {
-        let p = dir.join(format!("dcf_{fig}.svg"));
+    for fig in [
+        "fig04_tyd_gamma",
+        "fig05_open_loops",
+        "fig06_closed_loops",
+        "fig09_shock",
+        "fig10_step_1000um",
+    ] {
+        let p = dir.join(format!("{fig}.svg"));
         let s = std::fs::read_to_string(&p).unwrap();
         assert!(s.starts_with("<svg") && s.contains("polyline"), "{fig}");
     }
-    let csv = std::fs::read_to_string(dir.join("dcf_step_15um_dsa.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("step_15um_dsa.csv")).unwrap();
     assert_eq!(csv.lines().next().unwrap(), "t,r,y,y1,y2,u1,u2");
     assert!(files.len() > 10);
     let _ = std::fs::remove_dir_all(&dir);

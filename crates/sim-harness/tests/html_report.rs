@@ -1,5 +1,7 @@
-//! `nanoservo reproduce all --out DIR` writes DIR/index.html: one self-contained page with
-//! every reproduction's tables and inline figures; headless Chromium loads and renders it.
+//! `nanoservo reproduce all --out DIR` writes one folder per paper (`DIR/afc-diso/`, …) with
+//! figure names of one pattern, and DIR/index.html: one self-contained page with every
+//! reproduction's tables and inline figures, each linked to its file; headless Chromium loads
+//! and renders it.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
 
 use sim_harness::html::TITLE;
@@ -49,6 +51,132 @@ fn png_size(b: &[u8]) -> (u32, u32) {
     (be(16), be(20))
 }
 
+/// `<what>` of a file name: lower-case words of letters and digits joined by `_`.
+fn is_what(s: &str) -> bool {
+    s.split('_').all(|w| {
+        !w.is_empty()
+            && w.bytes()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit())
+    })
+}
+
+/// The one figure-name pattern, `figNN_<what>.svg` (NN: the paper's figure number, two
+/// digits) or `<what>.svg` (a figure the paper does not number, not starting with `fig`);
+/// i.e. `^(fig[0-9]{2}_)?[a-z0-9]+(_[a-z0-9]+)*\.svg$` minus `fig…` names without a number.
+fn is_figure_name(name: &str) -> bool {
+    let Some(stem) = name.strip_suffix(".svg") else {
+        return false;
+    };
+    match stem.strip_prefix("fig") {
+        Some(rest) => {
+            let b = rest.as_bytes();
+            b.len() > 3
+                && b[..2].iter().all(u8::is_ascii_digit)
+                && b[2] == b'_'
+                && is_what(&rest[3..])
+        }
+        None => is_what(stem),
+    }
+}
+
+#[test]
+fn figure_name_pattern_rejects_the_old_names() {
+    for ok in [
+        "fig05_base_loop.svg",
+        "fig04_tyd_gamma.svg",
+        "fig10_step_1000um.svg",
+        "fig03_loop.svg",
+        "convergence.svg",
+        "adaptive.svg",
+    ] {
+        assert!(is_figure_name(ok), "{ok}");
+    }
+    for bad in [
+        "fig3_loop.svg",
+        "fig_adaptive.svg",
+        "fig4.svg",
+        "fig05.svg",
+        "fig05_.svg",
+        "fig123_x.svg",
+        "Fig05_x.svg",
+        "fig05-x.svg",
+        "loop.csv",
+    ] {
+        assert!(!is_figure_name(bad), "{bad}");
+    }
+}
+
+/// The names of the entries of `dir`, sorted, split into (folders, files).
+fn entries(dir: &Path) -> (Vec<String>, Vec<String>) {
+    let (mut dirs, mut files) = (Vec::new(), Vec::new());
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if e.path().is_dir() {
+            dirs.push(name);
+        } else {
+            files.push(name);
+        }
+    }
+    dirs.sort();
+    files.sort();
+    (dirs, files)
+}
+
+/// The layout of `reproduce all --out DIR`: `index.html` and one folder per paper, named by
+/// the registry; in each, figures of the one pattern and CSV traces `<what>.csv`, no paper
+/// prefix in a name (`miic/convergence.svg`, not `miic_convergence.svg`); `index.html` links
+/// exactly the SVG files that exist, each inside its paper's section.
+fn check_layout(out: &Path, page: &str) {
+    let (dirs, files) = entries(out);
+    assert_eq!(dirs, ["afc-diso", "dcf", "hysteresis", "miic"]);
+    let mut registry: Vec<&str> = sim_harness::scenarios::REGISTRY
+        .iter()
+        .map(|r| r.name)
+        .collect();
+    registry.sort_unstable();
+    assert_eq!(dirs, registry);
+    assert_eq!(files, ["index.html"]);
+    let mut on_disk = Vec::new();
+    for paper in &dirs {
+        let (sub, files) = entries(&out.join(paper));
+        assert!(sub.is_empty(), "{paper}/ has folders {sub:?}");
+        let prefix = format!("{}_", paper.split('-').next().unwrap());
+        let mut svgs = 0;
+        for f in files {
+            assert!(!f.starts_with(&prefix), "{paper}/{f}: paper prefix");
+            match f.strip_suffix(".csv") {
+                Some(what) => assert!(is_what(what), "{paper}/{f}"),
+                None => {
+                    assert!(is_figure_name(&f), "{paper}/{f} breaks the name pattern");
+                    svgs += 1;
+                    on_disk.push(format!("{paper}/{f}"));
+                }
+            }
+        }
+        assert!(svgs > 0, "{paper}/ has no figure");
+    }
+    on_disk.sort();
+    // every href="….svg" of the page, and the section each sits in
+    let mut linked = Vec::new();
+    for (i, _) in page.match_indices("href=\"") {
+        let target = &page[i + 6..];
+        let target = &target[..target.find('"').unwrap()];
+        if target.ends_with(".svg") {
+            let section = page[..i].rfind("<section id=\"").unwrap();
+            let id = &page[section + 13..];
+            let id = &id[..id.find('"').unwrap()];
+            assert!(
+                target.starts_with(&format!("{id}/")),
+                "{target} linked from section {id}"
+            );
+            linked.push(target.to_string());
+        }
+    }
+    linked.sort();
+    assert_eq!(linked, on_disk, "index.html links vs SVG files on disk");
+}
+
 #[test]
 fn reproduce_all_writes_a_self_contained_index_html_that_chromium_renders() {
     let out = tmp("all");
@@ -79,6 +207,7 @@ fn reproduce_all_writes_a_self_contained_index_html_that_chromium_renders() {
         );
     }
     assert!(page.contains(&format!("<title>{TITLE}</title>")));
+    check_layout(&out, &page);
 
     let Some(bin) = chromium() else {
         assert!(

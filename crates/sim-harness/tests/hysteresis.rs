@@ -238,10 +238,10 @@ fn json_keys_and_output_files() {
     assert_eq!(csv.lines().next(), Some("t,r,u,x,e"));
     assert_eq!(csv.lines().count(), 10_001);
     for f in [
-        "fig3_loop.svg",
-        "fig_tri5um5hz_time.svg",
-        "fig_prbs_time.svg",
-        "fig_adaptive.svg",
+        "fig03_loop.svg",
+        "fig04_tri5um5hz_time.svg",
+        "fig05_prbs_time.svg",
+        "adaptive.svg",
     ] {
         let s = std::fs::read_to_string(dir.join(f)).unwrap();
         assert!(s.starts_with("<svg"), "{f}");

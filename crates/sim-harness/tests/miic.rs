@@ -188,12 +188,12 @@ fn out_dir_gets_figures_and_convergence_csv() {
         "fig09_table1_errors.svg",
         "fig10_raster_xy.svg",
         "fig15_star_y_error.svg",
-        "miic_convergence.svg",
+        "convergence.svg",
     ] {
         let s = std::fs::read_to_string(dir.join(f)).unwrap();
         assert!(s.starts_with("<svg"), "{f}");
     }
-    let csv = std::fs::read_to_string(dir.join("miic_convergence.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("convergence.csv")).unwrap();
     // 3 + 4 + 4 cases; Table 1 has 3 learning configs (C3, C4, C4 causal), others 2; 11 trials each
     assert_eq!(csv.lines().count(), 1 + 11 * (3 * 3 + 8 * 2));
     let _ = std::fs::remove_dir_all(&dir);

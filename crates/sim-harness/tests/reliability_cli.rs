@@ -80,23 +80,64 @@ fn out_naming_a_file_exits_1_with_one_line_naming_it() {
     assert_eq!(std::fs::read_to_string(&f).unwrap(), "keep");
 }
 
-/// A write that fails part-way (here `previous.csv` is a directory) must leave the folder as it
-/// was: `reproduce --out` writes into a staging folder and moves the files in only when all of
-/// them can go there (`sim_harness::staging`).
+/// A write that fails part-way (here `afc-diso/previous.csv` is a directory) must leave the
+/// folder as it was: `reproduce --out` writes into a staging folder and moves the files in
+/// only when all of them can go there (`sim_harness::staging`).
 #[test]
 fn failed_write_leaves_out_folder_unchanged() {
     let d = scratch("blocked");
-    std::fs::create_dir(d.join("previous.csv")).unwrap();
+    std::fs::create_dir_all(d.join("afc-diso").join("previous.csv")).unwrap();
     let err = one_error_line(
         &nanoservo(&["reproduce", "afc-diso", "--out", d.to_str().unwrap()]),
         1,
     );
     assert!(err.contains("previous.csv"), "{err}");
-    let names: Vec<String> = std::fs::read_dir(&d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-        .collect();
-    assert_eq!(names, ["previous.csv"], "half-written: {names:?}");
+    let names = |dir: &Path| -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect()
+    };
+    assert_eq!(names(&d), ["afc-diso"], "half-written: {:?}", names(&d));
+    let paper = d.join("afc-diso");
+    assert_eq!(
+        names(&paper),
+        ["previous.csv"],
+        "half-written: {:?}",
+        names(&paper)
+    );
+}
+
+/// `reproduce NAME --out DIR` writes `DIR/NAME/` and nothing beside it (no `index.html`: that
+/// is `reproduce all`'s); run again into the same DIR it refills the folder, keeping a file of
+/// the user's.
+#[test]
+fn reproduce_name_writes_its_own_folder_and_refills_it() {
+    let d = scratch("one");
+    let dir = d.to_str().unwrap();
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(nanoservo(&["reproduce", "dcf", "--out", dir]));
+    std::fs::write(d.join("dcf").join("mine.txt"), "kept").unwrap();
+    ok(nanoservo(&["reproduce", "dcf", "--out", dir]));
+    let names = |dir: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&d), ["dcf"]);
+    let files = names(&d.join("dcf"));
+    assert!(
+        files.iter().any(|f| f == "fig04_tyd_gamma.svg"),
+        "{files:?}"
+    );
+    assert!(files.iter().any(|f| f == "step_15um_dsa.csv"), "{files:?}");
+    assert_eq!(
+        std::fs::read_to_string(d.join("dcf").join("mine.txt")).unwrap(),
+        "kept"
+    );
 }
 
 /// Found by the `cli_args` fuzz target: an argument containing a newline was echoed raw, so

@@ -587,8 +587,9 @@ fn cumulative_j(tr: &Trace) -> Vec<f64> {
         .collect()
 }
 
-/// Writes the CSV traces and the SVG figures (analogues of Figs. 4–6, 9, 10) of the paper's
-/// file into `dir`.
+/// Writes the CSV traces (`<trace>.csv`) and the SVG figures (analogues of Figs. 4–6, 9, 10:
+/// `fig04_tyd_gamma.svg`, `fig05_open_loops.svg`, `fig06_closed_loops.svg`, `fig09_shock.svg`,
+/// `fig10_step_1000um.svg`) of the paper's file into `dir`.
 pub fn write_outputs(
     dir: &std::path::Path,
     traces: &[(String, Trace)],
@@ -616,7 +617,7 @@ pub fn write_outputs_for(
         Ok(())
     };
     for (name, tr) in traces {
-        put(&format!("dcf_{name}.csv"), &csv(tr))?;
+        put(&format!("{name}.csv"), &csv(tr))?;
     }
     let d = dd.design.clone();
     let st = &dd.setup;
@@ -647,7 +648,7 @@ pub fn write_outputs_for(
     let [m1, _] = bode_pair("Fig. 4(a) T_yd", &f, &tyd_ref);
     let [m2, p2] = bode_pair("Fig. 4(b) Gamma", &f, &gam_ref);
     put(
-        "dcf_fig4.svg",
+        "fig04_tyd_gamma.svg",
         &Figure::new("Fig. 4 analogue: T_yd (eq. 25) and Gamma (eq. 27)")
             .panel(m1)
             .panel(m2)
@@ -665,7 +666,7 @@ pub fn write_outputs_for(
         ],
     );
     put(
-        "dcf_fig5.svg",
+        "fig05_open_loops.svg",
         &Figure::new("Fig. 5 analogue: DSA open loops")
             .panel(m)
             .panel(p)
@@ -696,7 +697,7 @@ pub fn write_outputs_for(
         ],
     );
     put(
-        "dcf_fig6.svg",
+        "fig06_closed_loops.svg",
         &Figure::new("Fig. 6 analogue: T_yr, T_1, T_2")
             .panel(m)
             .panel(p)
@@ -711,9 +712,11 @@ pub fn write_outputs_for(
             .ok_or_else(|| format!("missing trace {n}"))
     };
     for (num_fig, dsa, single) in [
-        ("9", "shock_dsa", "shock_single"),
-        ("10", "step_1000um_dsa", "step_1000um_single"),
+        (9, "shock_dsa", "shock_single"),
+        (10, "step_1000um_dsa", "step_1000um_single"),
     ] {
+        // named like its traces: fig09_shock.svg beside shock_dsa.csv
+        let what = dsa.strip_suffix("_dsa").unwrap_or(dsa);
         let (a, b) = (find(dsa)?, find(single)?);
         let t: Vec<f64> = (0..a.len()).map(|k| 1e3 * a.t(k)).collect();
         let j = Panel::new(
@@ -744,7 +747,7 @@ pub fn write_outputs_for(
             ))
             .panel(time_panel("(b) single stage input", b, &[("u1", 4)], "[V]"))
             .panel(j);
-        put(&format!("dcf_fig{num_fig}.svg"), &fig.render())?;
+        put(&format!("fig{num_fig:02}_{what}.svg"), &fig.render())?;
     }
     Ok(written)
 }

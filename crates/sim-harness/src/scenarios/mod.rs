@@ -32,8 +32,19 @@ pub struct Reproduction {
     pub file: &'static str,
     /// Runs it on its paper file (`scenarios/<paper>.toml`) with the given overrides (dotted
     /// paths, `reproduce NAME --set PATH=VALUE`; none = the paper's setup); with `Some(dir)` it
-    /// also writes its files (figures, traces) into `dir`.
+    /// also writes its files (figures, traces) into `dir` itself. `reproduce … --out DIR`
+    /// gives it its own sub-folder, [`Reproduction::folder`].
     pub run: fn(&[Override], Option<&std::path::Path>) -> Result<ReproductionOutput, String>,
+}
+
+impl Reproduction {
+    /// The folder of this reproduction's files under `reproduce … --out DIR`: `DIR/NAME/`
+    /// (`DIR/afc-diso/`, …). Inside it the figures are `figNN_<what>.svg` (NN: the paper's
+    /// figure number, two digits) or `<what>.svg` for a figure the paper does not number; the
+    /// traces are `<what>.csv`.
+    pub fn folder(&self, dir: &std::path::Path) -> std::path::PathBuf {
+        dir.join(self.name)
+    }
 }
 
 /// Every reproduction, in the order `reproduce all` runs them.

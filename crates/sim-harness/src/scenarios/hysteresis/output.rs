@@ -121,14 +121,15 @@ pub fn write(
             .with(Series::line("linear feed-forward", rl, xl))
             .with(Series::line("compensated (neighbouring set)", rc, xc)),
         );
-        put("fig3_loop.svg", &fig3.render())?;
+        put("fig03_loop.svg", &fig3.render())?;
     }
     for (tag, n, set) in &figs {
-        let title = match set.reference {
+        // the paper's figure number: 4 for a triangle set, 5 for the PRBS
+        let (number, title) = match set.reference {
             SetReference::Triangle { .. } => {
-                format!("Fig. 4(a,b) analogue: {} triangle", set.name)
+                (4, format!("Fig. 4(a,b) analogue: {} triangle", set.name))
             }
-            SetReference::Prbs => format!("Fig. 5 analogue: {}", set.name),
+            SetReference::Prbs => (5, format!("Fig. 5 analogue: {}", set.name)),
         };
         let mut fig = Figure::new(&title);
         for (mode, label) in [
@@ -151,7 +152,7 @@ pub fn write(
                     .with(Series::line("e = r - x", t, e)),
                 );
         }
-        put(&format!("fig_{tag}_time.svg"), &fig.render())?;
+        put(&format!("fig{number:02}_{tag}_time.svg"), &fig.render())?;
     }
     let title = match &setup.adaptive {
         Some(a) => format!(
@@ -174,6 +175,6 @@ pub fn write(
         ))
         .hline(super::RECOVERY_UM, &format!("{} um", super::RECOVERY_UM)),
     );
-    put("fig_adaptive.svg", &fig.render())?;
+    put("adaptive.svg", &fig.render())?;
     Ok(files)
 }

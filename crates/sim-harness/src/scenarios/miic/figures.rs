@@ -273,7 +273,7 @@ pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
         }
         conv = conv.panel(p);
     }
-    put("miic_convergence.csv", &csv)?;
-    put("miic_convergence.svg", &conv.render())?;
+    put("convergence.csv", &csv)?;
+    put("convergence.svg", &conv.render())?;
     Ok(written)
 }
