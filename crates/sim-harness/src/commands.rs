@@ -180,19 +180,19 @@ fn read_source(path: &Path) -> Result<(String, PathBuf), RunError> {
 }
 
 /// Reads and parses a scenario file with the `--set` overrides applied (none: exactly
-/// [`sf::parse_file`]). Returns the scenario and the text it was parsed from.
+/// [`sf::parse_file`]). Returns the scenario and the text it was parsed from, with what it
+/// takes to move an error found in that text back to the user's file
+/// ([`overrides::Rewritten::relocate`]; errors returned here are already moved).
 pub fn load_scenario(
     path: &Path,
     sets: &[(String, String)],
-) -> Result<(Scenario, String), RunError> {
-    if sets.is_empty() {
-        return sf::parse_file(path).map_err(RunError::Scenario);
-    }
+) -> Result<(Scenario, overrides::Rewritten), RunError> {
     let name = path.display().to_string();
     let (src, dir) = read_source(path)?;
-    let src = overrides::apply(&src, &name, &set_values(sets)).map_err(RunError::Scenario)?;
-    let s = sf::parse(&src, &name, &dir).map_err(RunError::Scenario)?;
-    Ok((s, src))
+    let text =
+        overrides::rewrite(&src, &name, &set_values(sets), "--set").map_err(RunError::Scenario)?;
+    let s = sf::parse(&text.text, &name, &dir).map_err(|e| RunError::Scenario(text.relocate(e)))?;
+    Ok((s, text))
 }
 
 /// Runs a parsed invocation and returns what to print on stdout.
@@ -258,10 +258,11 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             sets,
             float,
         } => {
-            let (sc, src) = load_scenario(file, sets)?;
+            let (sc, text) = load_scenario(file, sets)?;
+            let (src, at_user) = (&text.text, |e| RunError::Scenario(text.relocate(e)));
             let name = file.display().to_string();
-            if let Some(r) = crate::sections::run(&sc, &name, &src) {
-                let r = r.map_err(RunError::Scenario)?;
+            if let Some(r) = crate::sections::run(&sc, &name, src) {
+                let r = r.map_err(at_user)?;
                 if let Some(dir) = out {
                     r.write(dir).map_err(RunError::Failed)?;
                 }
@@ -270,8 +271,7 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                 }
                 return Ok(r.text);
             }
-            let r =
-                crate::run::run_scenario(&sc, &name, &src, *float).map_err(RunError::Scenario)?;
+            let r = crate::run::run_scenario(&sc, &name, src, *float).map_err(at_user)?;
             if let Some(dir) = out {
                 crate::run::write_outputs(&r, dir).map_err(|m| {
                     RunError::Scenario(ScenarioError {
@@ -296,13 +296,14 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                 return crate::export::export_file(file, *format, *convention)
                     .map_err(RunError::Scenario);
             }
-            let (sc, src) = load_scenario(file, sets)?;
+            let (sc, text) = load_scenario(file, sets)?;
+            let (src, at_user) = (&text.text, |e| RunError::Scenario(text.relocate(e)));
             let name = file.display().to_string();
-            if let Some(r) = crate::sections::export(&sc, &name, &src, *format, *convention) {
-                return r.map_err(RunError::Scenario);
+            if let Some(r) = crate::sections::export(&sc, &name, src, *format, *convention) {
+                return r.map_err(at_user);
             }
             // as export::export_file, on the overridden scenario
-            let d = crate::run::design(&sc, &name, &src).map_err(RunError::Scenario)?;
+            let d = crate::run::design(&sc, &name, src).map_err(at_user)?;
             let title = if sc.name.is_empty() {
                 file.file_stem()
                     .map_or("scenario".into(), |x| x.to_string_lossy().into_owned())

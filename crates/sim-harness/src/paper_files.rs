@@ -53,7 +53,8 @@ pub fn paper_file(file: &str) -> Result<PaperFile, String> {
 }
 
 /// Parses `scenarios/{file}` with `overrides` applied (dotted paths, see
-/// [`overrides::apply`]); returns the scenario and the text it was parsed from.
+/// [`overrides::rewrite`]; a parse error is located in the paper's file or at the override);
+/// returns the scenario and the text it was parsed from.
 pub fn load(
     file: &str,
     overrides: &[(String, toml::Value)],
@@ -64,9 +65,9 @@ pub fn load(
         message: m,
     })?;
     let name = format!("scenarios/{}", p.file);
-    let src = overrides::apply(p.src, &name, overrides)?;
-    let s = sf::parse(&src, &name, Path::new("scenarios"))?;
-    Ok((s, src))
+    let text = overrides::rewrite(p.src, &name, overrides, "--set")?;
+    let s = sf::parse(&text.text, &name, Path::new("scenarios")).map_err(|e| text.relocate(e))?;
+    Ok((s, text.text))
 }
 
 #[cfg(test)]

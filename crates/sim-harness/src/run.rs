@@ -246,6 +246,14 @@ impl Ctx<'_> {
     ) -> Result<T, ScenarioError> {
         Err(located(self.file, self.src, span, msg))
     }
+
+    /// The span of the value at dotted `path` ([`sf::spans::SpanIndex`]), or `fallback`
+    /// (e.g. its section's header) if the text has no such value.
+    fn value_span(&self, path: &str, fallback: core::ops::Range<usize>) -> core::ops::Range<usize> {
+        sf::spans::SpanIndex::new(self.src)
+            .value(path)
+            .unwrap_or(fallback)
+    }
 }
 
 /// The plant of the file discretized twice (ZOH): `(plant, well-conditioned state space,
@@ -255,6 +263,7 @@ impl Ctx<'_> {
 /// partial fractions; its state space is then the balanced form as written too.
 fn discretize(
     ctx: &Ctx<'_>,
+    at: &str,
     p: &toml::Spanned<sf::Plant>,
     ts: f64,
 ) -> Result<(DiscretePlant, DiscreteSs, DiscreteSs), ScenarioError> {
@@ -262,6 +271,22 @@ fn discretize(
     let pl = p.get_ref();
     let fail =
         |e: diso_plant::PlantError| located(ctx.file, ctx.src, span.clone(), format!("plant: {e}"));
+    // a modal plant's errors about one value, at that value (`at` = `actuator[i]`)
+    let modal_fail = |e: diso_plant::PlantError| match e {
+        diso_plant::PlantError::NonPositiveDamping { index, zeta } => located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.modes[{index}].zeta"), span.clone()),
+            format!("plant: damping ratio modes[{index}].zeta = {zeta} must be > 0"),
+        ),
+        diso_plant::PlantError::NegativeMassRatio { .. } => located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.added_mass_ratio"), span.clone()),
+            format!("plant: {e}"),
+        ),
+        e => fail(e),
+    };
     let need = |what: &str| {
         located(
             ctx.file,
@@ -297,9 +322,9 @@ fn discretize(
                     .map(|m| Mode::from_hz(m.alpha, m.zeta, m.f0_hz))
                     .collect(),
             )
-            .map_err(fail)?;
+            .map_err(modal_fail)?;
             let g = match pl.added_mass_ratio {
-                Some(mu) => g.mass_loaded(mu).map_err(fail)?,
+                Some(mu) => g.mass_loaded(mu).map_err(modal_fail)?,
                 None => g,
             };
             let ss = g.c2d_zoh(ts).map_err(fail)?;
@@ -494,8 +519,11 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         );
     }
     let mut acts = Vec::new();
-    for a in actuators.get_ref() {
-        let (plant, plant_ss, plant_check) = discretize(&ctx, &a.plant, ts)?;
+    for (i, a) in actuators.get_ref().iter().enumerate() {
+        let at = format!("actuator[{i}]");
+        // an error about one value of this actuator, at that value (else at its plant)
+        let at_value = |key: &str| ctx.value_span(&format!("{at}.{key}"), a.plant.span());
+        let (plant, plant_ss, plant_check) = discretize(&ctx, &at, &a.plant, ts)?;
         let (num, den, cspan) = match &a.controller {
             Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
             None => (vec![1.0], vec![1.0], actuators.span()),
@@ -521,13 +549,32 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 )
             })?;
         let mut notches = Vec::new();
-        for n in &a.notch {
+        for (j, n) in a.notch.iter().enumerate() {
             let sp = n.span();
             let v = n.get_ref();
+            // a notch's errors about one value, at that value, named as in the file
+            let notch_fail = |e: diso_plant::PlantError| match e {
+                diso_plant::PlantError::NonPositiveDamping { index, zeta } => {
+                    let key = if index == 0 { "zeta_num" } else { "zeta_den" };
+                    located(
+                        file,
+                        src,
+                        ctx.value_span(&format!("{at}.notch[{j}].{key}"), sp.clone()),
+                        format!("notch: damping ratio {key} = {zeta} must be > 0"),
+                    )
+                }
+                diso_plant::PlantError::AboveNyquist { .. }
+                | diso_plant::PlantError::NonPositiveFrequency { .. } => located(
+                    file,
+                    src,
+                    ctx.value_span(&format!("{at}.notch[{j}].f0_hz"), sp.clone()),
+                    format!("notch: {e}"),
+                ),
+                e => located(file, src, sp.clone(), format!("notch: {e}")),
+            };
             let bq = match (v.f0_hz, v.zeta_num, v.zeta_den, v.b, v.a) {
                 (Some(f0), Some(zn), Some(zd), None, None) => {
-                    diso_plant::notch::matched_notch(fs, f0, zn, zd)
-                        .map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))?
+                    diso_plant::notch::matched_notch(fs, f0, zn, zd).map_err(notch_fail)?
                 }
                 (None, None, None, Some(b), Some(aa)) => Biquad::new(b, aa)
                     .map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))?,
@@ -543,7 +590,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         let limit = match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
             (Some(_), true, _) => {
                 return ctx.err(
-                    a.plant.span(),
+                    at_value("command_limit_from_stroke"),
                     format!(
                         "actuator `{}`: give command_limit or command_limit_from_stroke, not both",
                         a.name
@@ -552,7 +599,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
             }
             (None, true, None) => {
                 return ctx.err(
-                    a.plant.span(),
+                    at_value("command_limit_from_stroke"),
                     format!(
                         "actuator `{}`: command_limit_from_stroke needs `stroke`",
                         a.name
@@ -569,7 +616,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                     located(
                         file,
                         src,
-                        a.plant.span(),
+                        at_value("stroke"),
                         format!(
                             "command limit of `{}` from stroke {stroke} and DC gain {dc}: {e}",
                             a.name
@@ -581,7 +628,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 located(
                     file,
                     src,
-                    a.plant.span(),
+                    at_value("command_limit"),
                     format!("command_limit of `{}`: {e}", a.name),
                 )
             })?),

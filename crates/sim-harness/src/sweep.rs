@@ -3,7 +3,7 @@
 //! parallel on all cores), and the stability boundaries refined by bisection.
 //!
 //! # What is computed per value
-//! The value replaces `PATH` in the file's text ([`overrides::apply`], dotted paths such as
+//! The value replaces `PATH` in the file's text ([`overrides::rewrite`], dotted paths such as
 //! `actuator[1].plant.modes[1].f0_hz` or `actuator[0].afc.lambda`), the text is parsed and
 //! designed ([`crate::run::design`]) and analysed with the loop report of `nanoservo run`
 //! ([`crate::run::loop_report`] through [`crate::run::run_scenario`]). The row reports **the
@@ -11,7 +11,9 @@
 //! else the base loop ([`SweepReport::loop_name`]). With `--simulate` the scenario's
 //! simulation runs too and the row has its error RMS (over the file's evaluation window).
 //! A value the design rejects (λ ≤ 0, a mode or notch above Nyquist, an unstable matched
-//! pole, …) gives a row with `error` set and no numbers; the sweep goes on.
+//! pole, …) gives a row with `error` set and no numbers; the sweep goes on. The error names the
+//! line of the user's file, or the override it is about (`--param 'PATH=VALUE': …`,
+//! `--set 'PATH=VALUE': …`), never a line of the rewritten text.
 //!
 //! # Stability boundaries
 //! Between two neighbouring grid values whose rows are both valid and differ in `stability`
@@ -222,6 +224,8 @@ fn check_param(src: &str, file: &str, path: &str) -> Result<bool, ScenarioError>
 
 /// The prepared sweep: the file's text with the `--set` overrides applied.
 struct Ctx<'a> {
+    /// The file's text with the `--set` overrides applied ([`Ctx::at_user`]).
+    text: overrides::Rewritten,
     src: String,
     file: &'a str,
     base_dir: &'a Path,
@@ -231,7 +235,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// The scenario at `value` (an error message on one line if it does not parse).
-    fn scenario(&self, value: f64) -> Result<(Scenario, String), String> {
+    fn scenario(&self, value: f64) -> Result<(Scenario, overrides::Rewritten), String> {
         let v = if self.integer {
             if value.fract() != 0.0 || !value.is_finite() || value.abs() > 9.0e15 {
                 return Err(format!("{} is an integer; {value} is not", self.param));
@@ -240,10 +244,26 @@ impl Ctx<'_> {
         } else {
             Value::Float(value)
         };
-        let src = overrides::apply(&self.src, self.file, &[(self.param.to_string(), v)])
-            .map_err(|e| e.to_string())?;
-        let s = sf::parse(&src, self.file, self.base_dir).map_err(|e| e.to_string())?;
-        Ok((s, src))
+        let row = overrides::rewrite(
+            &self.src,
+            self.file,
+            &[(self.param.to_string(), v)],
+            "--param",
+        )
+        .map_err(|e| self.at_user(None, e))?;
+        let s = sf::parse(&row.text, self.file, self.base_dir)
+            .map_err(|e| self.at_user(Some(&row), e))?;
+        Ok((s, row))
+    }
+
+    /// `e`, found in the text of one value (`row`, or the `--set` text), as one line located
+    /// in the user's file or at the `--param`/`--set` override it is about.
+    fn at_user(&self, row: Option<&overrides::Rewritten>, e: ScenarioError) -> String {
+        let e = match row {
+            Some(r) => r.relocate(e),
+            None => e,
+        };
+        self.text.relocate(e).to_string().replace('\n', " ")
     }
 
     fn row(&self, value: f64, simulate: bool) -> SweepRow {
@@ -258,11 +278,12 @@ impl Ctx<'_> {
             error_rms: None,
             error: None,
         };
-        let out = self.scenario(value).and_then(|(mut s, src)| {
+        let out = self.scenario(value).and_then(|(mut s, row)| {
             if !simulate {
                 s.duration_s = 0.0;
             }
-            run::run_scenario(&s, self.file, &src, run::FloatType::F64).map_err(|e| e.to_string())
+            run::run_scenario(&s, self.file, &row.text, run::FloatType::F64)
+                .map_err(|e| self.at_user(Some(&row), e))
         });
         match out {
             Err(e) => row.error = Some(e.replace('\n', " ")),
@@ -284,8 +305,8 @@ impl Ctx<'_> {
     /// Stability at `value` only (the bisection): the design and the verdict that `run`
     /// decides stability with (`"stable"`, `"marginal"`, `"unstable"`, `"unresolved"`).
     fn stability(&self, value: f64) -> Result<&'static str, String> {
-        let (s, src) = self.scenario(value)?;
-        let d = run::design(&s, self.file, &src).map_err(|e| e.to_string())?;
+        let (s, row) = self.scenario(value)?;
+        let d = run::design(&s, self.file, &row.text).map_err(|e| self.at_user(Some(&row), e))?;
         Ok(d.stability(d.has_afc())?.verdict().name())
     }
 }
@@ -375,8 +396,9 @@ pub fn sweep(
     if spec.spacing == Spacing::Log && !(spec.from > 0.0 && spec.to > 0.0) {
         return Err(fail("--log needs --from and --to > 0".to_string()));
     }
-    let src = overrides::apply(src, file, sets)?;
-    let s0 = sf::parse(&src, file, base_dir)?;
+    let text = overrides::rewrite(src, file, sets, "--set")?;
+    let src = text.text.clone();
+    let s0 = sf::parse(&src, file, base_dir).map_err(|e| text.relocate(e))?;
     for (present, section) in [
         (s0.hysteresis.is_some(), "[hysteresis]"),
         (s0.dual_stage.is_some(), "[dual_stage]"),
@@ -390,6 +412,7 @@ pub fn sweep(
     }
     let integer = check_param(&src, file, &spec.param)?;
     let ctx = Ctx {
+        text,
         src,
         file,
         base_dir,

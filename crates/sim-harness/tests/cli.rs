@@ -464,3 +464,75 @@ fn progress_bar_is_drawn_on_a_terminal_and_never_with_json() {
     serde_json::from_str::<serde_json::Value>(&json).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14 §3: a bad value given with `--set` is reported as the override itself, one line,
+/// exit 2 — never at a line of the rewritten text (it was reported at a notch's line); the
+/// same for a sweep's error rows (`--param`), and a mistake in the file itself stays at the
+/// user's line whatever is overridden.
+#[test]
+fn bad_set_values_and_sweep_rows_name_the_override() {
+    let f = scenario("afc_diso.toml");
+    let out = nanoservo(&["run", &f, "--set", "actuator[0].plant.modes[0].zeta=-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "nanoservo: error: {f}: --set 'actuator[0].plant.modes[0].zeta=-1': plant: damping \
+             ratio modes[0].zeta = -1 must be > 0"
+        )
+    );
+    let out = nanoservo(&["run", &f, "--set", "actuator[0].afc.lambda=[1, \"x\"]"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "nanoservo: error: {f}: --set 'actuator[0].afc.lambda=[1, \"x\"]': expected a number \
+             (the same for every channel) or an array of numbers (one per harmonic)"
+        )
+    );
+    let j = stdout_json(&nanoservo(&[
+        "sweep",
+        &f,
+        "--param",
+        "actuator[1].notch[0].zeta_den",
+        "--from",
+        "-0.5",
+        "--to",
+        "0.5",
+        "--steps",
+        "2",
+        "--json",
+        "--set",
+        "duration_s=0",
+    ]));
+    assert_eq!(
+        j["rows"][0]["error"].as_str(),
+        Some(
+            format!(
+                "{f}: --param 'actuator[1].notch[0].zeta_den=-0.5': notch: damping ratio \
+                 zeta_den = -0.5 must be > 0"
+            )
+            .as_str()
+        )
+    );
+    assert!(j["rows"][1]["error"].is_null(), "{}", j["rows"][1]);
+    // the file's own mistake, another value overridden: at the user's line of that value
+    let src = std::fs::read_to_string(&f).unwrap();
+    let (line, _) = src
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.starts_with("zeta_den = 0.40"))
+        .unwrap();
+    let bad = std::env::temp_dir().join(format!("nanoservo-cli-{}-bad.toml", std::process::id()));
+    std::fs::write(&bad, src.replacen("zeta_den = 0.40", "zeta_den = -0.40", 1)).unwrap();
+    let b = bad.display().to_string();
+    let out = nanoservo(&["run", &b, "--set", "duration_s=0"]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "nanoservo: error: {b}:{}:12: notch: damping ratio zeta_den = -0.4 must be > 0",
+            line + 1
+        )
+    );
+    let _ = std::fs::remove_file(&bad);
+}

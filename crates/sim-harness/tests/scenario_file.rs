@@ -114,11 +114,11 @@ fn bad_scenario_files_give_one_located_message() {
         m.starts_with("bad.toml:7:") && m.contains("zeta_num"),
         "{m}"
     );
-    // a notch above Nyquist
+    // a notch above Nyquist: at its f0_hz (line 8)
     let m = bad(&format!(
         "{GOOD_HEAD}[[actuator.notch]]\nf0_hz = 600.0\nzeta_num = 0.1\nzeta_den = 0.5\n"
     ));
-    assert!(m.starts_with("bad.toml:7:") && m.contains("notch"), "{m}");
+    assert!(m.starts_with("bad.toml:8:9:") && m.contains("notch"), "{m}");
     // theta count mismatch
     let m = bad(&format!(
         "{GOOD_HEAD}[actuator.afc]\nharmonics_hz = [10.0, 20.0]\nlambda = 0.1\ntheta_deg = [1.0]\n"
@@ -127,9 +127,9 @@ fn bad_scenario_files_give_one_located_message() {
         m.starts_with("bad.toml:7:") && m.contains("theta_deg has 1 values for 2"),
         "{m}"
     );
-    // a negative added mass, located at the plant table (line 4)
+    // a negative added mass, located at its value (line 7)
     let m = bad(&format!("{GOOD_HEAD}added_mass_ratio = -0.5\n"));
-    assert!(m.starts_with("bad.toml:4:") && m.contains("-0.5"), "{m}");
+    assert!(m.starts_with("bad.toml:7:20:") && m.contains("-0.5"), "{m}");
     // added mass on a plant that has no modes to load
     let m = bad(&GOOD_HEAD.replace(
         "kind = \"modal\"\nmodes = [{ f0_hz = 100.0, zeta = 0.05, alpha = 1000.0 }]\n",
@@ -143,6 +143,102 @@ fn bad_scenario_files_give_one_located_message() {
     let m = bad(&GOOD_HEAD.replace("sample_rate_hz = 1000.0\n", ""));
     assert!(m.contains("missing field `sample_rate_hz`"), "{m}");
     assert!(!m.contains('\n'));
+}
+
+/// Damping and limit errors point at the offending value's line and column, not at their
+/// section's header, and name the value as the file does (`zeta_den`, `modes[0].zeta`); a
+/// value that is neither a number nor an array of numbers is described by the shape expected,
+/// not by serde's `untagged enum` wording.
+#[test]
+fn damping_and_limit_errors_point_at_the_offending_value() {
+    let head = "sample_rate_hz = 1000.0\n[[actuator]]\nname = \"a\"\n";
+    let plant = "[actuator.plant]\nkind = \"modal\"\nmodes = [{ f0_hz = 100.0, zeta = 0.05, alpha = 1000.0 }]\n";
+    let cases = [
+        (
+            format!("{head}{}", plant.replace("zeta = 0.05", "zeta = -0.05")),
+            "bad.toml:6:34: plant: damping ratio modes[0].zeta = -0.05 must be > 0",
+        ),
+        (
+            format!("{head}{plant}[[actuator.notch]]\nf0_hz = 50.0\nzeta_num = 0.1\nzeta_den = -0.5\n"),
+            "bad.toml:10:12: notch: damping ratio zeta_den = -0.5 must be > 0",
+        ),
+        (
+            format!("{head}{plant}[[actuator.notch]]\nf0_hz = 50.0\nzeta_num = 0.0\nzeta_den = 0.5\n"),
+            "bad.toml:9:12: notch: damping ratio zeta_num = 0 must be > 0",
+        ),
+        (
+            format!("{head}command_limit = [1.0, -1.0]\n{plant}"),
+            "bad.toml:4:17: command_limit of `a`: range [1, -1] is invalid: min must be <= max",
+        ),
+        (
+            format!("{head}command_limit_from_stroke = true\n{plant}"),
+            "bad.toml:4:29: actuator `a`: command_limit_from_stroke needs `stroke`",
+        ),
+        (
+            format!("{head}command_limit = [-1.0, 1.0]\ncommand_limit_from_stroke = true\nstroke = 1.0\n{plant}"),
+            "bad.toml:5:29: actuator `a`: give command_limit or command_limit_from_stroke, not both",
+        ),
+        (
+            format!("{head}{plant}[actuator.afc]\nharmonics_hz = [10.0]\nlambda = \"x\"\n"),
+            "bad.toml:9:10: expected a number (the same for every channel) or an array of numbers (one per harmonic)",
+        ),
+        (
+            format!("{head}{plant}[actuator.afc]\nharmonics_hz = [10.0]\nlambda = 0.1\ntheta_deg = 3.0\n"),
+            "bad.toml:10:13: expected \"auto\" or an array of degrees (one per harmonic)",
+        ),
+    ];
+    for (src, expected) in cases {
+        assert_eq!(bad(&src), expected, "{src}");
+    }
+}
+
+/// A `--set` (here through [`overrides::rewrite`], as `run`/`export`/`sweep` do) never moves
+/// an error to a line of the rewritten text: an error at the overridden value (or below it)
+/// names the override, any other is at its line in the user's own text.
+#[test]
+fn errors_with_overrides_name_the_override_or_the_users_line() {
+    use sim_harness::scenario_file::overrides::{parse_value, rewrite};
+    let src = format!(
+        "# a comment the rewrite drops\n{GOOD_HEAD}[[actuator.notch]]\nf0_hz = 50.0\nzeta_num = 0.1\nzeta_den = -0.5\n"
+    );
+    let located = |sets: &[(&str, &str)]| {
+        let sets: Vec<(String, toml::Value)> = sets
+            .iter()
+            .map(|(p, v)| (p.to_string(), parse_value(v)))
+            .collect();
+        let text = rewrite(&src, "user.toml", &sets, "--set").unwrap();
+        let e = match parse(&text.text, "user.toml", Path::new(".")) {
+            Err(e) => e,
+            Ok(s) => run_scenario(&s, "user.toml", &text.text, FloatType::F64)
+                .err()
+                .unwrap(),
+        };
+        text.relocate(e).to_string()
+    };
+    // the file's own mistake, with an unrelated override: the user's line 11
+    assert_eq!(
+        located(&[("duration_s", "0")]),
+        "user.toml:11:12: notch: damping ratio zeta_den = -0.5 must be > 0"
+    );
+    assert_eq!(
+        located(&[("actuator[0].plant.modes[0].zeta", "-1")]),
+        "user.toml: --set 'actuator[0].plant.modes[0].zeta=-1': plant: damping ratio modes[0].zeta = -1 must be > 0"
+    );
+    assert_eq!(
+        located(&[
+            ("actuator[0].notch[0].zeta_den", "0.5"),
+            ("actuator[0].stroke", "\"far\"")
+        ]),
+        "user.toml: --set 'actuator[0].stroke=\"far\"': invalid type: string \"far\", expected f64"
+    );
+    // an error at a table holding an override is at that table's line in the user's file
+    assert_eq!(
+        located(&[
+            ("actuator[0].notch[0].zeta_den", "0.5"),
+            ("actuator[0].notch[0].b", "[1, 0, 0]")
+        ]),
+        "user.toml:8:1: notch: expected either f0_hz, zeta_num and zeta_den, or b and a"
+    );
 }
 
 fn tmp(name: &str) -> PathBuf {

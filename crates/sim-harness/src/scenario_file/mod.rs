@@ -15,6 +15,7 @@ pub mod coupled;
 pub mod dual_stage;
 pub mod hysteresis;
 pub mod overrides;
+pub mod spans;
 
 use core::fmt;
 use serde::Deserialize;
@@ -236,7 +237,10 @@ pub struct AfcSpec {
 
 /// A scalar for every channel or one value per channel.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected a number (the same for every channel) or an array of numbers (one per harmonic)"
+)]
 pub enum OneOrMany {
     /// The same value everywhere.
     One(f64),
@@ -246,7 +250,10 @@ pub enum OneOrMany {
 
 /// θ given or designed.
 #[derive(Clone, Debug, Default, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected \"auto\" or an array of degrees (one per harmonic)"
+)]
 pub enum Theta {
     /// `"auto"`.
     #[default]

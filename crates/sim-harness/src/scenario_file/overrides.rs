@@ -106,12 +106,100 @@ pub fn parse_value(text: &str) -> Value {
     }
 }
 
+/// How an override was given on the command line, for messages: `--set 'PATH=VALUE'` or
+/// `--param 'PATH=VALUE'` (the value as TOML).
+pub fn label(flag: &str, path: &str, value: &Value) -> String {
+    format!("{flag} '{path}={}'", value.to_string().trim())
+}
+
+/// A scenario text with overrides applied, and what it takes to point an error found in it
+/// back at the user's own file.
+#[derive(Clone, Debug)]
+pub struct Rewritten {
+    /// The text to parse (the file's text itself when there are no overrides).
+    pub text: String,
+    original: String,
+    /// `(path, label)` of each override, [`label`].
+    overrides: Vec<(String, String)>,
+}
+
+impl Rewritten {
+    /// `e`, found in [`Rewritten::text`], moved to the user's file: an error at a value
+    /// that an override set (or below one) is reported as `--set 'PATH=VALUE': …` without a
+    /// line; any other is reported at the line and column of the same key or value in the
+    /// original file. Errors without a position, or with no overrides, are unchanged.
+    pub fn relocate(&self, e: ScenarioError) -> ScenarioError {
+        let Some(at) = e.at.filter(|_| !self.overrides.is_empty()) else {
+            return e;
+        };
+        let pos = super::spans::offset_of(&self.text, at);
+        let here = super::spans::SpanIndex::new(&self.text);
+        let Some((path, part, start)) = here.at(pos) else {
+            return ScenarioError { at: None, ..e };
+        };
+        let below = |o: &str| {
+            path == o
+                || path
+                    .strip_prefix(o)
+                    .is_some_and(|r| r.starts_with('.') || r.starts_with('['))
+        };
+        if let Some((_, label)) = self.overrides.iter().find(|(o, _)| below(o)) {
+            return ScenarioError {
+                at: None,
+                message: format!("{label}: {}", e.message),
+                ..e
+            };
+        }
+        let there = super::spans::SpanIndex::new(&self.original);
+        match there.span(path, part) {
+            Some(r) => {
+                let p = (r.start + (pos - start)).min(r.end.max(r.start));
+                ScenarioError {
+                    at: Some(super::line_col(&self.original, p)),
+                    ..e
+                }
+            }
+            None => ScenarioError { at: None, ..e },
+        }
+    }
+}
+
+/// `src` with every `(path, value)` applied, labelled `flag` (`--set` or `--param`) in
+/// messages. The text is rewritten (comments dropped); [`Rewritten::relocate`] turns an
+/// error's position in it back into one in `src`.
+pub fn rewrite(
+    src: &str,
+    file: &str,
+    overrides: &[(String, Value)],
+    flag: &str,
+) -> Result<Rewritten, ScenarioError> {
+    let labels = overrides
+        .iter()
+        .map(|(p, v)| (p.clone(), label(flag, p, v)))
+        .collect();
+    Ok(Rewritten {
+        text: apply_labelled(src, file, overrides, flag)?,
+        original: src.to_string(),
+        overrides: labels,
+    })
+}
+
 /// `src` with every `(path, value)` applied, as TOML text (comments are dropped; error
-/// positions then refer to the rewritten text, so the error names the override).
+/// positions then refer to the rewritten text: [`rewrite`] keeps what it takes to move them
+/// back).
 pub fn apply(
     src: &str,
     file: &str,
     overrides: &[(String, Value)],
+) -> Result<String, ScenarioError> {
+    apply_labelled(src, file, overrides, "--set")
+}
+
+fn apply_labelled(
+    src: &str,
+    file: &str,
+    overrides: &[(String, Value)],
+    flag: &str,
 ) -> Result<String, ScenarioError> {
     if overrides.is_empty() {
         return Ok(src.to_string());
@@ -125,7 +213,7 @@ pub fn apply(
         set_value(&mut t, p, v.clone()).map_err(|m| ScenarioError {
             file: file.to_string(),
             at: None,
-            message: format!("override {m}"),
+            message: format!("{}: {m}", label(flag, p, v)),
         })?;
     }
     toml::to_string(&t).map_err(|e| ScenarioError {
