@@ -43,7 +43,10 @@ Options taking a value accept `--name value` and `--name=value`; a value may sta
 dotted with indices (duration_s, actuator[1].plant.modes[0].f0_hz, actuator[0].afc.lambda),
 VALUE is TOML (3.5, true, [1.0, 2.0], \"auto\") or a bare word taken as a string.
 Progress bars are drawn on stderr when it is a terminal (never with --json).
-Exit codes: 0 success, 2 bad arguments (one line on stderr), 1 other failure.
+Warnings (the run succeeded, but look) are lines `nanoservo: warning: ...` on stderr and,
+with --json, a \"warnings\" array (run, analyze c2d).
+Exit codes: 0 success; 1 failure; 2 bad arguments or scenario file (one line on stderr);
+3 `run`: the loop that runs is unstable (stability verdict \"unstable\"; report printed).
 ";
 
 /// A one-line description of what is wrong with the arguments.

@@ -97,7 +97,8 @@ pub fn design_notch(
 }
 
 /// A frequency response at requested frequencies; serializes as
-/// `{"freq_hz":[..],"mag_db":[..],"phase_deg":[..]}` (equal lengths).
+/// `{"freq_hz":[..],"mag_db":[..],"phase_deg":[..],"warnings":[..]}` (equal lengths but
+/// `warnings`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ResponseTable {
     /// frequencies, Hz
@@ -106,6 +107,9 @@ pub struct ResponseTable {
     pub mag_db: Vec<f64>,
     /// `∠H`, degrees, unwrapped from 0 Hz
     pub phase_deg: Vec<f64>,
+    /// one per requested frequency above Nyquist (the response of a sampled system is
+    /// periodic in f: there it is the response at an alias)
+    pub warnings: Vec<String>,
 }
 
 /// The modal sum `Σ α/(s² + 2ζω0 s + ω0²)` of the given modes.
@@ -146,10 +150,24 @@ pub fn analyze_c2d(
             freqs_hz,
         ),
     };
+    let nyquist = fs_hz / 2.0;
+    let warnings = freqs_hz
+        .iter()
+        .filter(|&&f| f > nyquist)
+        .map(|&f| {
+            let folded = f.rem_euclid(fs_hz);
+            let alias = folded.min(fs_hz - folded);
+            format!(
+                "--freqs {f} Hz is above the Nyquist frequency {nyquist} Hz: a sampled system's \
+                 response is periodic in f, this is its response at the alias {alias} Hz"
+            )
+        })
+        .collect();
     Ok(ResponseTable {
         freq_hz: b.freq_hz,
         mag_db: b.mag_db,
         phase_deg: b.phase_deg,
+        warnings,
     })
 }
 
@@ -195,10 +213,47 @@ pub fn load_scenario(
     Ok((s, text))
 }
 
-/// Runs a parsed invocation and returns what to print on stdout.
+/// Exit code of `nanoservo run` when the loop that runs (with the banks, if any) has the
+/// stability verdict `"unstable"`; the report is printed all the same.
+pub const EXIT_UNSTABLE: u8 = 3;
+
+/// What a command that succeeded prints, and its exit code.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Outcome {
+    /// The text (or JSON) for stdout.
+    pub stdout: String,
+    /// Lines for stderr, each printed as `nanoservo: warning: …` (the same text is in the
+    /// JSON's `warnings` array where the command has one).
+    pub warnings: Vec<String>,
+    /// 0, or [`EXIT_UNSTABLE`].
+    pub exit_code: u8,
+}
+
+/// Runs a parsed invocation and returns what to print on stdout ([`run_outcome`] without
+/// the warnings and the exit code).
+pub fn run(inv: &Invocation) -> Result<String, RunError> {
+    run_outcome(inv).map(|o| o.stdout)
+}
+
+/// Runs a parsed invocation: stdout, the warnings for stderr and the exit code.
 ///
 /// Progress bars ([`crate::progress`]) are switched off for `--json`.
-pub fn run(inv: &Invocation) -> Result<String, RunError> {
+pub fn run_outcome(inv: &Invocation) -> Result<Outcome, RunError> {
+    let mut warnings = Vec::new();
+    let mut exit_code = 0;
+    let stdout = dispatch(inv, &mut warnings, &mut exit_code)?;
+    Ok(Outcome {
+        stdout,
+        warnings,
+        exit_code,
+    })
+}
+
+fn dispatch(
+    inv: &Invocation,
+    warnings: &mut Vec<String>,
+    exit_code: &mut u8,
+) -> Result<String, RunError> {
     crate::progress::set_enabled(!inv.json);
     match &inv.command {
         Command::Help => Ok(cli::USAGE.to_string()),
@@ -234,6 +289,7 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
             freqs_hz,
         } => {
             let r = analyze_c2d(*fs_hz, *method, modes, freqs_hz)?;
+            warnings.extend(r.warnings.iter().cloned());
             if inv.json {
                 return serde_json::to_string(&r)
                     .map(|s| s + "\n")
@@ -272,6 +328,11 @@ pub fn run(inv: &Invocation) -> Result<String, RunError> {
                 return Ok(r.text);
             }
             let r = crate::run::run_scenario(&sc, &name, src, *float).map_err(at_user)?;
+            warnings.extend(r.report.warnings.iter().cloned());
+            let runs = r.report.afc_loop.as_ref().unwrap_or(&r.report.base_loop);
+            if runs.stability == "unstable" {
+                *exit_code = EXIT_UNSTABLE;
+            }
             if let Some(dir) = out {
                 crate::run::write_outputs(&r, dir).map_err(|m| {
                     RunError::Scenario(ScenarioError {
@@ -458,6 +519,15 @@ where
     S: Into<String>,
 {
     run(&cli::parse(args)?)
+}
+
+/// Parses the arguments after the program name and runs them ([`run_outcome`]).
+pub fn run_args_outcome<I, S>(args: I) -> Result<Outcome, RunError>
+where
+    I: IntoIterator<Item = S>,
+    S: Into<String>,
+{
+    run_outcome(&cli::parse(args)?)
 }
 
 #[cfg(test)]

@@ -889,6 +889,81 @@ pub struct RunReport {
     pub afc_banks: Vec<BankReport>,
     /// `null` when `duration_s = 0`
     pub simulation: Option<SimSummary>,
+    /// What the user should look at although the run succeeded ([`warnings`]); `nanoservo
+    /// run` also prints each on stderr as `nanoservo: warning: …`.
+    pub warnings: Vec<String>,
+}
+
+/// |z| above which a controller pole is reported outside the unit circle (a designed
+/// integrator's pole at z = 1 is computed from the coefficients to ~1e-12).
+pub const UNSTABLE_CONTROLLER_POLE: f64 = 1.0 + 1e-9;
+
+/// `x` rounded to 6 decimals, without trailing zeros (`10`, `1.01`, `5.077955`).
+fn short(x: f64) -> String {
+    format!("{}", (x * 1e6).round() / 1e6)
+}
+
+/// The warnings of a run ([`RunReport::warnings`]), in this order:
+/// - `controller of `NAME` has a pole at |z| = M outside the unit circle (at F Hz): …` for
+///   every main controller pole with `|z| >` [`UNSTABLE_CONTROLLER_POLE`];
+/// - `AFC banks `A` and `B` both learn F, … Hz: …` for the harmonics two running banks share
+///   (two integrators on one harmonic: the closed loop has a pole at exactly z = 1);
+/// - `actuator `NAME`: simulated output reaches |y| = Y, beyond its stroke S` (the
+///   simulation's `within_stroke` = false).
+pub fn warnings(d: &Design, simulation: Option<&SimSummary>) -> Vec<String> {
+    let fs = d.fs_hz;
+    let mut out = Vec::new();
+    for a in &d.actuators {
+        for p in a.controller_tf.poles() {
+            // one warning per conjugate pair
+            if p.im >= 0.0 && p.norm() > UNSTABLE_CONTROLLER_POLE {
+                out.push(format!(
+                    "controller of `{}` has a pole at |z| = {} outside the unit circle (at {} Hz): \
+                     the controller alone is unstable; the loop may still be stable, but it \
+                     diverges if the loop opens (saturation, a sensor fault)",
+                    a.name,
+                    short(p.norm()),
+                    short(p.arg().abs() * fs / (2.0 * std::f64::consts::PI))
+                ));
+            }
+        }
+    }
+    let banks: Vec<(&str, Vec<f64>)> = std::iter::once(("shared", &d.shared_afc))
+        .chain(d.actuators.iter().map(|a| (a.name.as_str(), &a.afc)))
+        .filter(|(_, b)| !b.is_empty())
+        .map(|(n, b)| (n, bank_frequencies_hz(b, fs)))
+        .collect();
+    for (i, (na, fa)) in banks.iter().enumerate() {
+        for (nb, fb) in banks.iter().skip(i + 1) {
+            let shared: Vec<String> = fa
+                .iter()
+                .filter(|f| fb.iter().any(|g| (*f - g).abs() <= 1e-9 * f.abs().max(1.0)))
+                .map(|f| short(*f))
+                .collect();
+            if !shared.is_empty() {
+                out.push(format!(
+                    "AFC banks `{na}` and `{nb}` both learn {} Hz: two integrators on one \
+                     harmonic give the closed loop a pole at z = 1 (marginal; how the \
+                     correction splits between them is undetermined); keep each harmonic in \
+                     one bank",
+                    shared.join(", ")
+                ));
+            }
+        }
+    }
+    if let Some(sim) = simulation {
+        for a in &sim.actuators {
+            if let (Some(false), Some(stroke)) = (a.within_stroke, a.stroke) {
+                out.push(format!(
+                    "actuator `{}`: simulated output reaches |y| = {}, beyond its stroke {}",
+                    a.name,
+                    short(a.max_abs_output),
+                    short(stroke)
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// The run-time controller of a [`Design`] in the simulation loop ([`sim::Controller`]): the
@@ -1422,6 +1497,7 @@ pub fn run_scenario(
             Some(tr),
         )
     };
+    let warnings = warnings(&d, simulation.as_ref());
     Ok(RunOutput {
         report: RunReport {
             name: s.name.clone(),
@@ -1430,6 +1506,7 @@ pub fn run_scenario(
             afc_loop,
             afc_banks,
             simulation,
+            warnings,
         },
         design: d,
         trace,

@@ -536,3 +536,140 @@ fn bad_set_values_and_sweep_rows_name_the_override() {
     );
     let _ = std::fs::remove_file(&bad);
 }
+
+/// stderr as lines, the JSON on stdout, the exit code.
+fn run_warned(args: &[&str]) -> (Vec<String>, serde_json::Value, Option<i32>) {
+    let out = nanoservo(args);
+    let err = String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .map(str::to_string)
+        .collect();
+    let json = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    (err, json, out.status.code())
+}
+
+/// Issue 14 §3: warnings are `nanoservo: warning: …` lines on stderr and the same text in
+/// the JSON's `warnings` array — an output beyond its stroke, a controller pole outside the
+/// unit circle, two banks on one harmonic (the closed-loop pole at exactly 1: the file is
+/// then "marginal" at one of those harmonics, exit 0), `analyze c2d --freqs` above Nyquist;
+/// `run` exits with 3 when the loop that runs is unstable, the report printed all the same.
+#[test]
+fn warnings_on_stderr_and_in_json_and_exit_3_when_unstable() {
+    let f = scenario("piezo_two_mode.toml");
+    let expect = |args: &[&str], warnings: &[&str], code: i32| -> serde_json::Value {
+        let (err, json, c) = run_warned(args);
+        let lines: Vec<String> = warnings
+            .iter()
+            .map(|w| format!("nanoservo: warning: {w}"))
+            .collect();
+        assert_eq!(err, lines, "{args:?}");
+        assert_eq!(json["warnings"], serde_json::json!(warnings), "{args:?}");
+        assert_eq!(c, Some(code), "{args:?}");
+        json
+    };
+    // the file as written: no warning, exit 0
+    expect(&["run", &f, "--json", "--set", "duration_s=0"], &[], 0);
+    // stroke 0.5 µm for a ±5 µm response
+    let j = expect(
+        &[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0.2",
+            "--set",
+            "actuator[0].stroke=0.5",
+        ],
+        &["actuator `piezo`: simulated output reaches |y| = 5.077955, beyond its stroke 0.5"],
+        0,
+    );
+    assert_eq!(j["simulation"]["actuators"][0]["within_stroke"], false);
+    // an integrator moved to z = 1.01: the controller alone is unstable, and so is the loop
+    let j = expect(
+        &[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0",
+            "--set",
+            "actuator[0].controller.den=[1.0, -1.01]",
+        ],
+        &[
+            "controller of `piezo` has a pole at |z| = 1.01 outside the unit circle (at 0 Hz): \
+           the controller alone is unstable; the loop may still be stable, but it diverges if \
+           the loop opens (saturation, a sensor fault)",
+        ],
+        3,
+    );
+    assert_eq!(j["afc_loop"]["stability"], "unstable");
+    // 35 times the loop gain: unstable, exit 3, no warning (the controller is stable)
+    let j = expect(
+        &[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0",
+            "--set",
+            "actuator[0].controller.num=[20.0]",
+        ],
+        &[],
+        3,
+    );
+    assert_eq!(j["afc_loop"]["stability"], "unstable");
+    // the AFC-DISO file with both schemes' banks: every harmonic twice
+    let a = scenario("afc_diso.toml");
+    let j = expect(
+        &[
+            "run",
+            &a,
+            "--json",
+            "--set",
+            "duration_s=0",
+            "--set",
+            "afc_scheme=all",
+        ],
+        &[
+            "AFC banks `shared` and `lower` both learn 10, 30, 50, 70, 90, 210 Hz: two \
+             integrators on one harmonic give the closed loop a pole at z = 1 (marginal; how \
+             the correction splits between them is undetermined); keep each harmonic in one bank",
+            "AFC banks `shared` and `upper` both learn 110, 130, 150, 170, 190 Hz: two \
+             integrators on one harmonic give the closed loop a pole at z = 1 (marginal; how \
+             the correction splits between them is undetermined); keep each harmonic in one bank",
+        ],
+        0,
+    );
+    assert_eq!(j["afc_loop"]["stability"], "marginal");
+    assert!(
+        (j["afc_loop"]["closed_loop_max_pole_magnitude"]
+            .as_f64()
+            .unwrap()
+            - 1.0)
+            .abs()
+            < 1e-6
+    );
+    // analyze c2d: 1500 Hz at fs = 2000 Hz is the response at 500 Hz; Nyquist itself is fine
+    let j = expect(
+        &[
+            "analyze",
+            "c2d",
+            "--fs",
+            "2000",
+            "--method",
+            "zoh",
+            "--modal",
+            "1000:0.05:100",
+            "--freqs",
+            "500,1000,1500",
+            "--json",
+        ],
+        &[
+            "--freqs 1500 Hz is above the Nyquist frequency 1000 Hz: a sampled system's response \
+           is periodic in f, this is its response at the alias 500 Hz",
+        ],
+        0,
+    );
+    let mag = f64s(&j["mag_db"]);
+    assert!((mag[2] - mag[0]).abs() < 1e-9, "{mag:?}");
+}
