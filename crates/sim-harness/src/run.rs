@@ -385,6 +385,27 @@ fn discretize(
                     (g, pf)
                 }
             };
+            // A direct feedthrough is rejected, not ignored: the analysis' loop gain would
+            // contain it, while the sampled loop measures y(k) before it computes u(k), so the
+            // simulation cannot feed u(k) through to the y(k) it was computed from.
+            let direct = cont.d().get((0, 0)).copied().unwrap_or(0.0);
+            if direct != 0.0 {
+                let (key, form) = match kind {
+                    PlantKind::Ss => ("d", "`d`"),
+                    PlantKind::Tf => ("num", "a numerator of the denominator's degree"),
+                    _ => ("zeros", "as many zeros as poles"),
+                };
+                return Err(located(
+                    ctx.file,
+                    ctx.src,
+                    ctx.value_span(&format!("{at}.plant.{key}"), span.clone()),
+                    format!(
+                        "plant: direct feedthrough D = {direct} ({form}) is not supported: the \
+                         sampled loop measures y(k) before it computes u(k), so u(k) cannot \
+                         reach that y(k); give a strictly proper plant (D = 0)"
+                    ),
+                ));
+            }
             let check = diso_plant::c2d::zoh_balanced(&cont, ts).map_err(fail)?;
             let ss = match pf {
                 Ok(pf) => diso_plant::c2d::zoh_partial_fractions(&pf, ts).map_err(fail)?,

@@ -407,3 +407,36 @@ fn cli_export_bad_format_is_a_usage_error() {
     assert!(o.status.success());
     assert!(String::from_utf8(o.stdout).unwrap().contains("-a1"));
 }
+
+/// Issue 14 §2: a direct feedthrough is rejected at its value, in every form (it was used by
+/// the analysis and ignored by the simulation); `d = 0` is the plant without it.
+#[test]
+fn direct_feedthrough_is_rejected_in_every_form() {
+    let head = "sample_rate_hz = 1000.0\n[[actuator]]\nname = \"a\"\n[actuator.plant]\n";
+    let why = "is not supported: the sampled loop measures y(k) before it computes u(k), so u(k) \
+               cannot reach that y(k); give a strictly proper plant (D = 0)";
+    let cases = [
+        (
+            "kind = \"ss\"\na = [[-10.0]]\nb = [[1.0]]\nc = [[1.0]]\nd = [[0.5]]\n",
+            format!("bad.toml:9:5: plant: direct feedthrough D = 0.5 (`d`) {why}"),
+        ),
+        (
+            "kind = \"tf\"\nnum = [2.0, 1.0]\nden = [1.0, 10.0]\n",
+            format!(
+                "bad.toml:6:7: plant: direct feedthrough D = 2 (a numerator of the \
+                 denominator's degree) {why}"
+            ),
+        ),
+        (
+            "kind = \"zpk\"\nzeros = [[-1.0, 0.0]]\npoles = [[-10.0, 0.0]]\ngain = 3.0\n",
+            format!("bad.toml:6:9: plant: direct feedthrough D = 3 (as many zeros as poles) {why}"),
+        ),
+    ];
+    for (plant, expected) in cases {
+        assert_eq!(bad(&format!("{head}{plant}")), expected);
+    }
+    let ok =
+        format!("{head}kind = \"ss\"\na = [[-10.0]]\nb = [[1.0]]\nc = [[100.0]]\nd = [[0.0]]\n");
+    let s = parse(&ok, "ok.toml", Path::new(".")).unwrap();
+    assert!(run_scenario(&s, "ok.toml", &ok, FloatType::F64).is_ok());
+}

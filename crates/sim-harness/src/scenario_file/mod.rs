@@ -144,7 +144,9 @@ pub struct Plant {
     pub b: Option<Vec<Vec<f64>>>,
     /// `ss`: `C` (one row).
     pub c: Option<Vec<Vec<f64>>>,
-    /// `ss`: `D` (1×1; default 0).
+    /// `ss`: `D` (1×1; default 0). Only 0 is accepted: a direct feedthrough is rejected
+    /// (as a `tf` numerator of the denominator's degree and a `zpk` with as many zeros as
+    /// poles), since the sampled loop measures `y(k)` before it computes `u(k)`.
     pub d: Option<Vec<Vec<f64>>>,
 }
 
