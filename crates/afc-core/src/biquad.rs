@@ -41,30 +41,34 @@ pub struct Biquad<F> {
     a: [F; 2],
 }
 
-/// The serialized form of a [`Biquad`] (`{"b": [b0, b1, b2], "a": [a1, a2]}`), validated by
-/// [`Biquad::new`] on the way in.
+/// The serialized form of a [`Biquad`] (`{"b": [b0, b1, b2], "a": [1, a1, a2]}`, the shape
+/// of `nanoservo design notch --json` and of scipy's `sos` rows), validated by [`Biquad::new`]
+/// on the way in (which normalizes by `a0`).
 #[cfg(feature = "serde")]
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BiquadFields<F> {
     /// `[b0, b1, b2]`
     pub b: [F; 3],
-    /// `[a1, a2]` (the leading `a0 = 1` is implied)
-    pub a: [F; 2],
+    /// `[a0, a1, a2]`; serialized with `a0 = 1`
+    pub a: [F; 3],
 }
 
 #[cfg(feature = "serde")]
 impl<F: Float> TryFrom<BiquadFields<F>> for Biquad<F> {
     type Error = FilterError;
     fn try_from(f: BiquadFields<F>) -> Result<Self, FilterError> {
-        let [a1, a2] = f.a;
-        Self::new(f.b, [F::one(), a1, a2])
+        Self::new(f.b, f.a)
     }
 }
 
 #[cfg(feature = "serde")]
 impl<F: Float> From<Biquad<F>> for BiquadFields<F> {
     fn from(bq: Biquad<F>) -> Self {
-        Self { b: bq.b, a: bq.a }
+        let [a1, a2] = bq.a;
+        Self {
+            b: bq.b,
+            a: [F::one(), a1, a2],
+        }
     }
 }
 

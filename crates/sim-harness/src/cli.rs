@@ -22,7 +22,7 @@ USAGE:
   nanoservo reproduce all|<name> [--set PATH=VALUE]... [--json] [--out DIR]
       paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
       --out DIR also writes figures (SVG) and traces (CSV) into DIR
-  nanoservo reproduce list
+  nanoservo reproduce list [--json]
   nanoservo run FILE.toml [--set PATH=VALUE]... [--float f64|f32] [--json] [--out DIR]
       scenario file (see scenarios/README.md): design what is `auto`, margins and
       stability, simulation summary; --out DIR writes trace.csv, SVG figures, report.json;
@@ -571,6 +571,11 @@ where
         }
         [_, ..] => return err("bad command line (try `nanoservo --help`)"),
     };
+    if json && matches!(command, Command::Export { .. }) {
+        return err(
+            "--json does not apply to `export` (choose the output with --format c|rust|json)",
+        );
+    }
     Ok(Invocation { command, json })
 }
 

@@ -410,6 +410,19 @@ fn dispatch(
             Ok(crate::sweep::render(&r))
         }
         Command::ReproduceList => {
+            if inv.json {
+                let list: Vec<serde_json::Value> = scenarios::REGISTRY
+                    .iter()
+                    .map(|r| {
+                        serde_json::json!({
+                            "name": r.name,
+                            "reproduces": r.title,
+                            "file": format!("scenarios/{}", r.file),
+                        })
+                    })
+                    .collect();
+                return to_json(&list);
+            }
             let mut t = Table::new(["name", "reproduces"]).align(1, crate::report::Align::Left);
             for r in scenarios::REGISTRY {
                 t.row([r.name, r.title]);

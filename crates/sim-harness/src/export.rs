@@ -19,7 +19,9 @@
 //! - `cmsis`: `{b0, b1, b2, −a1, −a2}`, the layout `arm_biquad_cascade_df2T_f32` /
 //!   `arm_biquad_cascade_df1_f32` expect (feedback coefficients added).
 //!
-//! JSON is always the papers convention (it is the run-time structs).
+//! JSON is always the papers convention (it is the run-time structs); a section is
+//! `{"b": [b0, b1, b2], "a": [1, a1, a2]}`, the shape of `design notch --json` (and of scipy's
+//! `sos` rows; `a0` is read back and normalized by [`afc_core::Biquad::new`]).
 
 use crate::run::{self, Design, SimBank, CONTROLLER_CAPACITY};
 use crate::scenario_file::{self as sf, ScenarioError};

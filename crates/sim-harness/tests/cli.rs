@@ -673,3 +673,67 @@ fn warnings_on_stderr_and_in_json_and_exit_3_when_unstable() {
     let mag = f64s(&j["mag_db"]);
     assert!((mag[2] - mag[0]).abs() < 1e-9, "{mag:?}");
 }
+
+/// Issue 14 §2: one biquad shape in every JSON: `export --format json` writes a section as
+/// `{"b": [b0, b1, b2], "a": [1, a1, a2]}`, exactly `design notch --json` of the same notch
+/// (Table 3a row 1 of the AFC-DISO file), and reads that shape back (export_roundtrip).
+#[test]
+fn export_json_biquads_have_the_design_notch_shape() {
+    let ex = stdout_json(&nanoservo(&[
+        "export",
+        &scenario("afc_diso.toml"),
+        "--format",
+        "json",
+    ]));
+    let n = stdout_json(&nanoservo(&[
+        "design",
+        "notch",
+        "--fs",
+        "2000",
+        "--f0",
+        "112",
+        "--zeta-num",
+        "0.02",
+        "--zeta-den",
+        "0.40",
+        "--json",
+    ]));
+    let first = &ex["actuators"][0]["notches"][0];
+    assert_eq!(f64s(&first["a"]).len(), 3);
+    assert_eq!(f64s(&first["a"])[0], 1.0);
+    assert_eq!(first, &n);
+}
+
+/// Issue 14 §2: `--json` prints JSON on every command that takes it — `reproduce list` too
+/// (`[{name, reproduces, file}]`) — and `export`, whose output is chosen by `--format`,
+/// refuses it (exit 2, one line).
+#[test]
+fn json_on_every_command_or_a_usage_error() {
+    let list = stdout_json(&nanoservo(&["reproduce", "list", "--json"]));
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"afc-diso") && names.len() >= 4, "{names:?}");
+    for r in list.as_array().unwrap() {
+        assert!(
+            r["reproduces"].is_string() && r["file"].as_str().unwrap().starts_with("scenarios/")
+        );
+    }
+    let out = nanoservo(&[
+        "export",
+        &scenario("afc_diso.toml"),
+        "--format",
+        "json",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "nanoservo: error: --json does not apply to `export` (choose the output with --format \
+         c|rust|json)"
+    );
+}
