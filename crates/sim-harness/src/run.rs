@@ -313,6 +313,28 @@ fn discretize(
         }
         Ok(nalgebra::DMatrix::from_fn(rows, cols, |i, j| m[i][j]))
     };
+    // a key of another form is an error, never ignored
+    let given = [
+        ("modes", pl.modes.is_some(), "modal"),
+        ("num", pl.num.is_some(), "tf"),
+        ("den", pl.den.is_some(), "tf"),
+        ("zeros", pl.zeros.is_some(), "zpk"),
+        ("poles", pl.poles.is_some(), "zpk"),
+        ("gain", pl.gain.is_some(), "zpk"),
+        ("a", pl.a.is_some(), "ss"),
+        ("b", pl.b.is_some(), "ss"),
+        ("c", pl.c.is_some(), "ss"),
+        ("d", pl.d.is_some(), "ss"),
+    ];
+    let kind_name = format!("{:?}", pl.kind).to_lowercase();
+    if let Some((key, _, form)) = given.iter().find(|(_, g, f)| *g && *f != kind_name) {
+        return Err(located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.{key}"), span.clone()),
+            format!("plant of kind \"{kind_name}\": `{key}` applies to kind = \"{form}\""),
+        ));
+    }
     match pl.kind {
         PlantKind::Modal => {
             let modes = pl.modes.as_ref().ok_or_else(|| need("modes"))?;
@@ -1152,6 +1174,51 @@ impl Rng {
     }
 }
 
+/// A `[reference]` key that its `kind` does not use is an error at that key's value, never
+/// ignored (`amplitude`, `frequency_hz`, `blend` count as given when not 0).
+pub fn check_reference_keys(s: &Scenario, file: &str, src: &str) -> Result<(), ScenarioError> {
+    let Some(spec) = &s.reference else {
+        return Ok(());
+    };
+    let r = spec.get_ref();
+    let given = [
+        ("amplitude", r.amplitude != 0.0),
+        ("frequency_hz", r.frequency_hz != 0.0),
+        ("blend", r.blend != 0.0),
+        ("hold_samples", r.hold_samples.is_some()),
+        ("seed", r.seed.is_some()),
+        ("path", r.path.is_some()),
+        ("column", r.column.is_some()),
+        ("period_s", r.period_s.is_some()),
+        ("amplitude_x", r.amplitude_x.is_some()),
+        ("lines", r.lines.is_some()),
+        ("points", r.points.is_some()),
+    ];
+    let uses: &[&str] = match r.kind {
+        ReferenceKind::Zero => &[],
+        ReferenceKind::Square | ReferenceKind::Sine => &["amplitude", "frequency_hz"],
+        ReferenceKind::Triangle => &["amplitude", "frequency_hz", "blend"],
+        ReferenceKind::Prbs => &["amplitude", "hold_samples", "seed"],
+        ReferenceKind::Csv => &["path", "column"],
+        // 2-axis kinds: rejected with [[actuator]] by reference_samples
+        ReferenceKind::Raster | ReferenceKind::Star => return Ok(()),
+    };
+    match given.iter().find(|(k, g)| *g && !uses.contains(k)) {
+        Some((key, _)) => Err(located(
+            file,
+            src,
+            sf::spans::SpanIndex::new(src)
+                .value(&format!("reference.{key}"))
+                .unwrap_or(spec.span()),
+            format!(
+                "reference of kind {:?}: `{key}` does not apply to it",
+                format!("{:?}", r.kind).to_lowercase()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The reference samples `r(0..n)`.
 pub fn reference_samples(
     s: &Scenario,
@@ -1372,6 +1439,7 @@ pub fn run_scenario(
     float: FloatType,
 ) -> Result<RunOutput, ScenarioError> {
     let d = design(s, file, src)?;
+    check_reference_keys(s, file, src)?;
     let fs = d.fs_hz;
     let band = s
         .analysis

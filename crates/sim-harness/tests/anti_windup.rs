@@ -24,10 +24,12 @@ fn scenario(sets: &[(&str, &str)]) -> (sf::Scenario, String) {
 
 /// A 2 Hz square wave between +15 µm and −1 µm: with the ±100 V limit and the plant's DC
 /// gain of 0.11 µm/V the stage reaches at most 11 µm, so the command is clipped for the whole
-/// upper half period (0.25 s); the lower level is reachable.
-const SATURATING: [(&str, &str); 5] = [
+/// upper half period (0.25 s); the lower level is reachable. (The file's triangle `blend`
+/// is set to 0: a square wave has none, and a key its kind does not use is an error.)
+const SATURATING: [(&str, &str); 6] = [
     ("duration_s", "1.0"),
     ("reference.kind", "square"),
+    ("reference.blend", "0"),
     ("reference.amplitude", "8.0"),
     ("reference.offset", "7.0"),
     ("reference.frequency_hz", "2.0"),

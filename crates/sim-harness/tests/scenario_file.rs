@@ -440,3 +440,115 @@ fn direct_feedthrough_is_rejected_in_every_form() {
     let s = parse(&ok, "ok.toml", Path::new(".")).unwrap();
     assert!(run_scenario(&s, "ok.toml", &ok, FloatType::F64).is_ok());
 }
+
+/// Issue 14 §2: no schema field is ignored silently. Over the `[[actuator]]` schema, each
+/// field path set to a new value (on `piezo_two_mode.toml`, 0.3 s) either changes `run`'s JSON
+/// report or is rejected with an error; keys of another plant form or reference kind are
+/// errors. (The paper sections' own schemas are not in this table.)
+#[test]
+fn every_schema_field_changes_the_output_or_is_rejected() {
+    use sim_harness::scenario_file::overrides::{parse_value, rewrite};
+    let src = std::fs::read_to_string(scenarios_dir().join("piezo_two_mode.toml")).unwrap();
+    let report = |extra: &[(&str, &str)]| -> Result<serde_json::Value, String> {
+        let mut sets = vec![("duration_s", "0.3"), ("evaluate_last_s", "0.1")];
+        sets.extend_from_slice(extra);
+        let sets: Vec<(String, toml::Value)> = sets
+            .iter()
+            .map(|(p, v)| (p.to_string(), parse_value(v)))
+            .collect();
+        let text = rewrite(&src, "f.toml", &sets, "--set").map_err(|e| e.to_string())?;
+        let s = parse(&text.text, "f.toml", Path::new(".")).map_err(|e| e.to_string())?;
+        run_scenario(&s, "f.toml", &text.text, FloatType::F64)
+            .map(|o| serde_json::to_value(&o.report).unwrap())
+            .map_err(|e| e.to_string())
+    };
+    let base = report(&[]).unwrap();
+    let a = "actuator[0]";
+    let fields: Vec<(String, &str)> = [
+        ("name", "\"other\""),
+        ("sample_rate_hz", "20000.0"),
+        ("duration_s", "0.35"),
+        ("evaluate_last_s", "0.05"),
+        ("afc_scheme", "\"none\""),
+        ("analysis", "{ sensitivity_band_hz = [10.0, 200.0] }"),
+        (
+            "disturbance",
+            "[{ frequency_hz = 50.0, amplitude = 0.1, phase_deg = 30.0 }]",
+        ),
+        ("noise.std", "0.01"),
+        ("noise.seed", "8"),
+        ("reference.kind", "\"sine\""),
+        ("reference.amplitude", "4.0"),
+        ("reference.frequency_hz", "25.0"),
+        ("reference.offset", "1.0"),
+        ("reference.blend", "0.2"),
+        ("reference.hold_samples", "3"),
+        ("reference.seed", "3"),
+        ("reference.path", "\"r.csv\""),
+        ("reference.column", "1"),
+        ("reference.period_s", "1.0"),
+        ("reference.amplitude_x", "1.0"),
+        ("reference.lines", "3"),
+        ("reference.points", "5"),
+    ]
+    .iter()
+    .map(|(p, v)| (p.to_string(), *v))
+    .chain(
+        [
+            ("name", "\"other\""),
+            ("stroke", "1.0"),
+            ("command_limit", "[-1.0, 1.0]"),
+            ("command_limit_from_stroke", "true"),
+            ("plant.kind", "\"tf\""),
+            ("plant.modes[0].f0_hz", "900.0"),
+            ("plant.modes[0].zeta", "0.05"),
+            ("plant.modes[0].alpha", "3e6"),
+            ("plant.added_mass_ratio", "0.2"),
+            ("plant.num", "[1.0]"),
+            ("plant.den", "[1.0, 1.0]"),
+            ("plant.zeros", "[[-1.0, 0.0]]"),
+            ("plant.poles", "[[-1.0, 0.0]]"),
+            ("plant.gain", "1.0"),
+            ("plant.a", "[[-1.0]]"),
+            ("plant.b", "[[1.0]]"),
+            ("plant.c", "[[1.0]]"),
+            ("plant.d", "[[0.0]]"),
+            ("controller.num", "[0.3]"),
+            ("controller.den", "[1.0, -0.99]"),
+            ("notch[0].f0_hz", "850.0"),
+            ("notch[0].zeta_num", "0.05"),
+            ("notch[0].zeta_den", "0.4"),
+            ("notch[0].b", "[1.0, 0.0, 0.0]"),
+            ("notch[0].a", "[1.0, 0.0, 0.0]"),
+            ("afc.harmonics_hz", "[20.0, 60.0]"),
+            ("afc.lambda", "0.25"),
+            ("afc.theta_deg", "[10.0, 20.0, 30.0]"),
+            // a period holding every harmonic gives the automatic period's oscillators; one
+            // that does not hold 60 Hz (1.8 cycles) is rejected
+            ("afc.period_samples", "300"),
+        ]
+        .iter()
+        .map(|(p, v)| (format!("{a}.{p}"), *v)),
+    )
+    .collect();
+    let mut ignored = Vec::new();
+    for (path, value) in &fields {
+        match report(&[(path, value)]) {
+            Err(_) => {}
+            Ok(r) if r != base => {}
+            Ok(_) => ignored.push(format!("{path} = {value}")),
+        }
+    }
+    assert!(ignored.is_empty(), "fields without effect: {ignored:?}");
+    // the two rejections this audit added, at the offending key
+    let e = report(&[("actuator[0].plant.num", "[1.0]")]).unwrap_err();
+    assert!(
+        e.contains("plant of kind \"modal\": `num` applies to kind = \"tf\""),
+        "{e}"
+    );
+    let e = report(&[("reference.hold_samples", "3")]).unwrap_err();
+    assert!(
+        e.contains("reference of kind \"triangle\": `hold_samples` does not apply to it"),
+        "{e}"
+    );
+}

@@ -232,8 +232,8 @@ pub struct AfcSpec {
     pub theta_deg: Theta,
     /// Optional period `M` of the reference in samples: every harmonic must then be an exact
     /// multiple `h · fs / M` and its oscillator steps `h` counts out of `M` (exactly periodic,
-    /// [`afc_core::AfcChannel::from_period`]); without it the oscillator's frequency is
-    /// `f` rounded to `fs / 2^32`.
+    /// [`afc_core::AfcChannel::from_period`]); without it, the smallest period holding every
+    /// harmonic ([`diso_plant::afc::period_of`]).
     pub period_samples: Option<u32>,
 }
 
