@@ -68,9 +68,11 @@ fn table6_before_notch_is_stable_but_slow() {
     assert!(p.max_residual_harmonic_um < n.max_residual_harmonic_um);
 }
 
-/// Papers README: Table 6 at the controller inputs is unstable at 30, 50 and 210 Hz.
+/// **Regression, not validation**: Table 6 at the controller inputs is unstable at 30, 50 and
+/// 210 Hz — a list the paper does not print; it was taken from this program's own output
+/// (papers README), so the test guards against a change, it does not check the paper.
 #[test]
-fn table6_at_controller_inputs_is_unstable_at_30_50_210hz() {
+fn regression_table6_at_controller_inputs_unstable_at_30_50_210hz() {
     let c = &all().1;
     assert_eq!(c.controller_input_unstable_hz, vec![30.0, 50.0, 210.0]);
     assert!(c.controller_input_max_pole > 1.0);

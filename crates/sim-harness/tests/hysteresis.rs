@@ -51,8 +51,10 @@ fn table2_matched_compensation_is_exact() {
 /// Table II reductions with the neighbouring set: ≥ 85 % on the 2.5 µm and both 5 µm rows
 /// (paper 92, 90, 92 %). The 7.5 µm row has no close neighbour in Table I (the nearest set
 /// differs by 20 % in α): 81 %, short of the 85 % (reported, asserted ≥ 75 %).
+/// The three ≥ 85 % rows are validation against the paper; the 7.5 µm row's 75 % bound was set
+/// from the program's own 81 %, so for that row this is a **regression** check, not validation.
 #[test]
-fn table2_mismatch_reduction_matches_paper_size() {
+fn table2_mismatch_reduction_matches_paper_size_7p5um_row_regression() {
     let (rows, _) = h::table2(&paper()).unwrap();
     for r in &rows[..3] {
         assert!(

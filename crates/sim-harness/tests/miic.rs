@@ -48,11 +48,13 @@ fn table1_dfdc_removes_cross_coupling_at_25_and_50_hz() {
     assert!(rms(c50, Config::C3, 0) > rms(c50, Config::C2, 0));
 }
 
-/// The coupling preset's κ is the geometric-mean fit of the simulated C1 RMS at 25 and 50 Hz
-/// to Table 1 (39.479, 50.024 nm): the fit property holds to 5 % (κ rounded to 2 digits:
-/// 0.6 %; noise of 2 nm adds < 0.1 % to a 45 nm rms in quadrature).
+/// **Calibration, not validation**: the coupling preset's κ was *fitted* to this row — it is
+/// the geometric-mean fit of the simulated C1 RMS at 25 and 50 Hz to Table 1 (39.479,
+/// 50.024 nm) — so agreement here checks that the fit is reproduced, not the model. The fit
+/// property holds to 5 % (κ rounded to 2 digits: 0.6 %; noise of 2 nm adds < 0.1 % to a 45 nm
+/// rms in quadrature).
 #[test]
-fn table1_c1_coupling_fit_geometric_mean_matches_paper() {
+fn calibration_table1_c1_coupling_fit_geometric_mean() {
     let r = results();
     let ratio = |key: &str, paper: f64| {
         rms(
