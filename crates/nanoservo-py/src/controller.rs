@@ -72,7 +72,7 @@ impl MisoController {
                     "{name}: no [[actuator]] stage: MisoController runs [[actuator]] scenarios"
                 ));
             }
-            sim_harness::run::design(&sc, &name, &src).map_err(|e| e.to_string())
+            sim_harness::run::design(&sc, &name, &src.text).map_err(|e| src.relocate(e).to_string())
         });
         let d = design.map_err(|m| PyValueError::new_err(m.replace('\n', " ")))?;
         let names = d.actuators.iter().map(|a| a.name.clone()).collect();

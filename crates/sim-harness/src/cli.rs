@@ -23,7 +23,7 @@ USAGE:
       paper reproductions, paper vs ours (names: see `nanoservo reproduce list`);
       --out DIR also writes figures (SVG) and traces (CSV) into DIR/<name>/ (all: one
       folder per paper, DIR/afc-diso/ ... DIR/miic/, and DIR/index.html)
-  nanoservo reproduce list
+  nanoservo reproduce list [--json]
   nanoservo run FILE.toml [--set PATH=VALUE]... [--float f64|f32] [--json] [--out DIR]
       scenario file (see scenarios/README.md): design what is `auto`, margins and
       stability, simulation summary; --out DIR writes trace.csv, SVG figures, report.json;
@@ -49,7 +49,10 @@ Options taking a value accept `--name value` and `--name=value`; a value may sta
 dotted with indices (duration_s, actuator[1].plant.modes[0].f0_hz, actuator[0].afc.lambda),
 VALUE is TOML (3.5, true, [1.0, 2.0], \"auto\") or a bare word taken as a string.
 Progress bars are drawn on stderr when it is a terminal (never with --json).
-Exit codes: 0 success, 2 bad arguments (one line on stderr), 1 other failure.
+Warnings (the run succeeded, but look) are lines `nanoservo: warning: ...` on stderr and,
+with --json, a \"warnings\" array (run, analyze c2d).
+Exit codes: 0 success; 1 failure; 2 bad arguments or scenario file (one line on stderr);
+3 `run`: the loop that runs is unstable (stability verdict \"unstable\"; report printed).
 ";
 
 /// A one-line description of what is wrong with the arguments.
@@ -609,6 +612,11 @@ where
         }
         [_, ..] => return err("bad command line (try `nanoservo --help`)"),
     };
+    if json && matches!(command, Command::Export { .. }) {
+        return err(
+            "--json does not apply to `export` (choose the output with --format c|rust|json)",
+        );
+    }
     Ok(Invocation { command, json })
 }
 

@@ -246,6 +246,14 @@ impl Ctx<'_> {
     ) -> Result<T, ScenarioError> {
         Err(located(self.file, self.src, span, msg))
     }
+
+    /// The span of the value at dotted `path` ([`sf::spans::SpanIndex`]), or `fallback`
+    /// (e.g. its section's header) if the text has no such value.
+    fn value_span(&self, path: &str, fallback: core::ops::Range<usize>) -> core::ops::Range<usize> {
+        sf::spans::SpanIndex::new(self.src)
+            .value(path)
+            .unwrap_or(fallback)
+    }
 }
 
 /// The plant of the file discretized twice (ZOH): `(plant, well-conditioned state space,
@@ -255,6 +263,7 @@ impl Ctx<'_> {
 /// partial fractions; its state space is then the balanced form as written too.
 fn discretize(
     ctx: &Ctx<'_>,
+    at: &str,
     p: &toml::Spanned<sf::Plant>,
     ts: f64,
 ) -> Result<(DiscretePlant, DiscreteSs, DiscreteSs), ScenarioError> {
@@ -262,6 +271,22 @@ fn discretize(
     let pl = p.get_ref();
     let fail =
         |e: diso_plant::PlantError| located(ctx.file, ctx.src, span.clone(), format!("plant: {e}"));
+    // a modal plant's errors about one value, at that value (`at` = `actuator[i]`)
+    let modal_fail = |e: diso_plant::PlantError| match e {
+        diso_plant::PlantError::NonPositiveDamping { index, zeta } => located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.modes[{index}].zeta"), span.clone()),
+            format!("plant: damping ratio modes[{index}].zeta = {zeta} must be > 0"),
+        ),
+        diso_plant::PlantError::NegativeMassRatio { .. } => located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.added_mass_ratio"), span.clone()),
+            format!("plant: {e}"),
+        ),
+        e => fail(e),
+    };
     let need = |what: &str| {
         located(
             ctx.file,
@@ -288,6 +313,28 @@ fn discretize(
         }
         Ok(nalgebra::DMatrix::from_fn(rows, cols, |i, j| m[i][j]))
     };
+    // a key of another form is an error, never ignored
+    let given = [
+        ("modes", pl.modes.is_some(), "modal"),
+        ("num", pl.num.is_some(), "tf"),
+        ("den", pl.den.is_some(), "tf"),
+        ("zeros", pl.zeros.is_some(), "zpk"),
+        ("poles", pl.poles.is_some(), "zpk"),
+        ("gain", pl.gain.is_some(), "zpk"),
+        ("a", pl.a.is_some(), "ss"),
+        ("b", pl.b.is_some(), "ss"),
+        ("c", pl.c.is_some(), "ss"),
+        ("d", pl.d.is_some(), "ss"),
+    ];
+    let kind_name = format!("{:?}", pl.kind).to_lowercase();
+    if let Some((key, _, form)) = given.iter().find(|(_, g, f)| *g && *f != kind_name) {
+        return Err(located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.{key}"), span.clone()),
+            format!("plant of kind \"{kind_name}\": `{key}` applies to kind = \"{form}\""),
+        ));
+    }
     match pl.kind {
         PlantKind::Modal => {
             let modes = pl.modes.as_ref().ok_or_else(|| need("modes"))?;
@@ -297,9 +344,9 @@ fn discretize(
                     .map(|m| Mode::from_hz(m.alpha, m.zeta, m.f0_hz))
                     .collect(),
             )
-            .map_err(fail)?;
+            .map_err(modal_fail)?;
             let g = match pl.added_mass_ratio {
-                Some(mu) => g.mass_loaded(mu).map_err(fail)?,
+                Some(mu) => g.mass_loaded(mu).map_err(modal_fail)?,
                 None => g,
             };
             let ss = g.c2d_zoh(ts).map_err(fail)?;
@@ -360,6 +407,27 @@ fn discretize(
                     (g, pf)
                 }
             };
+            // A direct feedthrough is rejected, not ignored: the analysis' loop gain would
+            // contain it, while the sampled loop measures y(k) before it computes u(k), so the
+            // simulation cannot feed u(k) through to the y(k) it was computed from.
+            let direct = cont.d().get((0, 0)).copied().unwrap_or(0.0);
+            if direct != 0.0 {
+                let (key, form) = match kind {
+                    PlantKind::Ss => ("d", "`d`"),
+                    PlantKind::Tf => ("num", "a numerator of the denominator's degree"),
+                    _ => ("zeros", "as many zeros as poles"),
+                };
+                return Err(located(
+                    ctx.file,
+                    ctx.src,
+                    ctx.value_span(&format!("{at}.plant.{key}"), span.clone()),
+                    format!(
+                        "plant: direct feedthrough D = {direct} ({form}) is not supported: the \
+                         sampled loop measures y(k) before it computes u(k), so u(k) cannot \
+                         reach that y(k); give a strictly proper plant (D = 0)"
+                    ),
+                ));
+            }
             let check = diso_plant::c2d::zoh_balanced(&cont, ts).map_err(fail)?;
             let ss = match pf {
                 Ok(pf) => diso_plant::c2d::zoh_partial_fractions(&pf, ts).map_err(fail)?,
@@ -494,8 +562,11 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         );
     }
     let mut acts = Vec::new();
-    for a in actuators.get_ref() {
-        let (plant, plant_ss, plant_check) = discretize(&ctx, &a.plant, ts)?;
+    for (i, a) in actuators.get_ref().iter().enumerate() {
+        let at = format!("actuator[{i}]");
+        // an error about one value of this actuator, at that value (else at its plant)
+        let at_value = |key: &str| ctx.value_span(&format!("{at}.{key}"), a.plant.span());
+        let (plant, plant_ss, plant_check) = discretize(&ctx, &at, &a.plant, ts)?;
         let (num, den, cspan) = match &a.controller {
             Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
             None => (vec![1.0], vec![1.0], actuators.span()),
@@ -521,13 +592,32 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 )
             })?;
         let mut notches = Vec::new();
-        for n in &a.notch {
+        for (j, n) in a.notch.iter().enumerate() {
             let sp = n.span();
             let v = n.get_ref();
+            // a notch's errors about one value, at that value, named as in the file
+            let notch_fail = |e: diso_plant::PlantError| match e {
+                diso_plant::PlantError::NonPositiveDamping { index, zeta } => {
+                    let key = if index == 0 { "zeta_num" } else { "zeta_den" };
+                    located(
+                        file,
+                        src,
+                        ctx.value_span(&format!("{at}.notch[{j}].{key}"), sp.clone()),
+                        format!("notch: damping ratio {key} = {zeta} must be > 0"),
+                    )
+                }
+                diso_plant::PlantError::AboveNyquist { .. }
+                | diso_plant::PlantError::NonPositiveFrequency { .. } => located(
+                    file,
+                    src,
+                    ctx.value_span(&format!("{at}.notch[{j}].f0_hz"), sp.clone()),
+                    format!("notch: {e}"),
+                ),
+                e => located(file, src, sp.clone(), format!("notch: {e}")),
+            };
             let bq = match (v.f0_hz, v.zeta_num, v.zeta_den, v.b, v.a) {
                 (Some(f0), Some(zn), Some(zd), None, None) => {
-                    diso_plant::notch::matched_notch(fs, f0, zn, zd)
-                        .map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))?
+                    diso_plant::notch::matched_notch(fs, f0, zn, zd).map_err(notch_fail)?
                 }
                 (None, None, None, Some(b), Some(aa)) => Biquad::new(b, aa)
                     .map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))?,
@@ -543,7 +633,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         let limit = match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
             (Some(_), true, _) => {
                 return ctx.err(
-                    a.plant.span(),
+                    at_value("command_limit_from_stroke"),
                     format!(
                         "actuator `{}`: give command_limit or command_limit_from_stroke, not both",
                         a.name
@@ -552,7 +642,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
             }
             (None, true, None) => {
                 return ctx.err(
-                    a.plant.span(),
+                    at_value("command_limit_from_stroke"),
                     format!(
                         "actuator `{}`: command_limit_from_stroke needs `stroke`",
                         a.name
@@ -569,7 +659,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                     located(
                         file,
                         src,
-                        a.plant.span(),
+                        at_value("stroke"),
                         format!(
                             "command limit of `{}` from stroke {stroke} and DC gain {dc}: {e}",
                             a.name
@@ -581,7 +671,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 located(
                     file,
                     src,
-                    a.plant.span(),
+                    at_value("command_limit"),
                     format!("command_limit of `{}`: {e}", a.name),
                 )
             })?),
@@ -842,6 +932,81 @@ pub struct RunReport {
     pub afc_banks: Vec<BankReport>,
     /// `null` when `duration_s = 0`
     pub simulation: Option<SimSummary>,
+    /// What the user should look at although the run succeeded ([`warnings`]); `nanoservo
+    /// run` also prints each on stderr as `nanoservo: warning: …`.
+    pub warnings: Vec<String>,
+}
+
+/// |z| above which a controller pole is reported outside the unit circle (a designed
+/// integrator's pole at z = 1 is computed from the coefficients to ~1e-12).
+pub const UNSTABLE_CONTROLLER_POLE: f64 = 1.0 + 1e-9;
+
+/// `x` rounded to 6 decimals, without trailing zeros (`10`, `1.01`, `5.077955`).
+fn short(x: f64) -> String {
+    format!("{}", (x * 1e6).round() / 1e6)
+}
+
+/// The warnings of a run ([`RunReport::warnings`]), in this order:
+/// - `controller of `NAME` has a pole at |z| = M outside the unit circle (at F Hz): …` for
+///   every main controller pole with `|z| >` [`UNSTABLE_CONTROLLER_POLE`];
+/// - `AFC banks `A` and `B` both learn F, … Hz: …` for the harmonics two running banks share
+///   (two integrators on one harmonic: the closed loop has a pole at exactly z = 1);
+/// - `actuator `NAME`: simulated output reaches |y| = Y, beyond its stroke S` (the
+///   simulation's `within_stroke` = false).
+pub fn warnings(d: &Design, simulation: Option<&SimSummary>) -> Vec<String> {
+    let fs = d.fs_hz;
+    let mut out = Vec::new();
+    for a in &d.actuators {
+        for p in a.controller_tf.poles() {
+            // one warning per conjugate pair
+            if p.im >= 0.0 && p.norm() > UNSTABLE_CONTROLLER_POLE {
+                out.push(format!(
+                    "controller of `{}` has a pole at |z| = {} outside the unit circle (at {} Hz): \
+                     the controller alone is unstable; the loop may still be stable, but it \
+                     diverges if the loop opens (saturation, a sensor fault)",
+                    a.name,
+                    short(p.norm()),
+                    short(p.arg().abs() * fs / (2.0 * std::f64::consts::PI))
+                ));
+            }
+        }
+    }
+    let banks: Vec<(&str, Vec<f64>)> = std::iter::once(("shared", &d.shared_afc))
+        .chain(d.actuators.iter().map(|a| (a.name.as_str(), &a.afc)))
+        .filter(|(_, b)| !b.is_empty())
+        .map(|(n, b)| (n, bank_frequencies_hz(b, fs)))
+        .collect();
+    for (i, (na, fa)) in banks.iter().enumerate() {
+        for (nb, fb) in banks.iter().skip(i + 1) {
+            let shared: Vec<String> = fa
+                .iter()
+                .filter(|f| fb.iter().any(|g| (*f - g).abs() <= 1e-9 * f.abs().max(1.0)))
+                .map(|f| short(*f))
+                .collect();
+            if !shared.is_empty() {
+                out.push(format!(
+                    "AFC banks `{na}` and `{nb}` both learn {} Hz: two integrators on one \
+                     harmonic give the closed loop a pole at z = 1 (marginal; how the \
+                     correction splits between them is undetermined); keep each harmonic in \
+                     one bank",
+                    shared.join(", ")
+                ));
+            }
+        }
+    }
+    if let Some(sim) = simulation {
+        for a in &sim.actuators {
+            if let (Some(false), Some(stroke)) = (a.within_stroke, a.stroke) {
+                out.push(format!(
+                    "actuator `{}`: simulated output reaches |y| = {}, beyond its stroke {}",
+                    a.name,
+                    short(a.max_abs_output),
+                    short(stroke)
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// The run-time controller of a [`Design`] in the simulation loop ([`sim::Controller`]): the
@@ -1006,6 +1171,51 @@ impl Rng {
     pub fn gauss(&mut self) -> f64 {
         let (u1, u2) = (self.uniform(), self.uniform());
         (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// A `[reference]` key that its `kind` does not use is an error at that key's value, never
+/// ignored (`amplitude`, `frequency_hz`, `blend` count as given when not 0).
+pub fn check_reference_keys(s: &Scenario, file: &str, src: &str) -> Result<(), ScenarioError> {
+    let Some(spec) = &s.reference else {
+        return Ok(());
+    };
+    let r = spec.get_ref();
+    let given = [
+        ("amplitude", r.amplitude != 0.0),
+        ("frequency_hz", r.frequency_hz != 0.0),
+        ("blend", r.blend != 0.0),
+        ("hold_samples", r.hold_samples.is_some()),
+        ("seed", r.seed.is_some()),
+        ("path", r.path.is_some()),
+        ("column", r.column.is_some()),
+        ("period_s", r.period_s.is_some()),
+        ("amplitude_x", r.amplitude_x.is_some()),
+        ("lines", r.lines.is_some()),
+        ("points", r.points.is_some()),
+    ];
+    let uses: &[&str] = match r.kind {
+        ReferenceKind::Zero => &[],
+        ReferenceKind::Square | ReferenceKind::Sine => &["amplitude", "frequency_hz"],
+        ReferenceKind::Triangle => &["amplitude", "frequency_hz", "blend"],
+        ReferenceKind::Prbs => &["amplitude", "hold_samples", "seed"],
+        ReferenceKind::Csv => &["path", "column"],
+        // 2-axis kinds: rejected with [[actuator]] by reference_samples
+        ReferenceKind::Raster | ReferenceKind::Star => return Ok(()),
+    };
+    match given.iter().find(|(k, g)| *g && !uses.contains(k)) {
+        Some((key, _)) => Err(located(
+            file,
+            src,
+            sf::spans::SpanIndex::new(src)
+                .value(&format!("reference.{key}"))
+                .unwrap_or(spec.span()),
+            format!(
+                "reference of kind {:?}: `{key}` does not apply to it",
+                format!("{:?}", r.kind).to_lowercase()
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -1229,6 +1439,7 @@ pub fn run_scenario(
     float: FloatType,
 ) -> Result<RunOutput, ScenarioError> {
     let d = design(s, file, src)?;
+    check_reference_keys(s, file, src)?;
     let fs = d.fs_hz;
     let band = s
         .analysis
@@ -1375,6 +1586,7 @@ pub fn run_scenario(
             Some(tr),
         )
     };
+    let warnings = warnings(&d, simulation.as_ref());
     Ok(RunOutput {
         report: RunReport {
             name: s.name.clone(),
@@ -1383,6 +1595,7 @@ pub fn run_scenario(
             afc_loop,
             afc_banks,
             simulation,
+            warnings,
         },
         design: d,
         trace,

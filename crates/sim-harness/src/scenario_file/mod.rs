@@ -15,6 +15,7 @@ pub mod coupled;
 pub mod dual_stage;
 pub mod hysteresis;
 pub mod overrides;
+pub mod spans;
 
 use core::fmt;
 use serde::Deserialize;
@@ -143,7 +144,9 @@ pub struct Plant {
     pub b: Option<Vec<Vec<f64>>>,
     /// `ss`: `C` (one row).
     pub c: Option<Vec<Vec<f64>>>,
-    /// `ss`: `D` (1×1; default 0).
+    /// `ss`: `D` (1×1; default 0). Only 0 is accepted: a direct feedthrough is rejected
+    /// (as a `tf` numerator of the denominator's degree and a `zpk` with as many zeros as
+    /// poles), since the sampled loop measures `y(k)` before it computes `u(k)`.
     pub d: Option<Vec<Vec<f64>>>,
 }
 
@@ -229,14 +232,17 @@ pub struct AfcSpec {
     pub theta_deg: Theta,
     /// Optional period `M` of the reference in samples: every harmonic must then be an exact
     /// multiple `h · fs / M` and its oscillator steps `h` counts out of `M` (exactly periodic,
-    /// [`afc_core::AfcChannel::from_period`]); without it the oscillator's frequency is
-    /// `f` rounded to `fs / 2^32`.
+    /// [`afc_core::AfcChannel::from_period`]); without it, the smallest period holding every
+    /// harmonic ([`diso_plant::afc::period_of`]).
     pub period_samples: Option<u32>,
 }
 
 /// A scalar for every channel or one value per channel.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected a number (the same for every channel) or an array of numbers (one per harmonic)"
+)]
 pub enum OneOrMany {
     /// The same value everywhere.
     One(f64),
@@ -246,7 +252,10 @@ pub enum OneOrMany {
 
 /// θ given or designed.
 #[derive(Clone, Debug, Default, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected \"auto\" or an array of degrees (one per harmonic)"
+)]
 pub enum Theta {
     /// `"auto"`.
     #[default]

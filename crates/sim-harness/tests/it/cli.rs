@@ -462,3 +462,276 @@ fn progress_bar_is_drawn_on_a_terminal_and_never_with_json() {
     serde_json::from_str::<serde_json::Value>(&json).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14 §3: a bad value given with `--set` is reported as the override itself, one line,
+/// exit 2 — never at a line of the rewritten text (it was reported at a notch's line); the
+/// same for a sweep's error rows (`--param`), and a mistake in the file itself stays at the
+/// user's line whatever is overridden.
+#[test]
+fn bad_set_values_and_sweep_rows_name_the_override() {
+    let f = scenario("afc_diso.toml");
+    let out = nanoservo(&["run", &f, "--set", "actuator[0].plant.modes[0].zeta=-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "nanoservo: error: {f}: --set 'actuator[0].plant.modes[0].zeta=-1': plant: damping \
+             ratio modes[0].zeta = -1 must be > 0"
+        )
+    );
+    let out = nanoservo(&["run", &f, "--set", "actuator[0].afc.lambda=[1, \"x\"]"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "nanoservo: error: {f}: --set 'actuator[0].afc.lambda=[1, \"x\"]': expected a number \
+             (the same for every channel) or an array of numbers (one per harmonic)"
+        )
+    );
+    let j = stdout_json(&nanoservo(&[
+        "sweep",
+        &f,
+        "--param",
+        "actuator[1].notch[0].zeta_den",
+        "--from",
+        "-0.5",
+        "--to",
+        "0.5",
+        "--steps",
+        "2",
+        "--json",
+        "--set",
+        "duration_s=0",
+    ]));
+    assert_eq!(
+        j["rows"][0]["error"].as_str(),
+        Some(
+            format!(
+                "{f}: --param 'actuator[1].notch[0].zeta_den=-0.5': notch: damping ratio \
+                 zeta_den = -0.5 must be > 0"
+            )
+            .as_str()
+        )
+    );
+    assert!(j["rows"][1]["error"].is_null(), "{}", j["rows"][1]);
+    // the file's own mistake, another value overridden: at the user's line of that value
+    let src = std::fs::read_to_string(&f).unwrap();
+    let (line, _) = src
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.starts_with("zeta_den = 0.40"))
+        .unwrap();
+    let bad = std::env::temp_dir().join(format!("nanoservo-cli-{}-bad.toml", std::process::id()));
+    std::fs::write(&bad, src.replacen("zeta_den = 0.40", "zeta_den = -0.40", 1)).unwrap();
+    let b = bad.display().to_string();
+    let out = nanoservo(&["run", &b, "--set", "duration_s=0"]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "nanoservo: error: {b}:{}:12: notch: damping ratio zeta_den = -0.4 must be > 0",
+            line + 1
+        )
+    );
+    let _ = std::fs::remove_file(&bad);
+}
+
+/// stderr as lines, the JSON on stdout, the exit code.
+fn run_warned(args: &[&str]) -> (Vec<String>, serde_json::Value, Option<i32>) {
+    let out = nanoservo(args);
+    let err = String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .map(str::to_string)
+        .collect();
+    let json = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    (err, json, out.status.code())
+}
+
+/// Issue 14 §3: warnings are `nanoservo: warning: …` lines on stderr and the same text in
+/// the JSON's `warnings` array — an output beyond its stroke, a controller pole outside the
+/// unit circle, two banks on one harmonic (the closed-loop pole at exactly 1: the file is
+/// then "marginal" at one of those harmonics, exit 0), `analyze c2d --freqs` above Nyquist;
+/// `run` exits with 3 when the loop that runs is unstable, the report printed all the same.
+#[test]
+fn warnings_on_stderr_and_in_json_and_exit_3_when_unstable() {
+    let f = scenario("piezo_two_mode.toml");
+    let expect = |args: &[&str], warnings: &[&str], code: i32| -> serde_json::Value {
+        let (err, json, c) = run_warned(args);
+        let lines: Vec<String> = warnings
+            .iter()
+            .map(|w| format!("nanoservo: warning: {w}"))
+            .collect();
+        assert_eq!(err, lines, "{args:?}");
+        assert_eq!(json["warnings"], serde_json::json!(warnings), "{args:?}");
+        assert_eq!(c, Some(code), "{args:?}");
+        json
+    };
+    // the file as written: no warning, exit 0
+    expect(&["run", &f, "--json", "--set", "duration_s=0"], &[], 0);
+    // stroke 0.5 µm for a ±5 µm response
+    let j = expect(
+        &[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0.2",
+            "--set",
+            "actuator[0].stroke=0.5",
+        ],
+        &["actuator `piezo`: simulated output reaches |y| = 5.077955, beyond its stroke 0.5"],
+        0,
+    );
+    assert_eq!(j["simulation"]["actuators"][0]["within_stroke"], false);
+    // an integrator moved to z = 1.01: the controller alone is unstable, and so is the loop
+    let j = expect(
+        &[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0",
+            "--set",
+            "actuator[0].controller.den=[1.0, -1.01]",
+        ],
+        &[
+            "controller of `piezo` has a pole at |z| = 1.01 outside the unit circle (at 0 Hz): \
+           the controller alone is unstable; the loop may still be stable, but it diverges if \
+           the loop opens (saturation, a sensor fault)",
+        ],
+        3,
+    );
+    assert_eq!(j["afc_loop"]["stability"], "unstable");
+    // 35 times the loop gain: unstable, exit 3, no warning (the controller is stable)
+    let j = expect(
+        &[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0",
+            "--set",
+            "actuator[0].controller.num=[20.0]",
+        ],
+        &[],
+        3,
+    );
+    assert_eq!(j["afc_loop"]["stability"], "unstable");
+    // the AFC-DISO file with both schemes' banks: every harmonic twice
+    let a = scenario("afc_diso.toml");
+    let j = expect(
+        &[
+            "run",
+            &a,
+            "--json",
+            "--set",
+            "duration_s=0",
+            "--set",
+            "afc_scheme=all",
+        ],
+        &[
+            "AFC banks `shared` and `lower` both learn 10, 30, 50, 70, 90, 210 Hz: two \
+             integrators on one harmonic give the closed loop a pole at z = 1 (marginal; how \
+             the correction splits between them is undetermined); keep each harmonic in one bank",
+            "AFC banks `shared` and `upper` both learn 110, 130, 150, 170, 190 Hz: two \
+             integrators on one harmonic give the closed loop a pole at z = 1 (marginal; how \
+             the correction splits between them is undetermined); keep each harmonic in one bank",
+        ],
+        0,
+    );
+    assert_eq!(j["afc_loop"]["stability"], "marginal");
+    assert!(
+        (j["afc_loop"]["closed_loop_max_pole_magnitude"]
+            .as_f64()
+            .unwrap()
+            - 1.0)
+            .abs()
+            < 1e-6
+    );
+    // analyze c2d: 1500 Hz at fs = 2000 Hz is the response at 500 Hz; Nyquist itself is fine
+    let j = expect(
+        &[
+            "analyze",
+            "c2d",
+            "--fs",
+            "2000",
+            "--method",
+            "zoh",
+            "--modal",
+            "1000:0.05:100",
+            "--freqs",
+            "500,1000,1500",
+            "--json",
+        ],
+        &[
+            "--freqs 1500 Hz is above the Nyquist frequency 1000 Hz: a sampled system's response \
+           is periodic in f, this is its response at the alias 500 Hz",
+        ],
+        0,
+    );
+    let mag = f64s(&j["mag_db"]);
+    assert!((mag[2] - mag[0]).abs() < 1e-9, "{mag:?}");
+}
+
+/// Issue 14 §2: one biquad shape in every JSON: `export --format json` writes a section as
+/// `{"b": [b0, b1, b2], "a": [1, a1, a2]}`, exactly `design notch --json` of the same notch
+/// (Table 3a row 1 of the AFC-DISO file), and reads that shape back (export_roundtrip).
+#[test]
+fn export_json_biquads_have_the_design_notch_shape() {
+    let ex = stdout_json(&nanoservo(&[
+        "export",
+        &scenario("afc_diso.toml"),
+        "--format",
+        "json",
+    ]));
+    let n = stdout_json(&nanoservo(&[
+        "design",
+        "notch",
+        "--fs",
+        "2000",
+        "--f0",
+        "112",
+        "--zeta-num",
+        "0.02",
+        "--zeta-den",
+        "0.40",
+        "--json",
+    ]));
+    let first = &ex["actuators"][0]["notches"][0];
+    assert_eq!(f64s(&first["a"]).len(), 3);
+    assert_eq!(f64s(&first["a"])[0], 1.0);
+    assert_eq!(first, &n);
+}
+
+/// Issue 14 §2: `--json` prints JSON on every command that takes it — `reproduce list` too
+/// (`[{name, reproduces, file}]`) — and `export`, whose output is chosen by `--format`,
+/// refuses it (exit 2, one line).
+#[test]
+fn json_on_every_command_or_a_usage_error() {
+    let list = stdout_json(&nanoservo(&["reproduce", "list", "--json"]));
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"afc-diso") && names.len() >= 4, "{names:?}");
+    for r in list.as_array().unwrap() {
+        assert!(
+            r["reproduces"].is_string() && r["file"].as_str().unwrap().starts_with("scenarios/")
+        );
+    }
+    let out = nanoservo(&[
+        "export",
+        &scenario("afc_diso.toml"),
+        "--format",
+        "json",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "nanoservo: error: --json does not apply to `export` (choose the output with --format \
+         c|rust|json)"
+    );
+}

@@ -11,6 +11,7 @@ mod cli;
 mod dcf;
 mod export_roundtrip;
 mod firmware_reference;
+mod golden_reproduce;
 mod html_report;
 mod hysteresis;
 mod miic;

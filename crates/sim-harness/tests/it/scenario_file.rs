@@ -114,11 +114,11 @@ fn bad_scenario_files_give_one_located_message() {
         m.starts_with("bad.toml:7:") && m.contains("zeta_num"),
         "{m}"
     );
-    // a notch above Nyquist
+    // a notch above Nyquist: at its f0_hz (line 8)
     let m = bad(&format!(
         "{GOOD_HEAD}[[actuator.notch]]\nf0_hz = 600.0\nzeta_num = 0.1\nzeta_den = 0.5\n"
     ));
-    assert!(m.starts_with("bad.toml:7:") && m.contains("notch"), "{m}");
+    assert!(m.starts_with("bad.toml:8:9:") && m.contains("notch"), "{m}");
     // theta count mismatch
     let m = bad(&format!(
         "{GOOD_HEAD}[actuator.afc]\nharmonics_hz = [10.0, 20.0]\nlambda = 0.1\ntheta_deg = [1.0]\n"
@@ -127,9 +127,9 @@ fn bad_scenario_files_give_one_located_message() {
         m.starts_with("bad.toml:7:") && m.contains("theta_deg has 1 values for 2"),
         "{m}"
     );
-    // a negative added mass, located at the plant table (line 4)
+    // a negative added mass, located at its value (line 7)
     let m = bad(&format!("{GOOD_HEAD}added_mass_ratio = -0.5\n"));
-    assert!(m.starts_with("bad.toml:4:") && m.contains("-0.5"), "{m}");
+    assert!(m.starts_with("bad.toml:7:20:") && m.contains("-0.5"), "{m}");
     // added mass on a plant that has no modes to load
     let m = bad(&GOOD_HEAD.replace(
         "kind = \"modal\"\nmodes = [{ f0_hz = 100.0, zeta = 0.05, alpha = 1000.0 }]\n",
@@ -143,6 +143,102 @@ fn bad_scenario_files_give_one_located_message() {
     let m = bad(&GOOD_HEAD.replace("sample_rate_hz = 1000.0\n", ""));
     assert!(m.contains("missing field `sample_rate_hz`"), "{m}");
     assert!(!m.contains('\n'));
+}
+
+/// Damping and limit errors point at the offending value's line and column, not at their
+/// section's header, and name the value as the file does (`zeta_den`, `modes[0].zeta`); a
+/// value that is neither a number nor an array of numbers is described by the shape expected,
+/// not by serde's `untagged enum` wording.
+#[test]
+fn damping_and_limit_errors_point_at_the_offending_value() {
+    let head = "sample_rate_hz = 1000.0\n[[actuator]]\nname = \"a\"\n";
+    let plant = "[actuator.plant]\nkind = \"modal\"\nmodes = [{ f0_hz = 100.0, zeta = 0.05, alpha = 1000.0 }]\n";
+    let cases = [
+        (
+            format!("{head}{}", plant.replace("zeta = 0.05", "zeta = -0.05")),
+            "bad.toml:6:34: plant: damping ratio modes[0].zeta = -0.05 must be > 0",
+        ),
+        (
+            format!("{head}{plant}[[actuator.notch]]\nf0_hz = 50.0\nzeta_num = 0.1\nzeta_den = -0.5\n"),
+            "bad.toml:10:12: notch: damping ratio zeta_den = -0.5 must be > 0",
+        ),
+        (
+            format!("{head}{plant}[[actuator.notch]]\nf0_hz = 50.0\nzeta_num = 0.0\nzeta_den = 0.5\n"),
+            "bad.toml:9:12: notch: damping ratio zeta_num = 0 must be > 0",
+        ),
+        (
+            format!("{head}command_limit = [1.0, -1.0]\n{plant}"),
+            "bad.toml:4:17: command_limit of `a`: range [1, -1] is invalid: min must be <= max",
+        ),
+        (
+            format!("{head}command_limit_from_stroke = true\n{plant}"),
+            "bad.toml:4:29: actuator `a`: command_limit_from_stroke needs `stroke`",
+        ),
+        (
+            format!("{head}command_limit = [-1.0, 1.0]\ncommand_limit_from_stroke = true\nstroke = 1.0\n{plant}"),
+            "bad.toml:5:29: actuator `a`: give command_limit or command_limit_from_stroke, not both",
+        ),
+        (
+            format!("{head}{plant}[actuator.afc]\nharmonics_hz = [10.0]\nlambda = \"x\"\n"),
+            "bad.toml:9:10: expected a number (the same for every channel) or an array of numbers (one per harmonic)",
+        ),
+        (
+            format!("{head}{plant}[actuator.afc]\nharmonics_hz = [10.0]\nlambda = 0.1\ntheta_deg = 3.0\n"),
+            "bad.toml:10:13: expected \"auto\" or an array of degrees (one per harmonic)",
+        ),
+    ];
+    for (src, expected) in cases {
+        assert_eq!(bad(&src), expected, "{src}");
+    }
+}
+
+/// A `--set` (here through [`overrides::rewrite`], as `run`/`export`/`sweep` do) never moves
+/// an error to a line of the rewritten text: an error at the overridden value (or below it)
+/// names the override, any other is at its line in the user's own text.
+#[test]
+fn errors_with_overrides_name_the_override_or_the_users_line() {
+    use sim_harness::scenario_file::overrides::{parse_value, rewrite};
+    let src = format!(
+        "# a comment the rewrite drops\n{GOOD_HEAD}[[actuator.notch]]\nf0_hz = 50.0\nzeta_num = 0.1\nzeta_den = -0.5\n"
+    );
+    let located = |sets: &[(&str, &str)]| {
+        let sets: Vec<(String, toml::Value)> = sets
+            .iter()
+            .map(|(p, v)| (p.to_string(), parse_value(v)))
+            .collect();
+        let text = rewrite(&src, "user.toml", &sets, "--set").unwrap();
+        let e = match parse(&text.text, "user.toml", Path::new(".")) {
+            Err(e) => e,
+            Ok(s) => run_scenario(&s, "user.toml", &text.text, FloatType::F64)
+                .err()
+                .unwrap(),
+        };
+        text.relocate(e).to_string()
+    };
+    // the file's own mistake, with an unrelated override: the user's line 11
+    assert_eq!(
+        located(&[("duration_s", "0")]),
+        "user.toml:11:12: notch: damping ratio zeta_den = -0.5 must be > 0"
+    );
+    assert_eq!(
+        located(&[("actuator[0].plant.modes[0].zeta", "-1")]),
+        "user.toml: --set 'actuator[0].plant.modes[0].zeta=-1': plant: damping ratio modes[0].zeta = -1 must be > 0"
+    );
+    assert_eq!(
+        located(&[
+            ("actuator[0].notch[0].zeta_den", "0.5"),
+            ("actuator[0].stroke", "\"far\"")
+        ]),
+        "user.toml: --set 'actuator[0].stroke=\"far\"': invalid type: string \"far\", expected f64"
+    );
+    // an error at a table holding an override is at that table's line in the user's file
+    assert_eq!(
+        located(&[
+            ("actuator[0].notch[0].zeta_den", "0.5"),
+            ("actuator[0].notch[0].b", "[1, 0, 0]")
+        ]),
+        "user.toml:8:1: notch: expected either f0_hz, zeta_num and zeta_den, or b and a"
+    );
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -310,4 +406,149 @@ fn cli_export_bad_format_is_a_usage_error() {
         .unwrap();
     assert!(o.status.success());
     assert!(String::from_utf8(o.stdout).unwrap().contains("-a1"));
+}
+
+/// Issue 14 §2: a direct feedthrough is rejected at its value, in every form (it was used by
+/// the analysis and ignored by the simulation); `d = 0` is the plant without it.
+#[test]
+fn direct_feedthrough_is_rejected_in_every_form() {
+    let head = "sample_rate_hz = 1000.0\n[[actuator]]\nname = \"a\"\n[actuator.plant]\n";
+    let why = "is not supported: the sampled loop measures y(k) before it computes u(k), so u(k) \
+               cannot reach that y(k); give a strictly proper plant (D = 0)";
+    let cases = [
+        (
+            "kind = \"ss\"\na = [[-10.0]]\nb = [[1.0]]\nc = [[1.0]]\nd = [[0.5]]\n",
+            format!("bad.toml:9:5: plant: direct feedthrough D = 0.5 (`d`) {why}"),
+        ),
+        (
+            "kind = \"tf\"\nnum = [2.0, 1.0]\nden = [1.0, 10.0]\n",
+            format!(
+                "bad.toml:6:7: plant: direct feedthrough D = 2 (a numerator of the \
+                 denominator's degree) {why}"
+            ),
+        ),
+        (
+            "kind = \"zpk\"\nzeros = [[-1.0, 0.0]]\npoles = [[-10.0, 0.0]]\ngain = 3.0\n",
+            format!("bad.toml:6:9: plant: direct feedthrough D = 3 (as many zeros as poles) {why}"),
+        ),
+    ];
+    for (plant, expected) in cases {
+        assert_eq!(bad(&format!("{head}{plant}")), expected);
+    }
+    let ok =
+        format!("{head}kind = \"ss\"\na = [[-10.0]]\nb = [[1.0]]\nc = [[100.0]]\nd = [[0.0]]\n");
+    let s = parse(&ok, "ok.toml", Path::new(".")).unwrap();
+    assert!(run_scenario(&s, "ok.toml", &ok, FloatType::F64).is_ok());
+}
+
+/// Issue 14 §2: no schema field is ignored silently. Over the `[[actuator]]` schema, each
+/// field path set to a new value (on `piezo_two_mode.toml`, 0.3 s) either changes `run`'s JSON
+/// report or is rejected with an error; keys of another plant form or reference kind are
+/// errors. (The paper sections' own schemas are not in this table.)
+#[test]
+fn every_schema_field_changes_the_output_or_is_rejected() {
+    use sim_harness::scenario_file::overrides::{parse_value, rewrite};
+    let src = std::fs::read_to_string(scenarios_dir().join("piezo_two_mode.toml")).unwrap();
+    let report = |extra: &[(&str, &str)]| -> Result<serde_json::Value, String> {
+        let mut sets = vec![("duration_s", "0.3"), ("evaluate_last_s", "0.1")];
+        sets.extend_from_slice(extra);
+        let sets: Vec<(String, toml::Value)> = sets
+            .iter()
+            .map(|(p, v)| (p.to_string(), parse_value(v)))
+            .collect();
+        let text = rewrite(&src, "f.toml", &sets, "--set").map_err(|e| e.to_string())?;
+        let s = parse(&text.text, "f.toml", Path::new(".")).map_err(|e| e.to_string())?;
+        run_scenario(&s, "f.toml", &text.text, FloatType::F64)
+            .map(|o| serde_json::to_value(&o.report).unwrap())
+            .map_err(|e| e.to_string())
+    };
+    let base = report(&[]).unwrap();
+    let a = "actuator[0]";
+    let fields: Vec<(String, &str)> = [
+        ("name", "\"other\""),
+        ("sample_rate_hz", "20000.0"),
+        ("duration_s", "0.35"),
+        ("evaluate_last_s", "0.05"),
+        ("afc_scheme", "\"none\""),
+        ("analysis", "{ sensitivity_band_hz = [10.0, 200.0] }"),
+        (
+            "disturbance",
+            "[{ frequency_hz = 50.0, amplitude = 0.1, phase_deg = 30.0 }]",
+        ),
+        ("noise.std", "0.01"),
+        ("noise.seed", "8"),
+        ("reference.kind", "\"sine\""),
+        ("reference.amplitude", "4.0"),
+        ("reference.frequency_hz", "25.0"),
+        ("reference.offset", "1.0"),
+        ("reference.blend", "0.2"),
+        ("reference.hold_samples", "3"),
+        ("reference.seed", "3"),
+        ("reference.path", "\"r.csv\""),
+        ("reference.column", "1"),
+        ("reference.period_s", "1.0"),
+        ("reference.amplitude_x", "1.0"),
+        ("reference.lines", "3"),
+        ("reference.points", "5"),
+    ]
+    .iter()
+    .map(|(p, v)| (p.to_string(), *v))
+    .chain(
+        [
+            ("name", "\"other\""),
+            ("stroke", "1.0"),
+            ("command_limit", "[-1.0, 1.0]"),
+            ("command_limit_from_stroke", "true"),
+            ("plant.kind", "\"tf\""),
+            ("plant.modes[0].f0_hz", "900.0"),
+            ("plant.modes[0].zeta", "0.05"),
+            ("plant.modes[0].alpha", "3e6"),
+            ("plant.added_mass_ratio", "0.2"),
+            ("plant.num", "[1.0]"),
+            ("plant.den", "[1.0, 1.0]"),
+            ("plant.zeros", "[[-1.0, 0.0]]"),
+            ("plant.poles", "[[-1.0, 0.0]]"),
+            ("plant.gain", "1.0"),
+            ("plant.a", "[[-1.0]]"),
+            ("plant.b", "[[1.0]]"),
+            ("plant.c", "[[1.0]]"),
+            ("plant.d", "[[0.0]]"),
+            ("controller.num", "[0.3]"),
+            ("controller.den", "[1.0, -0.99]"),
+            ("notch[0].f0_hz", "850.0"),
+            ("notch[0].zeta_num", "0.05"),
+            ("notch[0].zeta_den", "0.4"),
+            ("notch[0].b", "[1.0, 0.0, 0.0]"),
+            ("notch[0].a", "[1.0, 0.0, 0.0]"),
+            ("afc.harmonics_hz", "[20.0, 60.0]"),
+            ("afc.lambda", "0.25"),
+            ("afc.theta_deg", "[10.0, 20.0, 30.0]"),
+            // a period holding every harmonic gives the automatic period's oscillators; one
+            // that does not hold 60 Hz (1.8 cycles) is rejected
+            ("afc.period_samples", "300"),
+        ]
+        .iter()
+        .map(|(p, v)| (format!("{a}.{p}"), *v)),
+    )
+    .collect();
+    let mut ignored = Vec::new();
+    for (path, value) in &fields {
+        match report(&[(path, value)]) {
+            Err(_) => {}
+            Ok(r) if r != base => {}
+            Ok(_) => ignored.push(format!("{path} = {value}")),
+        }
+    }
+    assert!(ignored.is_empty(), "fields without effect: {ignored:?}");
+    // the two rejections this audit added, at the offending key
+    let e = report(&[("actuator[0].plant.num", "[1.0]")]).unwrap_err();
+    assert!(
+        e.contains("plant of kind \"modal\": `num` applies to kind = \"tf\""),
+        "{e}"
+    );
+    let e = report(&[("reference.hold_samples", "3")]).unwrap_err();
+    assert!(
+        e.contains("reference of kind \"triangle\": `hold_samples` does not apply to it"),
+        "{e}"
+    );
 }
