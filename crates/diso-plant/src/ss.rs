@@ -217,7 +217,7 @@ pub(crate) fn resolvent_response(
 /// is no answer.
 ///
 /// The matrix is first balanced by a diagonal similarity `D⁻¹ A D` with powers of two
-/// (Parlett–Reinsch in the 2-norm, the scaling step of LAPACK's `dgebal`; see [`balanced`]):
+/// (Parlett–Reinsch in the 2-norm, the scaling step of LAPACK's `dgebal`, with bounded loops):
 /// exact, eigenvalue-preserving, and it makes row and column norms comparable, so a matrix
 /// assembled from blocks of very different scales (a plant in µm/V beside a controller in
 /// V/µm, a companion matrix with coefficients up to 1e12) has its eigenvalues computed to
