@@ -11,7 +11,10 @@
 //! form that round-trips; harmonics and periods are exact up to 2^24); JSON is the `f64`
 //! run-time structs themselves (`afc_core` with its `serde` feature, every value validated by
 //! the constructors on the way back in), so `serde_json::from_str::<Exported>` gives back the
-//! blocks the simulation ran.
+//! blocks the simulation ran. Every number in it is one the tick reads: an AFC channel has no
+//! separate `θ` (the design's phase is the angle of the pair `(λ cos θ, λ sin θ)`, its step
+//! size the pair's length), so editing the pair is editing `θ`, and nothing derived can go
+//! stale.
 //!
 //! # Sign convention (written at the top of every output)
 //! - `papers` (default): a section is `{b0, b1, b2, a1, a2}` of

@@ -9,6 +9,7 @@ mod anti_windup;
 mod c_module;
 mod cli;
 mod dcf;
+mod export_json_validation;
 mod export_roundtrip;
 mod firmware_reference;
 mod golden_reproduce;
