@@ -630,6 +630,15 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
             };
             notches.push(bq);
         }
+        if let Some(stroke) = a.stroke.filter(|s| !(s.is_finite() && *s > 0.0)) {
+            return ctx.err(
+                at_value("stroke"),
+                format!(
+                    "actuator `{}`: stroke = {stroke} must be a finite travel > 0 (peak to peak, output units)",
+                    a.name
+                ),
+            );
+        }
         let limit = match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
             (Some(_), true, _) => {
                 return ctx.err(
@@ -886,9 +895,9 @@ pub struct ActuatorSummary {
     pub name: String,
     /// `max |y_i|` over the run, output units
     pub max_abs_output: f64,
-    /// the stroke from the file
+    /// the stroke from the file (full travel, peak to peak, output units)
     pub stroke: Option<f64>,
-    /// `max |y_i| ≤ stroke` (`null` without a stroke)
+    /// `max |y_i| ≤ stroke/2` (the output range is `±stroke/2`; `null` without a stroke)
     pub within_stroke: Option<bool>,
     /// `max |u_i|` over the run, command units
     pub max_abs_command: f64,
@@ -951,7 +960,7 @@ fn short(x: f64) -> String {
 ///   every main controller pole with `|z| >` [`UNSTABLE_CONTROLLER_POLE`];
 /// - `AFC banks `A` and `B` both learn F, … Hz: …` for the harmonics two running banks share
 ///   (two integrators on one harmonic: the closed loop has a pole at exactly z = 1);
-/// - `actuator `NAME`: simulated output reaches |y| = Y, beyond its stroke S` (the
+/// - `actuator `NAME`: simulated output reaches |y| = Y, beyond ±S/2 of its stroke S` (the
 ///   simulation's `within_stroke` = false).
 pub fn warnings(d: &Design, simulation: Option<&SimSummary>) -> Vec<String> {
     let fs = d.fs_hz;
@@ -998,7 +1007,7 @@ pub fn warnings(d: &Design, simulation: Option<&SimSummary>) -> Vec<String> {
         for a in &sim.actuators {
             if let (Some(false), Some(stroke)) = (a.within_stroke, a.stroke) {
                 out.push(format!(
-                    "actuator `{}`: simulated output reaches |y| = {}, beyond its stroke {}",
+                    "actuator `{}`: simulated output reaches |y| = {}, beyond ±stroke/2 of its stroke {}",
                     a.name,
                     short(a.max_abs_output),
                     short(stroke)
@@ -1566,7 +1575,7 @@ pub fn run_scenario(
                     name: a.name.clone(),
                     max_abs_output: my,
                     stroke: a.stroke,
-                    within_stroke: a.stroke.map(|s| my <= s),
+                    within_stroke: a.stroke.map(|s| my <= 0.5 * s),
                     max_abs_command: maxabs(tr.u.get(i)),
                     command_limit: a.limit.map(|l| [l.limits().0, l.limits().1]),
                     saturated_fraction: saturated.get(i).copied().unwrap_or(0) as f64 / n as f64,

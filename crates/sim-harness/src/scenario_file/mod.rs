@@ -103,7 +103,8 @@ pub struct Actuator {
     pub notch: Vec<Spanned<Notch>>,
     /// Command limit `[min, max]` (controller-output units), a saturation after the notches.
     pub command_limit: Option<[f64; 2]>,
-    /// Stroke of the actuator (max |y_i|, output units): reported against the simulation.
+    /// Stroke of the actuator: its full travel (peak to peak, output units, > 0), so the
+    /// output range is `±stroke/2`; the simulation reports max |y_i| against `stroke/2`.
     pub stroke: Option<f64>,
     /// `true`: the command limit is `±(stroke/2)/|DC gain|` (as
     /// `afc_core::diso::ActuatorChain::with_stroke`); needs `stroke`, excludes `command_limit`.

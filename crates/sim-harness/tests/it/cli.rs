@@ -578,10 +578,32 @@ fn warnings_on_stderr_and_in_json_and_exit_3_when_unstable() {
             "--set",
             "actuator[0].stroke=0.5",
         ],
-        &["actuator `piezo`: simulated output reaches |y| = 5.077955, beyond its stroke 0.5"],
+        &["actuator `piezo`: simulated output reaches |y| = 5.077955, beyond ±stroke/2 of its stroke 0.5"],
         0,
     );
     assert_eq!(j["simulation"]["actuators"][0]["within_stroke"], false);
+    // the stroke is the full travel: |y| = 5.08 is beyond a 10 µm stroke's ±5, within 10.2's
+    let run = |stroke: &str| {
+        let set = format!("actuator[0].stroke={stroke}");
+        run_warned(&[
+            "run",
+            &f,
+            "--json",
+            "--set",
+            "duration_s=0.2",
+            "--set",
+            &set,
+        ])
+        .1
+    };
+    assert_eq!(
+        run("10.0")["simulation"]["actuators"][0]["within_stroke"],
+        false
+    );
+    assert_eq!(
+        run("10.2")["simulation"]["actuators"][0]["within_stroke"],
+        true
+    );
     // an integrator moved to z = 1.01: the controller alone is unstable, and so is the loop
     let j = expect(
         &[

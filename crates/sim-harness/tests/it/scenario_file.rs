@@ -179,6 +179,14 @@ fn damping_and_limit_errors_point_at_the_offending_value() {
             "bad.toml:5:29: actuator `a`: give command_limit or command_limit_from_stroke, not both",
         ),
         (
+            format!("{head}stroke = -3.0\n{plant}"),
+            "bad.toml:4:10: actuator `a`: stroke = -3 must be a finite travel > 0 (peak to peak, output units)",
+        ),
+        (
+            format!("{head}stroke = 0.0\ncommand_limit_from_stroke = true\n{plant}"),
+            "bad.toml:4:10: actuator `a`: stroke = 0 must be a finite travel > 0 (peak to peak, output units)",
+        ),
+        (
             format!("{head}{plant}[actuator.afc]\nharmonics_hz = [10.0]\nlambda = \"x\"\n"),
             "bad.toml:9:10: expected a number (the same for every channel) or an array of numbers (one per harmonic)",
         ),
