@@ -8,6 +8,7 @@
 
 use super::ScenarioError;
 use toml::{Table, Value};
+use toml_edit::{DocumentMut, Item, TableLike};
 
 /// One step of a path.
 #[derive(Clone, Debug, PartialEq)]
@@ -42,58 +43,135 @@ fn steps(path: &str) -> Result<Vec<Step>, String> {
     Ok(out)
 }
 
-/// Sets `path` to `value` in `table`.
-pub fn set_value(table: &mut Table, path: &str, value: Value) -> Result<(), String> {
+/// Where a path has got to in the document: a table (a `[table]`, an inline table or an
+/// element of an array of tables), an array, an array of tables, or a plain value.
+enum Cursor<'a> {
+    Table(&'a mut dyn TableLike),
+    Array(&'a mut toml_edit::Array),
+    Tables(&'a mut toml_edit::ArrayOfTables),
+    Leaf,
+}
+
+impl<'a> Cursor<'a> {
+    fn of_item(item: &'a mut Item) -> Self {
+        match item {
+            Item::Table(t) => Cursor::Table(t),
+            Item::ArrayOfTables(a) => Cursor::Tables(a),
+            Item::Value(v) => Cursor::of_value(v),
+            Item::None => Cursor::Leaf,
+        }
+    }
+
+    fn of_value(v: &'a mut toml_edit::Value) -> Self {
+        match v {
+            toml_edit::Value::InlineTable(t) => Cursor::Table(t),
+            toml_edit::Value::Array(a) => Cursor::Array(a),
+            _ => Cursor::Leaf,
+        }
+    }
+}
+
+/// Sets `path` to `value` in `doc`, in place: the value's surrounding spaces and comments, and
+/// every other line of the document, are kept.
+pub fn set_value(doc: &mut DocumentMut, path: &str, value: Value) -> Result<(), String> {
     let steps = steps(path)?;
     let (last, init) = steps
         .split_last()
         .ok_or_else(|| format!("`{path}`: empty path"))?;
-    let mut cur: &mut Value = table
-        .get_mut(match &init.first() {
-            Some(Step::Key(k)) => k.as_str(),
-            _ => match last {
-                Step::Key(k) => {
-                    table.insert(k.clone(), value);
-                    return Ok(());
+    if let (Some(Step::Index(_)), _) | (None, Step::Index(_)) = (init.first(), last) {
+        return Err(format!("`{path}`: starts with an index"));
+    }
+    let value = edit_value(&value).map_err(|m| format!("`{path}`: {m}"))?;
+    let mut cur = Cursor::Table(doc.as_table_mut());
+    for (n, s) in init.iter().enumerate() {
+        cur = match (s, cur) {
+            (Step::Key(k), Cursor::Table(t)) => Cursor::of_item(t.get_mut(k).ok_or_else(|| {
+                if n == 0 {
+                    format!("`{path}`: no such key")
+                } else {
+                    format!("`{path}`: no key `{k}`")
                 }
-                Step::Index(_) => return Err(format!("`{path}`: starts with an index")),
-            },
-        })
-        .ok_or_else(|| format!("`{path}`: no such key"))?;
-    for s in init.iter().skip(1) {
-        cur = match s {
-            Step::Key(k) => cur
-                .as_table_mut()
-                .ok_or_else(|| format!("`{path}`: `{k}` is below a value that is not a table"))?
-                .get_mut(k)
-                .ok_or_else(|| format!("`{path}`: no key `{k}`"))?,
-            Step::Index(i) => {
-                let a = cur
-                    .as_array_mut()
-                    .ok_or_else(|| format!("`{path}`: [{i}] of a value that is not an array"))?;
-                let n = a.len();
-                a.get_mut(*i)
-                    .ok_or_else(|| format!("`{path}`: index {i} out of 0..{n}"))?
+            })?),
+            (Step::Key(k), _) => {
+                return Err(format!(
+                    "`{path}`: `{k}` is below a value that is not a table"
+                ))
+            }
+            (Step::Index(i), Cursor::Array(a)) => {
+                let len = a.len();
+                Cursor::of_value(
+                    a.get_mut(*i)
+                        .ok_or_else(|| format!("`{path}`: index {i} out of 0..{len}"))?,
+                )
+            }
+            (Step::Index(i), Cursor::Tables(a)) => {
+                let len = a.len();
+                Cursor::Table(
+                    a.get_mut(*i)
+                        .ok_or_else(|| format!("`{path}`: index {i} out of 0..{len}"))?,
+                )
+            }
+            (Step::Index(i), _) => {
+                return Err(format!("`{path}`: [{i}] of a value that is not an array"))
             }
         };
     }
-    match last {
-        Step::Key(k) => {
-            let t = cur
-                .as_table_mut()
-                .ok_or_else(|| format!("`{path}`: `{k}` is below a value that is not a table"))?;
-            t.insert(k.clone(), value);
+    match (last, cur) {
+        (Step::Key(k), Cursor::Table(t)) => match t.get_mut(k) {
+            Some(Item::Value(old)) => {
+                let decor = old.decor().clone();
+                *old = value;
+                *old.decor_mut() = decor;
+            }
+            Some(item) => *item = Item::Value(value),
+            None => {
+                t.insert(k, Item::Value(value));
+            }
+        },
+        (Step::Key(k), _) => {
+            return Err(format!(
+                "`{path}`: `{k}` is below a value that is not a table"
+            ))
         }
-        Step::Index(i) => {
-            let a = cur
-                .as_array_mut()
-                .ok_or_else(|| format!("`{path}`: [{i}] of a value that is not an array"))?;
-            let n = a.len();
-            *a.get_mut(*i)
-                .ok_or_else(|| format!("`{path}`: index {i} out of 0..{n}"))? = value;
+        (Step::Index(i), Cursor::Array(a)) => {
+            let len = a.len();
+            if *i >= len {
+                return Err(format!("`{path}`: index {i} out of 0..{len}"));
+            }
+            a.replace(*i, value);
+        }
+        (Step::Index(i), _) => {
+            return Err(format!("`{path}`: [{i}] of a value that is not an array"))
         }
     }
     Ok(())
+}
+
+/// `v` as an editable TOML value (a table becomes an inline table).
+fn edit_value(v: &Value) -> Result<toml_edit::Value, String> {
+    let text = match v {
+        Value::Table(t) => {
+            let fields: Vec<String> = t
+                .iter()
+                .map(|(k, x)| edit_value(x).map(|x| format!("{k} = {x}")))
+                .collect::<Result<_, _>>()?;
+            format!("{{ {} }}", fields.join(", "))
+        }
+        Value::Array(a) => {
+            let items: Vec<String> = a
+                .iter()
+                .map(|x| edit_value(x).map(|x| x.to_string()))
+                .collect::<Result<_, _>>()?;
+            format!("[{}]", items.join(", "))
+        }
+        other => other.to_string(),
+    };
+    let mut parsed: toml_edit::Value = text
+        .trim()
+        .parse()
+        .map_err(|e: toml_edit::TomlError| format!("value `{text}`: {}", e.message()))?;
+    parsed.decor_mut().clear();
+    Ok(parsed)
 }
 
 /// Reads a command-line value: a TOML value (`3.5`, `true`, `"auto"`, `[1, 2]`), or a bare
@@ -165,8 +243,10 @@ impl Rewritten {
 }
 
 /// `src` with every `(path, value)` applied, labelled `flag` (`--set` or `--param`) in
-/// messages. The text is rewritten (comments dropped); [`Rewritten::relocate`] turns an
-/// error's position in it back into one in `src`.
+/// messages. Each value is replaced in place in `src`'s own text (lines, spaces and comments
+/// kept; a created key adds a line at the end of its table), so positions mostly stay where
+/// they were; [`Rewritten::relocate`] turns an error's position in it back into one in `src`
+/// exactly, and names the override for an error at an overridden value.
 pub fn rewrite(
     src: &str,
     file: &str,
@@ -184,9 +264,8 @@ pub fn rewrite(
     })
 }
 
-/// `src` with every `(path, value)` applied, as TOML text (comments are dropped; error
-/// positions then refer to the rewritten text: [`rewrite`] keeps what it takes to move them
-/// back).
+/// `src` with every `(path, value)` applied, as TOML text (edited in place, see [`rewrite`],
+/// which also keeps what it takes to move an error's position back to `src`).
 pub fn apply(
     src: &str,
     file: &str,
@@ -204,23 +283,21 @@ fn apply_labelled(
     if overrides.is_empty() {
         return Ok(src.to_string());
     }
-    let mut t: Table = src.parse().map_err(|e: toml::de::Error| ScenarioError {
-        file: file.to_string(),
-        at: e.span().map(|r| super::line_col(src, r.start)),
-        message: e.message().to_string(),
-    })?;
+    let mut doc: DocumentMut = src
+        .parse()
+        .map_err(|e: toml_edit::TomlError| ScenarioError {
+            file: file.to_string(),
+            at: e.span().map(|r| super::line_col(src, r.start)),
+            message: e.message().to_string(),
+        })?;
     for (p, v) in overrides {
-        set_value(&mut t, p, v.clone()).map_err(|m| ScenarioError {
+        set_value(&mut doc, p, v.clone()).map_err(|m| ScenarioError {
             file: file.to_string(),
             at: None,
             message: format!("{}: {m}", label(flag, p, v)),
         })?;
     }
-    toml::to_string(&t).map_err(|e| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: format!("override: {e}"),
-    })
+    Ok(doc.to_string())
 }
 
 #[cfg(test)]
@@ -261,6 +338,34 @@ mod tests {
             out.parse::<Table>().unwrap()["act"][0]["stroke"].as_float(),
             Some(2.0)
         );
+    }
+
+    /// An override edits the value in place: every other line, comment and space of the file
+    /// is kept (so an error found later is still at the user's line), and so is the
+    /// overridden value's own surrounding text.
+    #[test]
+    fn overrides_keep_every_other_line_and_comment() {
+        let src = "# a comment\na = 1.0   # units\n[[act]]\nname = \"x\"\nm = [{ f = 2.0 }, { f = 3.0 }]  # modes\n[[act]]\nname = \"y\"\n";
+        let sets = [
+            ("a".to_string(), parse_value("-4.5")),
+            ("act[0].m[1].f".to_string(), parse_value("7")),
+            ("act[1].name".to_string(), parse_value("z")),
+            (
+                "act[0].m[0]".to_string(),
+                parse_value("{ f = 9.0, g = [1, 2] }"),
+            ),
+        ];
+        let out = apply(src, "f", &sets).unwrap();
+        let expected = "# a comment\na = -4.5   # units\n[[act]]\nname = \"x\"\nm = [{ f = 9.0, g = [1, 2] }, { f = 7 }]  # modes\n[[act]]\nname = \"z\"\n";
+        assert_eq!(out, expected);
+        // arrays of tables and inline arrays are both indexable; a key below a number is not
+        let e = apply(src, "f", &[("a.b".into(), parse_value("1"))]).unwrap_err();
+        assert!(
+            e.message.contains("below a value that is not a table"),
+            "{e}"
+        );
+        let e = apply(src, "f", &[("act[2].name".into(), parse_value("1"))]).unwrap_err();
+        assert!(e.message.contains("index 2 out of 0..2"), "{e}");
     }
 
     #[test]

@@ -200,6 +200,50 @@ fn damping_and_limit_errors_point_at_the_offending_value() {
     }
 }
 
+/// `reproduce NAME --set` with a value the reproduction's own design refuses: the error is at
+/// the line of that key in the paper's file (the override edits the file's text in place),
+/// not at a line of a rewritten text.
+#[test]
+fn reproduce_with_a_bad_set_value_points_at_the_paper_files_line_of_that_key() {
+    let line_of = |file: &str, key: &str| {
+        let text = std::fs::read_to_string(scenarios_dir().join(file)).unwrap();
+        1 + text
+            .lines()
+            .position(|l| l.trim_start().starts_with(key))
+            .unwrap()
+    };
+    for (name, file, set, key, words) in [
+        (
+            "afc-diso",
+            "afc_diso.toml",
+            "sample_rate_hz=-5",
+            "sample_rate_hz",
+            "> 0 Hz",
+        ),
+        (
+            "dcf",
+            "dcf.toml",
+            "dual_stage.pa.k2=-1",
+            "k2 =",
+            "pa.k2 = -1",
+        ),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+            .args(["reproduce", name, "--set", set])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let at = format!("scenarios/{file}:{}:", line_of(file, key));
+        // (exit 1: the reproductions' design errors are still strings, not typed as the
+        // scenario's)
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&at) && err.contains(words),
+            "{set}: {err:?} lacks {at:?}"
+        );
+    }
+}
+
 /// A `--set` (here through [`overrides::rewrite`], as `run`/`export`/`sweep` do) never moves
 /// an error to a line of the rewritten text: an error at the overridden value (or below it)
 /// names the override, any other is at its line in the user's own text.
