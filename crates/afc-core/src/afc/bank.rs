@@ -77,15 +77,33 @@ pub struct AfcBank<F, const N: usize> {
     uniform_plain: bool,
 }
 
-/// How the bank obtains the gap phasor `e^{j g ωT k}`.
+/// How the bank obtains the gap phasor `e^{j g ωT k}` each tick ([`RotationPlan`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum GapPhasor {
+pub enum GapPhasor {
     /// `g = b`: the base phasor itself (or no gap at all)
-    First,
-    /// `g = 2 b`: the base phasor squared (three multiply-adds)
-    FirstSquared,
-    /// its own exact evaluation from its own count
+    Base,
+    /// `g = 2 b`: the base phasor squared, `(c² − s², (c + c) s)` (three multiply-adds)
+    BaseSquared,
+    /// its own exact evaluation from its own phase count, at harmonic `g`
     Own,
+}
+
+/// The order of work of [`AfcBank::tick`]: from which exact phasors it starts and how many
+/// gap rotations take it to each channel (type docs, "One oscillator, rotations"). A code
+/// generator that reproduces the tick outside Rust (`nanoservo export --format c-module`)
+/// follows this plan to get the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RotationPlan<'a> {
+    /// harmonic `b` of the base phasor `e^{j b ωT k}` (its phase step per tick, in `1/M`
+    /// turns of the period)
+    pub base: u32,
+    /// harmonic `g` of the gap phasor, the step between rotated channels (0: one channel)
+    pub gap: u32,
+    /// how the gap phasor is obtained
+    pub gap_phasor: GapPhasor,
+    /// per channel, the gap rotations applied to the running phasor before the channel (the
+    /// first entry: from the base up to the first channel)
+    pub rotations: &'a [u16],
 }
 
 /// Learned state of an [`AfcBank`]: each channel's `p`, `q`, the phase counts of the bank's
@@ -290,6 +308,16 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
         Ok(bank)
     }
 
+    /// The plan the tick follows to reach each channel's phasor.
+    pub fn rotation_plan(&self) -> RotationPlan<'_> {
+        RotationPlan {
+            base: self.base,
+            gap: self.gap,
+            gap_phasor: self.gap_phasor,
+            rotations: self.rotations.get(..self.len).unwrap_or(&[]),
+        }
+    }
+
     /// The bank without channels (outputs 0): for a controller slot with no bank.
     pub fn empty() -> Self {
         Self {
@@ -300,7 +328,7 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
             rad_per_quarter_count: F::zero(),
             base: 0,
             gap: 0,
-            gap_phasor: GapPhasor::First,
+            gap_phasor: GapPhasor::Base,
             uniform: true,
             plain: true,
             uniform_plain: true,
@@ -542,8 +570,8 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
     fn phasors(&self, state: &AfcBankState<F, N>) -> ((F, F), (F, F)) {
         let (cb, sb) = phasor(state.base_count, self.period, self.rad_per_quarter_count);
         let gap = match self.gap_phasor {
-            GapPhasor::First => (cb, sb),
-            GapPhasor::FirstSquared => (cb * cb - sb * sb, (cb + cb) * sb),
+            GapPhasor::Base => (cb, sb),
+            GapPhasor::BaseSquared => (cb * cb - sb * sb, (cb + cb) * sb),
             GapPhasor::Own => phasor(state.gap_count, self.period, self.rad_per_quarter_count),
         };
         ((cb, sb), gap)
@@ -569,13 +597,13 @@ const MAX_PRE_ROTATIONS: u32 = 8;
 /// the 11th…19th harmonics from the fundamental, squared for the gap of 2), else two.
 fn rotation_plan(h0: u32, gap: u32) -> (u32, GapPhasor, u32) {
     if gap == 0 || gap == h0 {
-        (h0, GapPhasor::First, 0)
+        (h0, GapPhasor::Base, 0)
     } else if gap == 2 * h0 {
-        (h0, GapPhasor::FirstSquared, 0)
+        (h0, GapPhasor::BaseSquared, 0)
     } else if h0.is_multiple_of(gap) && h0 / gap - 1 <= MAX_PRE_ROTATIONS {
-        (gap, GapPhasor::First, h0 / gap - 1)
+        (gap, GapPhasor::Base, h0 / gap - 1)
     } else if gap.is_multiple_of(2) && h0 % gap == gap / 2 && h0 / gap <= MAX_PRE_ROTATIONS {
-        (gap / 2, GapPhasor::FirstSquared, h0 / gap)
+        (gap / 2, GapPhasor::BaseSquared, h0 / gap)
     } else {
         (h0, GapPhasor::Own, 0)
     }

@@ -50,7 +50,7 @@ mod channel;
 mod learning;
 mod oscillator;
 
-pub use bank::{AfcBank, AfcBankState};
+pub use bank::{AfcBank, AfcBankState, GapPhasor, RotationPlan};
 pub use channel::{AfcChannel, AfcChannelState};
 pub use learning::AfcLearning;
 pub use oscillator::{Oscillator, MAX_PERIOD};

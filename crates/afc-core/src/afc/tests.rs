@@ -697,3 +697,36 @@ fn error_messages_name_the_value_and_the_rule() {
         .to_string()
         .contains("4998"));
 }
+
+/// The published rotation plan is the one the bank follows, for each way of obtaining the
+/// gap phasor (and the plan `export --format c-module` generates C from).
+#[test]
+fn rotation_plan_covers_each_gap_phasor_case() {
+    let plan = |hs: &[u32]| {
+        let chs: Vec<AfcChannel<f64>> = hs.iter().map(|&h| channel(h, 200, 1e-3, 0.3)).collect();
+        let bank = AfcBank::<f64, 4>::new(&chs).unwrap();
+        let p = bank.rotation_plan();
+        (p.base, p.gap, p.gap_phasor, p.rotations.to_vec())
+    };
+    // gap 4 = 2·h0: the base squared, no pre-rotation
+    assert_eq!(
+        plan(&[2, 6, 10]),
+        (2, 4, GapPhasor::BaseSquared, [0, 1, 1].to_vec())
+    );
+    // 6, 8: base 2 rotated twice up to 6
+    assert_eq!(plan(&[6, 8]), (2, 2, GapPhasor::Base, [2, 1].to_vec()));
+    // 3, 5, 9: base 1, gap its square, one pre-rotation; 9 is three gaps above 3
+    assert_eq!(
+        plan(&[3, 5, 9]),
+        (1, 2, GapPhasor::BaseSquared, [1, 1, 2].to_vec())
+    );
+    // 3, 7: no relation, a gap oscillator of its own
+    assert_eq!(plan(&[3, 7]), (3, 4, GapPhasor::Own, [0, 1].to_vec()));
+    // one channel: no gap
+    assert_eq!(plan(&[5]), (5, 0, GapPhasor::Base, [0].to_vec()));
+    // the empty bank has no rotations
+    assert!(AfcBank::<f64, 4>::empty()
+        .rotation_plan()
+        .rotations
+        .is_empty());
+}

@@ -8,16 +8,7 @@ use afc_core::{AfcBank, SosCascade};
 /// (`H(z) = (b0 + b1 z^-1 + b2 z^-2)/(1 + a1 z^-1 + a2 z^-2)`), as `afc_core::Biquad` holds it.
 pub type Section = [f32; 5];
 
-/// How a bank gets its gap phasor each tick (`afc_core::afc::AfcBank`'s rotation plan).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GapPhasor {
-    /// the base phasor itself
-    Base,
-    /// the base phasor squared, `(c² − s², (c + c) s)`
-    BaseSquared,
-    /// an oscillator of its own, at harmonic `gap`
-    Own,
-}
+pub use afc_core::afc::GapPhasor;
 
 /// An AFC bank (eqs. (11)–(13) per channel, learn then output; channels at harmonics of one
 /// period, reached from one or two exact oscillators by complex rotation).
@@ -168,34 +159,6 @@ fn chain<const C: usize, const NN: usize, const B: usize>(
     })
 }
 
-/// Most rotations before the first channel when the base is a divisor of its harmonic (as
-/// `afc_core::afc::AfcBank`).
-const MAX_PRE_ROTATIONS: u32 = 8;
-
-/// `afc_core::afc::AfcBank`'s rotation plan for first harmonic `h0` and gap `gap`: `(base
-/// harmonic, gap phasor, rotations before the first channel)`.
-fn rotation_plan(h0: u32, gap: u32) -> (u32, GapPhasor, u32) {
-    if gap == 0 || gap == h0 {
-        (h0, GapPhasor::Base, 0)
-    } else if gap == 2 * h0 {
-        (h0, GapPhasor::BaseSquared, 0)
-    } else if h0.is_multiple_of(gap) && h0 / gap - 1 <= MAX_PRE_ROTATIONS {
-        (gap, GapPhasor::Base, h0 / gap - 1)
-    } else if gap.is_multiple_of(2) && h0 % gap == gap / 2 && h0 / gap <= MAX_PRE_ROTATIONS {
-        (gap / 2, GapPhasor::BaseSquared, h0 / gap)
-    } else {
-        (h0, GapPhasor::Own, 0)
-    }
-}
-
-fn gcd(a: u32, b: u32) -> u32 {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
-    }
-}
-
 fn bank<const N: usize>(b: &AfcBank<f32, N>, what: &str) -> Result<Option<Bank>, String> {
     if b.is_empty() {
         return Ok(None);
@@ -205,15 +168,7 @@ fn bank<const N: usize>(b: &AfcBank<f32, N>, what: &str) -> Result<Option<Bank>,
             "{what}: channel {i} has leakage or an amplitude limit, which --format c-module does not implement"
         ));
     }
-    let harmonics: Vec<u32> = b.harmonics().collect();
-    let h0 = harmonics.first().copied().unwrap_or(0);
-    let gap = harmonics.windows(2).map(|w| w[1] - w[0]).fold(0, gcd);
-    let (base, gap_phasor, pre) = rotation_plan(h0, gap);
-    let mut rotations = vec![u16::try_from(pre).map_err(|_| format!("{what}: rotation plan"))?];
-    for w in harmonics.windows(2) {
-        let n = (w[1] - w[0]) / gap.max(1);
-        rotations.push(u16::try_from(n).map_err(|_| format!("{what}: rotation plan"))?);
-    }
+    let plan = b.rotation_plan();
     let period = b.period();
     Ok(Some(Bank {
         period,
@@ -222,28 +177,11 @@ fn bank<const N: usize>(b: &AfcBank<f32, N>, what: &str) -> Result<Option<Bank>,
             .iter()
             .map(|l| [l.lambda_cos_theta(), l.lambda_sin_theta()])
             .collect(),
-        harmonics,
-        rotations,
-        base,
-        gap,
-        gap_phasor,
+        harmonics: b.harmonics().collect(),
+        rotations: plan.rotations.to_vec(),
+        base: plan.base,
+        gap: plan.gap,
+        gap_phasor: plan.gap_phasor,
         rad_per_quarter_count: (std::f64::consts::FRAC_PI_2 as f32) / (period as f32),
     }))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rotation_plans_match_the_bank_cases() {
-        // harmonics 2, 6, 10 (gap 4 = 2·h0): the base squared, no pre-rotation
-        assert_eq!(rotation_plan(2, 4), (2, GapPhasor::BaseSquared, 0));
-        // 6, 8: base 2 rotated twice to reach 6
-        assert_eq!(rotation_plan(6, 2), (2, GapPhasor::Base, 2));
-        // 3, 5: base 1, gap its square, one pre-rotation
-        assert_eq!(rotation_plan(3, 2), (1, GapPhasor::BaseSquared, 1));
-        // 3, 7: no relation, an oscillator of its own
-        assert_eq!(rotation_plan(3, 4), (3, GapPhasor::Own, 0));
-    }
 }
