@@ -476,6 +476,15 @@ impl<F: Float> HysteresisCompensator<F> {
     }
 }
 
+/// The compensator keeps its integration state in itself (it adapts its coefficients online),
+/// so it is a [`dsp_process::Process`]: `r` (µm) in, `u_h` (V) out.
+impl<F: Float> dsp_process::Process<F> for HysteresisCompensator<F> {
+    #[inline(always)]
+    fn process(&mut self, r: F) -> F {
+        self.tick(r)
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {

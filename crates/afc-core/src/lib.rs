@@ -17,6 +17,7 @@ pub mod hysteresis_compensator;
 pub mod iir;
 pub mod miso;
 pub mod playback;
+pub mod process;
 pub mod ptos;
 pub mod saturation;
 #[cfg(feature = "serde")]

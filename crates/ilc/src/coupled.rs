@@ -315,3 +315,15 @@ fn finite_or_zero<F: Float>(x: F) -> F {
         F::zero()
     }
 }
+
+/// The tick in the shape of every run-time block ([`afc_core::process`]): `[y_x, y_y]` (µm)
+/// in, `[u_x, u_y]` (V) out, the state a separate [`CoupledLoopState`].
+impl<F: Float, const M: usize, const L: usize, const N: usize>
+    dsp_process::SplitProcess<[F; 2], [F; 2], CoupledLoopState<F, M, L>>
+    for CoupledLoop<F, M, L, N>
+{
+    #[inline(always)]
+    fn process(&self, state: &mut CoupledLoopState<F, M, L>, y: [F; 2]) -> [F; 2] {
+        self.tick(state, y)
+    }
+}

@@ -220,6 +220,22 @@ impl<F: Float, const M: usize, const L: usize> FirDecoupler<F, M, L> {
     }
 }
 
+/// The tick in the shape of every run-time block ([`afc_core::process`]): the other axis'
+/// command `v` (V) in, `u_df` (V) out.
+impl<F: Float, const M: usize, const L: usize>
+    dsp_process::SplitProcess<F, F, DecouplerState<F, M, L>> for FirDecoupler<F, M, L>
+{
+    #[inline(always)]
+    fn process(&self, state: &mut DecouplerState<F, M, L>, v: F) -> F {
+        FirDecoupler::process(self, state, v)
+    }
+}
+
+impl<F: Float, const M: usize, const L: usize> dsp_process::SplitInplace<F, DecouplerState<F, M, L>>
+    for FirDecoupler<F, M, L>
+{
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {

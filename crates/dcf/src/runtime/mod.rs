@@ -527,6 +527,15 @@ fn solve_sat2<F: Float>(c: [F; 2], e: [[F; 2]; 2], lim: [F; 2]) -> [F; 2] {
     v
 }
 
+/// The tick in the shape of every run-time block ([`afc_core::process`]): the input is
+/// `(r, y)` (µm), the state a separate [`DsaState`].
+impl<F: Float> dsp_process::SplitProcess<(F, F), DsaOutput<F>, DsaState<F>> for DsaController<F> {
+    #[inline(always)]
+    fn process(&self, state: &mut DsaState<F>, (r, y): (F, F)) -> DsaOutput<F> {
+        self.tick(state, r, y)
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {
@@ -539,6 +548,19 @@ mod tests {
             .runtime_coefficients(2e-4)
             .unwrap();
         DsaController::new(&raw, 15.0, 20.0).unwrap()
+    }
+
+    /// The `SplitProcess` shape is the tick itself: the same bits on the same `(r, y)`.
+    #[test]
+    fn split_process_is_the_tick() {
+        use dsp_process::SplitProcess;
+        let c = ctl();
+        let (mut a, mut b) = (DsaState::default(), DsaState::default());
+        for k in 0..500 {
+            let (r, y) = (if k < 250 { 1.0 } else { 0.0 }, 0.001 * f64::from(k % 37));
+            let (p, t) = (c.process(&mut a, (r, y)), c.tick(&mut b, r, y));
+            assert_eq!(p, t, "tick {k}");
+        }
     }
 
     /// The applied-input feedthrough of the Tustin controller: its diagonal is about

@@ -194,3 +194,23 @@ fn coupled_loop_overflow_gives_the_safe_command_and_keeps_the_period() {
     }
     assert!(nonzero > 30, "{nonzero}");
 }
+
+/// The `SplitProcess` shape of the loop and of its decoupler is their tick: the same bits.
+#[test]
+fn split_process_is_the_tick() {
+    use dsp_process::SplitProcess;
+    let l = coupled::<f32>(form(true));
+    let (mut a, mut b) = (Default::default(), Default::default());
+    for k in 0..300_u16 {
+        let y = [f32::from(k % 13) * 0.1, -f32::from(k % 7) * 0.2];
+        assert_eq!(l.process(&mut a, y), l.tick(&mut b, y), "tick {k}");
+    }
+    let d = FirDecoupler::<f64, 6, 16>::period_preview(taps(), 10).unwrap();
+    let (mut a, mut b) = (DecouplerState::default(), DecouplerState::default());
+    let v: Vec<f64> = (0..100).map(|k| f64::from(k % 9) - 4.0).collect();
+    let mut block = vec![0.0; v.len()];
+    d.block(&mut a, &v, &mut block);
+    for (k, (&vk, &u)) in v.iter().zip(&block).enumerate() {
+        assert_eq!(u.to_bits(), d.process(&mut b, vk).to_bits(), "sample {k}");
+    }
+}
