@@ -247,14 +247,26 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     if !a.is_square() || a.iter().any(|v| !v.is_finite()) {
         return none();
     }
-    match balanced(a)
-        .0
-        .try_schur(f64::EPSILON, max_schur_iterations(n))
-    {
-        Some(schur) => schur.complex_eigenvalues().iter().copied().collect(),
-        None => none(),
+    let b = balanced(a).0;
+    let scale = b.amax();
+    // The QR iteration can stall when every eigenvalue has the same modulus (a pure delay's
+    // companion matrix, `z^n + c`, is a scaled cyclic shift); a real shift `A + σI` moves the
+    // eigenvalues off a common circle without changing them beyond `ε·‖A‖`.
+    for shift in SCHUR_SHIFTS.map(|f| f * scale) {
+        let shifted = &b + DMatrix::identity(n, n) * shift;
+        if let Some(schur) = shifted.try_schur(f64::EPSILON, max_schur_iterations(n)) {
+            return schur
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z - shift)
+                .collect();
+        }
     }
+    none()
 }
+
+/// The shifts `σ/‖A‖_max` [`eigenvalues`] tries in turn (0 first: the unshifted matrix).
+const SCHUR_SHIFTS: [f64; 4] = [0.0, 0.125, -0.375, 0.75];
 
 /// The most QR iterations [`eigenvalues`] lets the Schur decomposition of an `n × n` matrix
 /// take: LAPACK's `dlahqr` allows `30·max(10, n)` per eigenvalue, so `30·max(10, n)·n` in all.
@@ -380,6 +392,33 @@ mod tests {
     }
 
     use super::*;
+
+    /// A pure delay closed by a gain, `1 + c z^-n = 0`: every pole on the circle
+    /// `|z| = |c|^(1/n)`, where the unshifted QR iteration stalls (found through the Python
+    /// binding's `closed_loop_stability` for delays of 10 samples and more). Every pole comes
+    /// back, at `|c|^(1/n)` and at the angles of the n-th roots of `−c`.
+    #[test]
+    fn eigenvalues_of_a_pure_delay_loop_all_on_one_circle() {
+        for n in [2_usize, 10, 11, 16, 24, 40] {
+            for c in [0.5_f64, -0.9, 1.0, 3.0] {
+                // companion matrix of z^n + c: ones on the subdiagonal, −c in the top right
+                let mut a = DMatrix::zeros(n, n);
+                for i in 1..n {
+                    a[(i, i - 1)] = 1.0;
+                }
+                a[(0, n - 1)] = -c;
+                let ev = eigenvalues(&a);
+                assert_eq!(ev.len(), n);
+                let r = c.abs().powf(1.0 / n as f64);
+                for z in &ev {
+                    assert!((z.norm() - r).abs() < 1e-9, "n = {n}, c = {c}: {z}");
+                    // z^n = −c
+                    let w = z.powu(n as u32) + c;
+                    assert!(w.norm() < 1e-8 * c.abs().max(1.0), "n = {n}, c = {c}: {z}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn rejects_dimension_mismatch() {
