@@ -19,6 +19,8 @@ mod c_module;
 mod closed_loop;
 #[path = "host/cmsis_dsp.rs"]
 mod cmsis_dsp;
+#[path = "host/cmsis_sources.rs"]
+mod cmsis_sources;
 #[path = "host/coefficients.rs"]
 mod coefficients;
 
@@ -36,6 +38,7 @@ fn main() {
         "src/closed_loop.rs",
         "host/coefficients.rs",
         "host/cmsis_dsp.rs",
+        "host/cmsis_sources.rs",
         "host/c_module.rs",
         "build.rs",
     ] {

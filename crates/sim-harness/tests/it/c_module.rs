@@ -15,6 +15,9 @@ use sim_harness::scenario_file as sf;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[path = "../../../../firmware/cortex-m4/host/cmsis_sources.rs"]
+mod cmsis_sources;
+
 const WARNINGS: &[&str] = &[
     "-Wall",
     "-Wextra",
@@ -132,76 +135,23 @@ fn driver(prefixes: &[&str]) -> String {
     s
 }
 
-/// The CMSIS-DSP sources (`cmsisdsp` sdist of PyPI, as `firmware/cortex-m4/host/cmsis_dsp.rs`
-/// fetches it), cached under `target/cmsis-dsp`; `None` (with a note) if they cannot be had.
+/// The CMSIS-DSP sources (`cmsisdsp` sdist of PyPI, fetched as the firmware's build script
+/// does, [`cmsis_sources::unpacked`]), cached under `target/cmsis-dsp` (seeded from the
+/// firmware's copy if it has one); `None` (with a note) if they cannot be had, a failure when
+/// `CI` is set.
 fn cmsis_sources() -> Option<PathBuf> {
-    const VERSION: &str = "1.10.3";
-    const SHA256: &str = "307d32298faa7c58db912851027fce35f886fec7eb1a27c4b309ce1a97f47519";
-    let cache = root().join("target/cmsis-dsp");
-    let tree = cache.join(format!("cmsisdsp-{VERSION}"));
-    let marker = tree.join("Source/FilteringFunctions/arm_biquad_cascade_df2T_f32.c");
-    if marker.is_file() {
-        return Some(tree);
-    }
-    std::fs::create_dir_all(&cache).unwrap();
-    let sdist = cache.join(format!("cmsisdsp-{VERSION}.tar.gz"));
-    let firmware_copy = root().join(format!(
-        "firmware/cortex-m4/target/cmsis-dsp/cmsisdsp-{VERSION}.tar.gz"
+    let seed = root().join(format!(
+        "firmware/cortex-m4/target/cmsis-dsp/cmsisdsp-{}.tar.gz",
+        cmsis_sources::VERSION
     ));
-    if !sdist.is_file() && firmware_copy.is_file() {
-        std::fs::copy(&firmware_copy, &sdist).unwrap();
-    }
-    if !sdist.is_file() {
-        let req = cache.join("requirements.txt");
-        std::fs::write(
-            &req,
-            format!("cmsisdsp=={VERSION} --hash=sha256:{SHA256}\n"),
-        )
-        .unwrap();
-        let ok = Command::new("python3")
-            .args([
-                "-m",
-                "pip",
-                "download",
-                "--no-deps",
-                "--no-binary",
-                "cmsisdsp",
-            ])
-            .args([
-                "--require-hashes",
-                "--disable-pip-version-check",
-                "-q",
-                "-r",
-            ])
-            .arg(&req)
-            .arg("-d")
-            .arg(&cache)
-            .status()
-            .is_ok_and(|s| s.success());
-        if !ok {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "cannot fetch cmsisdsp {VERSION} with python3 -m pip download (CI is set)"
-            );
-            eprintln!("cmsisdsp {VERSION} not available: CMSIS test skipped");
-            return None;
+    match cmsis_sources::unpacked(&root().join("target/cmsis-dsp"), Some(&seed)) {
+        Ok(tree) => Some(tree),
+        Err(e) => {
+            assert!(std::env::var_os("CI").is_none(), "{e} (CI is set)");
+            eprintln!("{e}: CMSIS test skipped");
+            None
         }
     }
-    let sum = run_ok(Command::new("sha256sum").arg(&sdist));
-    assert!(
-        sum.starts_with(SHA256),
-        "{} has sha256 {sum}",
-        sdist.display()
-    );
-    run_ok(
-        Command::new("tar")
-            .arg("-xzf")
-            .arg(&sdist)
-            .arg("-C")
-            .arg(&cache),
-    );
-    assert!(marker.is_file(), "{} missing", marker.display());
-    Some(tree)
 }
 
 /// Compiler flags that make the CMSIS-DSP headers usable without CMSIS-Core (as the
