@@ -63,6 +63,34 @@ class SosCascade:
     @property
     def dtype(self) -> np.dtype: ...
 
+class Iir:
+    """A general IIR filter/controller `num(z^-1)/den(z^-1)` (ascending powers of z^-1,
+    den[0] ≠ 0, order ≤ 32; as scipy.signal.lfilter(num, den, x)), realized on the host by
+    diso_plant::iir (roots, common pole/zero factors such as a shared (1 − z^-1) removed,
+    sections paired like zpk2sos(pairing="nearest"), integrators exact [1, −1, 0]) and run by
+    afc_core's Iir (= SosCascade; gain folded into the first section). dtype: numpy.float32
+    (the firmware's arithmetic, sections rounded once) or numpy.float64."""
+
+    def __init__(self, num: Sequence[float], den: Sequence[float], dtype: _DType = None) -> None: ...
+    def process(self, x: _Signal) -> np.ndarray: ...
+    def reset(self) -> None: ...
+    @property
+    def sos(self) -> _Array:
+        """The sections as run, shape (n, 6), rows `[b0, b1, b2, 1, a1, a2]` (sosfilt layout)."""
+    @property
+    def gain(self) -> float:
+        """num[first nonzero]/den[0], before it is folded into the first section."""
+    @property
+    def order(self) -> int:
+        """Order after common factors were removed."""
+    @property
+    def cancelled(self) -> int:
+        """Common pole/zero factors removed (a complex pair counts 2)."""
+    @property
+    def max_pole_magnitude(self) -> float: ...
+    @property
+    def dtype(self) -> np.dtype: ...
+
 class Fir:
     """`H(z) = h0 + h1 z^-1 + … + h_{n-1} z^-(n-1)`, 1 to 1024 taps, `h0` first (as
     scipy.signal.lfilter(taps, 1, x)); afc_core's Fir."""
@@ -105,6 +133,40 @@ class HysteresisCompensator:
     @property
     def dtype(self) -> np.dtype: ...
 
+class HysteresisIdentifier:
+    """Online identification of the Coleman-Hodgdon θ = (α, β, γ) (hysteresis paper, Section
+    III.B, Appendix A): filtered regressors (eqs. (18)–(20), low-pass at fc_hz) feeding the
+    normalized least squares with forgetting factor lambda_ (1/s), covariance bound r0
+    (Frobenius norm), forward Euler at the tick ts (s). theta0: initial (α̂ [1/V], β̂ [µm/V],
+    γ̂ [µm/V²]); p0: the initial covariance's diagonal (> 0)."""
+
+    def __init__(
+        self,
+        theta0: Tuple[float, float, float],
+        p0: Tuple[float, float, float],
+        lambda_: float,
+        r0: float,
+        ts: float,
+        fc_hz: float = 2500.0,
+        dtype: _DType = None,
+    ) -> None: ...
+    def process(self, u: _Signal, x: _Signal) -> np.ndarray:
+        """One tick per pair: u[k] (V) applied over the last step, x[k] (µm) measured at its
+        end; returns the normalized errors ε of eq. (A3) in the block's dtype."""
+    def reset(self) -> None:
+        """Back to theta0, diag(p0), filters at rest."""
+    @property
+    def theta(self) -> Tuple[float, float, float]:
+        """(α̂, β̂, γ̂) in 1/V, µm/V, µm/V²."""
+    @property
+    def covariance(self) -> _Array:
+        """P, 3×3."""
+    @property
+    def is_frozen(self) -> bool:
+        """The covariance froze (‖P‖ > r0, eq. (A6))."""
+    @property
+    def dtype(self) -> np.dtype: ...
+
 class AfcBank:
     """AFC channels (AFC-DISO paper, eqs. (12)/(13)), one per frequency (Hz, whole harmonics
     of a common period at fs_hz, at most 32), step sizes lambdas (> 0), phases thetas_deg
@@ -119,6 +181,16 @@ class AfcBank:
         thetas_deg: Sequence[float],
         dtype: _DType = None,
     ) -> None: ...
+    @staticmethod
+    def from_harmonics(
+        harmonics: Sequence[int],
+        period: int,
+        lambdas: Sequence[float],
+        thetas_deg: Sequence[float],
+        dtype: _DType = None,
+    ) -> "AfcBank":
+        """Channels at harmonic h_i of the period M (samples; f_i = h_i·fs/M, ωT = 2π h_i/M),
+        step sizes lambdas (> 0), phases thetas_deg (degrees)."""
     def process(self, e: _Signal) -> np.ndarray:
         """One tick per error sample; the bank's output u in the block's dtype."""
     def reset(self) -> None: ...
@@ -131,6 +203,75 @@ class AfcBank:
     @property
     def coefficients(self) -> Tuple[_Array, _Array]:
         """The learned (p, q) of every channel."""
+    @property
+    def dtype(self) -> np.dtype: ...
+
+class DcfDesign:
+    """The DCF paper's 2-DOF design of the dual-stage actuator (Section III-B): plant
+    G₁ = k₁/s² (LM), G₂ = k₂/(s² + a s + b) (PA), y = y₁ + y₂ (µm; inputs V); block
+    state-feedback gains F₁, F₂ and observer gain L (eq. (20)), η (s), β, γ ∈ [0, 1]. Every
+    default is the paper's value. Positive feedback u = K₁ r + K₂ y (eq. (8)); margins are of
+    the negative-feedback loop −G K₂. Poles in rad/s, frequencies in Hz."""
+
+    def __init__(
+        self,
+        k1: float = 1.5e7,
+        k2: float = 3.0e6,
+        a: float = 1810.0,
+        b: float = 1.0e6,
+        f1: Sequence[float] = (0.0024, 2.2e-5),
+        f2: Sequence[float] = (-0.286, -0.00037),
+        l: Sequence[float] = (3037.0, 3.8e6, 243.0, -3.6e5),
+        eta: float = 6.4e-4,
+        beta: float = 0.8,
+        gamma: float = 0.5,
+    ) -> None: ...
+    def plant_state_space(self) -> Tuple[_Array, _Array, _Array, _Array]:
+        """(A, B, C, D) of eq. (6), state [y₁, ẏ₁, y₂, ẏ₂], inputs [u₁, u₂], output y."""
+    def state_feedback_poles(self) -> npt.NDArray[np.complex128]:
+        """eig(A − BF), rad/s."""
+    def observer_poles(self) -> npt.NDArray[np.complex128]:
+        """eig(A − LC), rad/s."""
+    def controller_state_space(self) -> Tuple[_Array, _Array, _Array, _Array]:
+        """(A, B, C, D) of the 12-state controller; inputs [r, y, u₁ᵃ, u₂ᵃ] (applied
+        inputs), outputs [u₁, u₂] (V)."""
+    def runtime_coefficients(
+        self, ts: float, u_max: Sequence[float] = (1.0, 5.0), ptos_h: Optional[Sequence[float]] = None
+    ) -> Dict[str, _Array]:
+        """Tustin at ts (s): {"phi", "gamma", "c", "e", "c_y", "u_max", "ptos"}."""
+    def margins(self) -> Dict[str, Dict[str, Any]]:
+        """{"dsa", "lm", "gamma"}: each a dict as margins() returns."""
+    def tyr_peak(self) -> Tuple[float, float]:
+        """‖T_yr‖∞ of eq. (35) and its frequency (Hz)."""
+    def tyr(self, freqs_hz: Sequence[float]) -> npt.NDArray[np.complex128]:
+        """T_yr(j 2π f) of eq. (35)."""
+    def loops(self, freqs_hz: Sequence[float]) -> Dict[str, npt.NDArray[np.complex128]]:
+        """{"ol", "ol1", "ol2", "gamma", "tyr", "tyd"} at freqs_hz (eqs. (13), (26), (27), (35))."""
+    def gamma_search(self, tyr_max: float, u2_max: float, step_um: float = 15.0) -> Optional[float]:
+        """Largest γ with ‖T_yr‖∞ ≤ tyr_max and peak |u₂| ≤ u2_max V for a step_um step."""
+    @property
+    def parameters(self) -> Tuple[float, float, float]:
+        """(η, β, γ)."""
+    @property
+    def gains(self) -> Tuple[_Array, _Array]:
+        """F = diag(F₁, F₂) (2×4) and L (4×1)."""
+
+class Ptos:
+    """PTOS of eqs. (38)–(41) of the DCF paper: u = sat_ū[h₂ (f(e) − v)], f(e) = (h₁/h₂) e for
+    |e| ≤ y_l = ū/h₁, else sgn(e)(√(2 ū k₁ α |e|) − ū/h₂), α = 2 h₁/(k₁ h₂²). e (µm), v
+    (µm/s), u, ū (V), k₁ (µm/(s²·V)), h₁ (V/µm), h₂ (V/(µm/s)). No state."""
+
+    def __init__(self, h1: float, h2: float, k1: float, u_max: float, dtype: _DType = None) -> None: ...
+    def output(self, e: _Signal, v: Union[float, _Signal]) -> np.ndarray:
+        """u (V) for errors e (µm) and velocities v (µm/s), in the block's dtype."""
+    def target_velocity(self, e: _Signal) -> np.ndarray:
+        """f(e) of eq. (39), µm/s."""
+    @property
+    def linear_region(self) -> float:
+        """y_l = ū/h₁, µm."""
+    @property
+    def alpha(self) -> float:
+        """α = 2 h₁/(k₁ h₂²)."""
     @property
     def dtype(self) -> np.dtype: ...
 
@@ -201,6 +342,87 @@ def analyze_c2d(
 ) -> Dict[str, List[float]]:
     """`nanoservo analyze c2d --json` of the modal sum Σ α/(s² + 2ζω0 s + ω0²), modes
     `(alpha, zeta, f0_hz)`: `{"freq_hz", "mag_db", "phase_deg"}`."""
+
+def closed_loop_stability(num: Sequence[float], den: Sequence[float], fs_hz: float) -> Dict[str, Any]:
+    """Stability of the negative-feedback loop L(z) = num(z^-1)/den(z^-1) by two criteria
+    (closed-loop eigenvalues; argument principle on den + num): keys `verdict` ("stable",
+    "marginal" (a pole within 1e-6 of |z| = 1), "unstable", "unresolved"), `max_pole`
+    (complex z), `max_pole_magnitude`, `max_pole_hz`, `eigenvalues`, `eigenvalue_counts`,
+    `argument_principle_counts` ((beyond 1 − 1e-6, beyond 1 + 1e-6) or None),
+    `argument_principle_error` (str or None)."""
+
+def afc_theta_eq15(
+    l_num: Sequence[float], l_den: Sequence[float], fs_hz: float, freqs_hz: Sequence[float]
+) -> _Array:
+    """Eq. (15) as printed: θ = −∠[L_tp/(1 + L_tp)](e^{−jωT}) = ∠T(e^{jωT}), degrees, one per
+    frequency; L_tp the total open loop (ascending powers of z^-1)."""
+
+def afc_theta_eq20(
+    p_num: Sequence[float],
+    p_den: Sequence[float],
+    l_num: Sequence[float],
+    l_den: Sequence[float],
+    fs_hz: float,
+    freqs_hz: Sequence[float],
+) -> _Array:
+    """Eqs. (20)/(21) as printed: θ = −∠[P_d/(1 + L_own)](e^{−jωT}), degrees."""
+
+def afc_theta_for_path(
+    g_num: Sequence[float], g_den: Sequence[float], fs_hz: float, freqs_hz: Sequence[float]
+) -> _Array:
+    """The optimal θ = ∠G(e^{jωT}) (degrees) for a channel whose output reaches −e through G."""
+
+def afc_phase_mismatch(
+    g_num: Sequence[float],
+    g_den: Sequence[float],
+    fs_hz: float,
+    freqs_hz: Sequence[float],
+    thetas_deg: Sequence[float],
+) -> _Array:
+    """θ − ∠G(e^{jωT}) wrapped to [−180, 180) degrees; converges iff |mismatch| < 90°."""
+
+def afc_period(freqs_hz: Sequence[float], fs_hz: float) -> Tuple[int, List[int]]:
+    """(M, [h_i]): the common period (samples) with f_i = h_i·fs/M."""
+
+def ch_stationary_loop(
+    alpha: float, beta: float, gamma: float, u_amp: float, u: _Signal
+) -> Dict[str, Any]:
+    """Closed form of the Coleman-Hodgdon stationary loop for |u| ≤ u_amp (V):
+    {"ascending", "descending"} (µm arrays at u), "peak" W = cU − (b/a) tanh(aU) (µm),
+    "half_width_at_zero" (b/a)(1 − sech aU) (µm); a = α, b = (γ − αβ)/α, c = γ/α."""
+
+def ch_extremal_gain(alpha: float, beta: float, gamma: float, amplitude: float) -> float:
+    """K = A/U (µm/V) with W(U) = A (amplitude A in µm)."""
+
+def ch_linear_ff_max_error(alpha: float, beta: float, gamma: float, k: float, u_amp: float) -> float:
+    """max |K u − w(u)| (µm) of linear feed-forward with gain k over the loop of amplitude u_amp."""
+
+def etfe(out: _Signal, input: _Signal) -> npt.NDArray[np.complex128]:
+    """P̂(k) = DFT(out)(k)/DFT(input)(k), k = 0 … N−1 (eqs. (14)–(15) of the MIIC paper)."""
+
+def decoupler_etfe(
+    direct_out: _Signal, direct_in: _Signal, cross_out: _Signal, cross_in: _Signal
+) -> npt.NDArray[np.complex128]:
+    """D̂(k) = P̂_cross(k)/P̂_direct(k) (eq. (16))."""
+
+def decoupler_fir(d_hat: npt.ArrayLike, m: int = 60) -> _Array:
+    """The m-tap DFDC of eqs. (19)–(23): periodic-Hann-windowed IDFT of d_hat delayed by m/2."""
+
+def synchronous_average(record: _Signal, period: int, skip: int, periods: int) -> _Array:
+    """Mean of `periods` periods of `record` after skipping `skip` periods."""
+
+def miic_update(
+    r: _Signal,
+    u_prev: _Signal,
+    out_prev: _Signal,
+    fs_hz: float,
+    noise_rms: float = 0.0,
+    alpha: float = 1.0,
+    f_max_hz: float = 1000.0,
+    nsr_limit: float = 0.29289321881345254,
+) -> Dict[str, Any]:
+    """One MIIC iteration (eqs. (12)–(13)): r one period (P samples), u_prev/out_prev the last
+    two periods (2P); {"u": next input (P), "bins_updated", "bins_total"}."""
 
 def run_scenario(path: _Path, overrides: _Overrides = None, float: str = "f64") -> Dict[str, Any]:
     """`nanoservo run FILE --json --float F --set PATH=VALUE...` as Python objects; float is

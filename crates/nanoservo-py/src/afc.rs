@@ -21,6 +21,39 @@ enum Run {
     ),
 }
 
+impl Run {
+    /// The bank at rest in `float` (rounded once to f32 for float32).
+    fn new(bank: Bank<f64, MAX_CHANNELS>, float: Float) -> PyResult<Self> {
+        Ok(match float {
+            Float::F64 => Self::F64(Box::new(bank), Box::default()),
+            Float::F32 => {
+                Self::F32(
+                    Box::new(bank.cast().ok_or_else(|| {
+                        PyValueError::new_err("a channel constant does not fit f32")
+                    })?),
+                    Box::default(),
+                )
+            }
+        })
+    }
+}
+
+/// `ValueError` unless the three per-channel lists have the same length, at most
+/// [`MAX_CHANNELS`]; `first` names the first list.
+fn same_lengths(n: usize, lambdas: usize, thetas: usize, first: &str) -> PyResult<()> {
+    if lambdas != n || thetas != n {
+        return Err(PyValueError::new_err(format!(
+            "{first}, lambdas and thetas_deg must have the same length, got {n}, {lambdas}, {thetas}"
+        )));
+    }
+    if n > MAX_CHANNELS {
+        return Err(PyValueError::new_err(format!(
+            "at most {MAX_CHANNELS} channels, got {n}"
+        )));
+    }
+    Ok(())
+}
+
 /// A bank of AFC channels, one per frequency: each learns its cosine and sine coefficients
 /// `p`, `q` from the error (eqs. (12)/(13), tick constants `λ cos θ`, `λ sin θ` computed on
 /// the host) and the bank outputs the sum of the channels' `p cos ωk + q sin ωk`. `freqs_hz` (Hz, each a whole
@@ -57,33 +90,44 @@ impl AfcBank {
             .iter()
             .map(|d| d.to_radians())
             .collect();
-        if l.len() != f.len() || t.len() != f.len() {
-            return Err(PyValueError::new_err(format!(
-                "freqs_hz, lambdas and thetas_deg must have the same length, got {}, {}, {}",
-                f.len(),
-                l.len(),
-                t.len()
-            )));
-        }
-        if f.len() > MAX_CHANNELS {
-            return Err(PyValueError::new_err(format!(
-                "at most {MAX_CHANNELS} channels, got {}",
-                f.len()
-            )));
-        }
+        same_lengths(f.len(), l.len(), t.len(), "freqs_hz")?;
         let bank =
             diso_plant::afc::bank_hz::<MAX_CHANNELS>(&f, fs_hz, &l, &t).map_err(value_error)?;
-        let run =
-            match float {
-                Float::F64 => Run::F64(Box::new(bank), Box::default()),
-                Float::F32 => Run::F32(
-                    Box::new(bank.cast().ok_or_else(|| {
-                        PyValueError::new_err("a channel constant does not fit f32")
-                    })?),
-                    Box::default(),
-                ),
-            };
-        Ok(Self { run, float })
+        Ok(Self {
+            run: Run::new(bank, float)?,
+            float,
+        })
+    }
+
+    /// A bank from each channel's harmonic `h_i` of the common period `period` (samples,
+    /// 3 ≤ M ≤ 2^28; channel i runs at `h_i·fs/M`, ωT = 2π h_i/M rad/sample, 1 ≤ h_i < M/2),
+    /// step size `lambdas` (> 0) and phase `thetas_deg` (degrees), one per channel
+    /// (diso_plant::afc::channel, then afc_core's AfcBank). `dtype` as the constructor's.
+    #[staticmethod]
+    #[pyo3(signature = (harmonics, period, lambdas, thetas_deg, dtype = None))]
+    fn from_harmonics(
+        py: Python<'_>,
+        harmonics: Vec<u32>,
+        period: u32,
+        lambdas: &Bound<'_, PyAny>,
+        thetas_deg: &Bound<'_, PyAny>,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let float = parse_dtype(py, dtype)?;
+        let l = vec_f64(py, lambdas, "lambdas")?;
+        let t = vec_f64(py, thetas_deg, "thetas_deg")?;
+        same_lengths(harmonics.len(), l.len(), t.len(), "harmonics")?;
+        let channels = harmonics
+            .iter()
+            .zip(l.iter().zip(&t))
+            .map(|(&h, (&l, &t))| diso_plant::afc::channel(h, period, l, t.to_radians()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(value_error)?;
+        let bank = Bank::<f64, MAX_CHANNELS>::new(&channels).map_err(value_error)?;
+        Ok(Self {
+            run: Run::new(bank, float)?,
+            float,
+        })
     }
 
     /// One tick per sample of the error `e` (1-D, converted to the block's dtype): returns

@@ -343,15 +343,7 @@ impl SosCascade {
                 .map_err(|e| PyValueError::new_err(format!("section {i}: {e}")))?;
             sections.push(bq);
         }
-        let built = match sections.len() {
-            0..=1 => cascade::<1>(gain, &sections, float),
-            2 => cascade::<2>(gain, &sections, float),
-            3..=4 => cascade::<4>(gain, &sections, float),
-            5..=8 => cascade::<8>(gain, &sections, float),
-            9..=16 => cascade::<16>(gain, &sections, float),
-            _ => cascade::<MAX_SECTIONS>(gain, &sections, float),
-        };
-        let (engine, sections) = built.map_err(value_error)?;
+        let (engine, sections) = cascade_of(gain, &sections, float).map_err(value_error)?;
         Ok(Self {
             engine,
             sections,
@@ -522,6 +514,138 @@ impl Fir {
         format!(
             "Fir(<{} taps>, dtype={})",
             self.taps.len(),
+            self.float.name()
+        )
+    }
+}
+
+/// The cascade of `sections` (gain folded into the first) at the smallest capacity that
+/// holds them, in `float`; the sections as run.
+fn cascade_of(
+    gain: f64,
+    sections: &[afc_core::Biquad<f64>],
+    float: Float,
+) -> Result<(Engine, Vec<[f64; 6]>), FilterError> {
+    match sections.len() {
+        0..=1 => cascade::<1>(gain, sections, float),
+        2 => cascade::<2>(gain, sections, float),
+        3..=4 => cascade::<4>(gain, sections, float),
+        5..=8 => cascade::<8>(gain, sections, float),
+        9..=16 => cascade::<16>(gain, sections, float),
+        _ => cascade::<MAX_SECTIONS>(gain, sections, float),
+    }
+}
+
+/// A general IIR filter or controller `H(z) = num(z^-1) / den(z^-1)`, realized on the host
+/// by diso_plant::iir (roots, removal of common pole/zero factors such as a `(1 − z^-1)`
+/// shared by num and den, pairing into second-order sections like
+/// `scipy.signal.zpk2sos(pairing="nearest")`, integrators as exact `[1, −1, 0]` sections) and
+/// run by afc_core's Iir (= SosCascade: transposed direct form II per section, the gain
+/// folded into the first section). No root finding at run time.
+///
+/// `num`, `den`: coefficients in **ascending powers of z^-1** (`den[0] ≠ 0`; the convention
+/// of `scipy.signal.lfilter(num, den, x)`), order ≤ 32 after trailing zeros are dropped;
+/// dimensionless (the output keeps the input's unit times the filter's gain unit).
+/// `dtype`: numpy.float32 (the firmware's arithmetic: the realized sections rounded once to
+/// f32) or numpy.float64 (default). Non-finite policy as SosCascade's.
+///
+/// Raises ValueError with the library's message for empty/non-finite coefficients,
+/// `den[0] = 0`, an order above 32, roots that do not converge, or a coefficient not finite in
+/// f32.
+#[pyclass(module = "nanoservo")]
+pub struct Iir {
+    engine: Engine,
+    sections: Vec<[f64; 6]>,
+    design: diso_plant::iir::IirDesign,
+    float: Float,
+}
+
+#[pymethods]
+impl Iir {
+    #[new]
+    #[pyo3(signature = (num, den, dtype = None))]
+    fn new(
+        py: Python<'_>,
+        num: &Bound<'_, PyAny>,
+        den: &Bound<'_, PyAny>,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let float = parse_dtype(py, dtype)?;
+        let (num, den) = (vec_f64(py, num, "num")?, vec_f64(py, den, "den")?);
+        let design = py
+            .detach(|| diso_plant::iir::IirDesign::new(&num, &den))
+            .map_err(value_error)?;
+        let (engine, sections) =
+            cascade_of(design.gain(), design.sections(), float).map_err(value_error)?;
+        Ok(Self {
+            engine,
+            sections,
+            design,
+            float,
+        })
+    }
+
+    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y`; the
+    /// state carries over from the previous call.
+    fn process<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.engine.process(py, x)
+    }
+
+    /// Puts every section's state back at rest.
+    fn reset(&mut self) {
+        self.engine.reset();
+    }
+
+    /// The sections as run, shape (n, 6), rows `[b0, b1, b2, 1, a1, a2]` (the gain folded
+    /// into the first; rounded to f32 for a float32 block), as float64: `scipy.signal.sosfilt`
+    /// of these rows is the same filter.
+    #[getter]
+    fn sos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self.sections.iter().flatten().copied().collect();
+        flat.into_pyarray(py).reshape([self.sections.len(), 6])
+    }
+
+    /// The overall gain `num[first nonzero] / den[0]` of the realization (f64, before it is
+    /// folded into the first section).
+    #[getter]
+    fn gain(&self) -> f64 {
+        self.design.gain()
+    }
+
+    /// Order of the realized filter, after common pole/zero factors were removed.
+    #[getter]
+    fn order(&self) -> usize {
+        self.design.order()
+    }
+
+    /// How many common pole/zero factors were removed (a complex pair counts 2).
+    #[getter]
+    fn cancelled(&self) -> usize {
+        self.design.cancelled()
+    }
+
+    /// Largest pole magnitude `|z|` of the realized (reduced) filter, f64 design.
+    #[getter]
+    fn max_pole_magnitude(&self) -> f64 {
+        self.design.max_pole_magnitude()
+    }
+
+    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
+    #[getter]
+    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        dtype_object(py, self.float)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Iir(<order {}, {} sections, {} cancelled>, dtype={})",
+            self.design.order(),
+            self.sections.len(),
+            self.design.cancelled(),
             self.float.name()
         )
     }

@@ -4,7 +4,9 @@
 
 use crate::arrays::{value_error, vec_f64};
 use afc_core::FrequencyResponse;
-use diso_plant::{analysis, c2d as dc2d, DiscreteTf, PlantError, Tf};
+use diso_plant::stability::{argument_principle_count, ClosedLoopStability, PoleCount};
+use diso_plant::{analysis, c2d as dc2d, DiscreteSs, DiscreteTf, PlantError, Tf};
+use num_complex::Complex;
 use numpy::{Complex64, IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -27,7 +29,7 @@ fn positive(what: &str, v: f64) -> PyResult<f64> {
 
 /// The discrete transfer function `num(z^-1) / den(z^-1)` (ascending powers of z^-1) at
 /// `fs_hz`.
-fn discrete_tf(
+pub fn discrete_tf(
     py: Python<'_>,
     num: &Bound<'_, PyAny>,
     den: &Bound<'_, PyAny>,
@@ -178,6 +180,11 @@ pub fn margins<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let l = discrete_tf(py, num, den, fs_hz)?;
     let m = py.detach(|| analysis::margins(&l, fs_hz));
+    margins_dict(py, &m)
+}
+
+/// The dict of [`margins`] for the library's `Margins`.
+pub fn margins_dict<'py>(py: Python<'py>, m: &analysis::Margins) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("gain_margin_db", m.gain_margin_db)?;
     d.set_item("phase_crossover_hz", m.phase_crossover_hz)?;
@@ -277,4 +284,79 @@ pub fn analyze_c2d<'py>(
         "--json".into(),
     ];
     crate::scenarios::cli_json(py, args)
+}
+
+/// Closed-loop stability of the negative-feedback loop `L(z) = num(z^-1) / den(z^-1)`
+/// (ascending powers of z^-1) sampled at `fs_hz`, by the library's two independent criteria
+/// (diso_plant::stability):
+/// 1. the eigenvalues of the closed-loop state matrix (the controllable realization of L
+///    under unity negative feedback, balanced);
+/// 2. the argument principle on the characteristic polynomial `den(z^-1) + num(z^-1)`,
+///    evaluated pointwise on the circles `|z| = 1 ∓ 1e-6`.
+///
+/// Poles within `1e-6` of the unit circle are "marginal". Returns a dict: `verdict`
+/// ("stable", "marginal", "unstable", or "unresolved" when the criteria disagree or the
+/// contour cannot be resolved), `max_pole` (complex `z` of the largest closed-loop
+/// eigenvalue, 0 for a loop without states), `max_pole_magnitude` (`|z|`),
+/// `max_pole_hz` (`|∠z|·fs/2π`, Hz), `eigenvalues` (all closed-loop eigenvalues, complex
+/// array), `eigenvalue_counts` and `argument_principle_counts` (`(beyond_inner,
+/// beyond_outer)`: poles with `|z| > 1 − 1e-6` and `> 1 + 1e-6`; the latter None when the
+/// argument principle failed) and `argument_principle_error` (its message, or None).
+///
+/// Raises ValueError for non-finite coefficients, `den[0] = 0`, or an algebraic loop
+/// (`1 + L(∞) = 0`, i.e. `den[0] + num[0] = 0`).
+#[pyfunction]
+#[pyo3(signature = (num, den, fs_hz))]
+pub fn closed_loop_stability<'py>(
+    py: Python<'py>,
+    num: &Bound<'py, PyAny>,
+    den: &Bound<'py, PyAny>,
+    fs_hz: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let l = discrete_tf(py, num, den, fs_hz)?;
+    let (n, d) = (l.num().to_vec(), l.den().to_vec());
+    let (eig, s) = py
+        .detach(
+            || -> Result<(Vec<Complex<f64>>, ClosedLoopStability), PlantError> {
+                let eig = DiscreteSs::from_tf(&l).unity_feedback()?.eigenvalues();
+                let chi = move |z: Complex<f64>| {
+                    let w = z.inv();
+                    let poly = |p: &[f64]| {
+                        p.iter()
+                            .rev()
+                            .fold(Complex::new(0.0, 0.0), |a, &c| a * w + c)
+                    };
+                    poly(&d) + poly(&n)
+                };
+                let s = ClosedLoopStability::new(&eig, argument_principle_count(chi));
+                Ok((eig, s))
+            },
+        )
+        .map_err(model_error)?;
+    let out = PyDict::new(py);
+    out.set_item("verdict", s.verdict().name())?;
+    out.set_item(
+        "max_pole",
+        pyo3::types::PyComplex::from_doubles(py, s.max_pole.re, s.max_pole.im),
+    )?;
+    out.set_item("max_pole_magnitude", s.max_pole_magnitude())?;
+    out.set_item(
+        "max_pole_hz",
+        s.max_pole_angle() * fs_hz / core::f64::consts::TAU,
+    )?;
+    let eig: Vec<Complex64> = eig.iter().map(|z| Complex64::new(z.re, z.im)).collect();
+    out.set_item("eigenvalues", eig.into_pyarray(py))?;
+    let counts = |c: &PoleCount| (c.beyond_inner, c.beyond_outer);
+    out.set_item("eigenvalue_counts", counts(&s.eigenvalues))?;
+    match &s.argument_principle {
+        Ok(c) => {
+            out.set_item("argument_principle_counts", counts(c))?;
+            out.set_item("argument_principle_error", py.None())?;
+        }
+        Err(e) => {
+            out.set_item("argument_principle_counts", py.None())?;
+            out.set_item("argument_principle_error", e.to_string())?;
+        }
+    }
+    Ok(out)
 }

@@ -7,11 +7,15 @@
 //! so no Rust panic reaches Python.
 
 mod afc;
+mod afc_design;
 mod arrays;
 mod blocks;
 mod controller;
+mod dcf;
 mod design;
 mod hysteresis;
+mod hysteresis_design;
+mod ilc_design;
 mod scenarios;
 
 use pyo3::prelude::*;
@@ -22,7 +26,11 @@ use pyo3::prelude::*;
 fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<blocks::Biquad>()?;
     m.add_class::<blocks::SosCascade>()?;
+    m.add_class::<blocks::Iir>()?;
     m.add_class::<blocks::Fir>()?;
+    m.add_class::<hysteresis_design::HysteresisIdentifier>()?;
+    m.add_class::<dcf::DcfDesign>()?;
+    m.add_class::<dcf::Ptos>()?;
     m.add_class::<hysteresis::HysteresisCompensator>()?;
     m.add_class::<controller::MisoController>()?;
     m.add_class::<afc::AfcBank>()?;
@@ -33,6 +41,23 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::margins, m)?)?;
     m.add_function(wrap_pyfunction!(design::sensitivity_peak, m)?)?;
     m.add_function(wrap_pyfunction!(design::analyze_c2d, m)?)?;
+    m.add_function(wrap_pyfunction!(design::closed_loop_stability, m)?)?;
+    m.add_function(wrap_pyfunction!(afc_design::afc_theta_eq15, m)?)?;
+    m.add_function(wrap_pyfunction!(afc_design::afc_theta_eq20, m)?)?;
+    m.add_function(wrap_pyfunction!(afc_design::afc_theta_for_path, m)?)?;
+    m.add_function(wrap_pyfunction!(afc_design::afc_phase_mismatch, m)?)?;
+    m.add_function(wrap_pyfunction!(afc_design::afc_period, m)?)?;
+    m.add_function(wrap_pyfunction!(hysteresis_design::ch_stationary_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(hysteresis_design::ch_extremal_gain, m)?)?;
+    m.add_function(wrap_pyfunction!(
+        hysteresis_design::ch_linear_ff_max_error,
+        m
+    )?)?;
+    m.add_function(wrap_pyfunction!(ilc_design::etfe, m)?)?;
+    m.add_function(wrap_pyfunction!(ilc_design::decoupler_etfe, m)?)?;
+    m.add_function(wrap_pyfunction!(ilc_design::decoupler_fir, m)?)?;
+    m.add_function(wrap_pyfunction!(ilc_design::synchronous_average, m)?)?;
+    m.add_function(wrap_pyfunction!(ilc_design::miic_update, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::reproduction_names, m)?)?;

@@ -1,0 +1,143 @@
+//! AFC phase design (AFC-DISO paper, eqs. (15), (20), (21); `diso_plant::afc`), numpy in and
+//! out: `θ` of each channel from the discrete frequency responses of the loop.
+
+use crate::arrays::{value_error, vec_f64};
+use crate::design::discrete_tf;
+use diso_plant::afc;
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// `ωT = 2π f / fs` (rad/sample) of every frequency in `freqs_hz` (finite, in [0, fs/2]).
+fn omegas(py: Python<'_>, freqs_hz: &Bound<'_, PyAny>, fs_hz: f64) -> PyResult<Vec<f64>> {
+    let f = vec_f64(py, freqs_hz, "freqs_hz")?;
+    if let Some(v) = f
+        .iter()
+        .find(|v| !v.is_finite() || **v < 0.0 || **v > fs_hz / 2.0)
+    {
+        return Err(PyValueError::new_err(format!(
+            "freqs_hz must be finite and in [0, fs_hz/2] = [0, {}], got {v}",
+            fs_hz / 2.0
+        )));
+    }
+    Ok(f.iter()
+        .map(|f| core::f64::consts::TAU * f / fs_hz)
+        .collect())
+}
+
+fn degrees<'py>(py: Python<'py>, rad: impl Iterator<Item = f64>) -> Bound<'py, PyArray1<f64>> {
+    rad.map(f64::to_degrees)
+        .collect::<Vec<_>>()
+        .into_pyarray(py)
+}
+
+/// Eq. (15) as printed (previous scheme, one bank at the common controller input):
+/// `θ_i = −∠[L_tp/(1 + L_tp)](e^{−jω_i T})`, which equals `∠T(e^{jω_i T})`,
+/// `T = L_tp/(1 + L_tp)` the complementary sensitivity (and the optimal θ of that injection
+/// point). `l_num`, `l_den`: the total open loop `L_tp = L_lp + L_up` (negative feedback) in
+/// ascending powers of z^-1 at `fs_hz` (Hz); `freqs_hz`: the channels' frequencies (Hz, in
+/// [0, fs/2]). Returns θ in **degrees**, in (−180, 180], one per frequency (a phase lag is
+/// negative, as in Table 5).
+#[pyfunction]
+#[pyo3(signature = (l_num, l_den, fs_hz, freqs_hz))]
+pub fn afc_theta_eq15<'py>(
+    py: Python<'py>,
+    l_num: &Bound<'py, PyAny>,
+    l_den: &Bound<'py, PyAny>,
+    fs_hz: f64,
+    freqs_hz: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let l = discrete_tf(py, l_num, l_den, fs_hz)?;
+    let w = omegas(py, freqs_hz, fs_hz)?;
+    Ok(degrees(py, w.iter().map(|&w| afc::theta_eq15(&l, w))))
+}
+
+/// Eqs. (20)/(21) as printed (proposed scheme, one bank per actuator):
+/// `θ_i = −∠[P_d/(1 + L_own)](e^{−jω_i T})` = `∠[P_d/(1 + L_own)](e^{jω_i T})`, with
+/// `(p_num, p_den)` the actuator's discretized plant `P_dlp` (or `P_dup`) and
+/// `(l_num, l_den)` its own open loop `L_lp` (or `L_up`), ascending powers of z^-1 at
+/// `fs_hz`. Returns θ in degrees, one per frequency of `freqs_hz` (Hz).
+///
+/// Note (diso_plant::afc): this is not the path of either injection point of the MISO loop;
+/// use afc_theta_for_path with the path your injection point calls for.
+#[pyfunction]
+#[pyo3(signature = (p_num, p_den, l_num, l_den, fs_hz, freqs_hz))]
+#[allow(clippy::too_many_arguments)]
+pub fn afc_theta_eq20<'py>(
+    py: Python<'py>,
+    p_num: &Bound<'py, PyAny>,
+    p_den: &Bound<'py, PyAny>,
+    l_num: &Bound<'py, PyAny>,
+    l_den: &Bound<'py, PyAny>,
+    fs_hz: f64,
+    freqs_hz: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let p = discrete_tf(py, p_num, p_den, fs_hz)?;
+    let l = discrete_tf(py, l_num, l_den, fs_hz)?;
+    let w = omegas(py, freqs_hz, fs_hz)?;
+    Ok(degrees(py, w.iter().map(|&w| afc::theta_eq20(&p, &l, w))))
+}
+
+/// The optimal phase `θ_i = ∠G(e^{jω_i T})` (degrees, in (−180, 180]) of a channel whose
+/// output reaches `−e` through the path `G = g_num/g_den` (ascending powers of z^-1 at
+/// `fs_hz`): the channel converges for small λ iff `cos(θ − ∠G) > 0`, best damped at
+/// `θ = ∠G` (derivation in diso_plant::afc).
+#[pyfunction]
+#[pyo3(signature = (g_num, g_den, fs_hz, freqs_hz))]
+pub fn afc_theta_for_path<'py>(
+    py: Python<'py>,
+    g_num: &Bound<'py, PyAny>,
+    g_den: &Bound<'py, PyAny>,
+    fs_hz: f64,
+    freqs_hz: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let g = discrete_tf(py, g_num, g_den, fs_hz)?;
+    let w = omegas(py, freqs_hz, fs_hz)?;
+    Ok(degrees(py, w.iter().map(|&w| afc::theta_for_path(&g, w))))
+}
+
+/// `θ − ∠G(e^{jω_i T})` wrapped to [−180, 180) degrees for the channels at `freqs_hz` (Hz)
+/// with phases `thetas_deg` (degrees) and path `G = g_num/g_den` (ascending powers of
+/// z^-1 at `fs_hz`): a channel converges (small λ) iff `|mismatch| < 90°`.
+#[pyfunction]
+#[pyo3(signature = (g_num, g_den, fs_hz, freqs_hz, thetas_deg))]
+pub fn afc_phase_mismatch<'py>(
+    py: Python<'py>,
+    g_num: &Bound<'py, PyAny>,
+    g_den: &Bound<'py, PyAny>,
+    fs_hz: f64,
+    freqs_hz: &Bound<'py, PyAny>,
+    thetas_deg: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let g = discrete_tf(py, g_num, g_den, fs_hz)?;
+    let w = omegas(py, freqs_hz, fs_hz)?;
+    let t = vec_f64(py, thetas_deg, "thetas_deg")?;
+    if t.len() != w.len() {
+        return Err(PyValueError::new_err(format!(
+            "freqs_hz and thetas_deg must have the same length, got {} and {}",
+            w.len(),
+            t.len()
+        )));
+    }
+    Ok(degrees(
+        py,
+        w.iter()
+            .zip(&t)
+            .map(|(&w, t)| afc::phase_mismatch(&g, w, t.to_radians())),
+    ))
+}
+
+/// The period `M` (samples) of which every frequency of `freqs_hz` (Hz, in (0, fs/2)) is a
+/// whole harmonic at `fs_hz`, and the harmonics: `(M, [h_i])` with `f_i = h_i·fs/M`
+/// (diso_plant::afc::period_of: the smallest `M ≤ 2^28`, integers within 1e-9 relative).
+/// Raises ValueError if there is no such period.
+#[pyfunction]
+#[pyo3(signature = (freqs_hz, fs_hz))]
+pub fn afc_period(
+    py: Python<'_>,
+    freqs_hz: &Bound<'_, PyAny>,
+    fs_hz: f64,
+) -> PyResult<(u32, Vec<u32>)> {
+    let f = vec_f64(py, freqs_hz, "freqs_hz")?;
+    afc::period_of(&f, fs_hz).map_err(value_error)
+}

@@ -1,0 +1,117 @@
+"""AFC phase design (eqs. (15), (20), (21) of the AFC-DISO paper) against the formulas as
+printed, evaluated here in numpy at z = e^{−jωT}, and the convergence criterion against a
+closed-loop run of AfcBank."""
+
+import numpy as np
+import pytest
+
+import nanoservo as ns
+
+FS = 2000.0
+FREQS = [10.0, 30.0, 50.0, 70.0, 110.0, 210.0]
+
+
+def h_at(num, den, w):
+    """num(z^-1)/den(z^-1) at z = e^{jw} (numpy polyval in z^-1)."""
+    zi = np.exp(-1j * np.asarray(w))
+    return np.polyval(num[::-1], zi) / np.polyval(den[::-1], zi)
+
+
+def random_tf(rng, order):
+    poles = rng.uniform(0.3, 0.9, order // 2) * np.exp(1j * rng.uniform(0.1, 3.0, order // 2))
+    den = np.real(np.poly(np.r_[poles, np.conj(poles)]))
+    num = np.r_[0.0, rng.uniform(-1, 1, order)]
+    return num, den
+
+
+def wrap_deg(x):
+    return (np.asarray(x) + 180.0) % 360.0 - 180.0
+
+
+def test_eq15_is_the_printed_formula():
+    # θ = −∠[L/(1 + L)](e^{−jωT}) in numpy; both sides evaluate the same rational function
+    # at the same points (Horner in z^-1 vs polyval): ~1e-13 rad; 1e-9 degrees.
+    rng = np.random.default_rng(150)
+    w = 2 * np.pi * np.asarray(FREQS) / FS
+    for _ in range(20):
+        num, den = random_tf(rng, 4)
+        lneg = h_at(num, den, -w)
+        ref = -np.degrees(np.angle(lneg / (1 + lneg)))
+        got = ns.afc_theta_eq15(num, den, FS, FREQS)
+        assert np.max(np.abs(wrap_deg(got - ref))) <= 1e-9
+        # and it equals +∠T(e^{+jωT}) (real coefficients: conjugate symmetry)
+        l = h_at(num, den, w)
+        assert np.max(np.abs(wrap_deg(got - np.degrees(np.angle(l / (1 + l)))))) <= 1e-9
+
+
+def test_eq20_is_the_printed_formula():
+    # θ = −∠[P/(1 + L_own)](e^{−jωT}); tolerance as above
+    rng = np.random.default_rng(151)
+    w = 2 * np.pi * np.asarray(FREQS) / FS
+    for _ in range(20):
+        pn, pd = random_tf(rng, 2)
+        ln, ld = random_tf(rng, 4)
+        p, l = h_at(pn, pd, -w), h_at(ln, ld, -w)
+        ref = -np.degrees(np.angle(p / (1 + l)))
+        got = ns.afc_theta_eq20(pn, pd, ln, ld, FS, FREQS)
+        assert np.max(np.abs(wrap_deg(got - ref))) <= 1e-9
+
+
+def test_theta_for_path_and_mismatch():
+    rng = np.random.default_rng(152)
+    w = 2 * np.pi * np.asarray(FREQS) / FS
+    num, den = random_tf(rng, 4)
+    ref = np.degrees(np.angle(h_at(num, den, w)))
+    got = ns.afc_theta_for_path(num, den, FS, FREQS)
+    assert np.max(np.abs(wrap_deg(got - ref))) <= 1e-9
+    thetas = rng.uniform(-180, 180, len(FREQS))
+    mm = ns.afc_phase_mismatch(num, den, FS, FREQS, thetas)
+    assert np.max(np.abs(wrap_deg(mm - (thetas - ref)))) <= 1e-9
+    assert np.all((mm >= -180) & (mm < 180))
+
+
+def run_loop(theta_deg, n=20000):
+    """e = d − G u, u = AfcBank(e): G = 0.8 z^-3 (a pure delay), d a 50 Hz sinusoid at 2 kHz.
+    Returns |e| over the last 200 samples (2 periods of the 10 Hz base)."""
+    period, harm = ns.afc_period([50.0], FS)
+    bank = ns.AfcBank.from_harmonics(harm, period, [2e-2], [theta_deg])
+    k = np.arange(n)
+    d = np.sin(2 * np.pi * 50.0 * k / FS + 0.3)
+    u_hist = [0.0, 0.0, 0.0]
+    e = np.empty(n)
+    for i in range(n):
+        e[i] = d[i] - 0.8 * u_hist[-3]
+        u_hist.append(float(bank.process([e[i]])[0]))
+    return np.max(np.abs(e[-200:]))
+
+
+def test_designed_theta_converges_and_its_opposite_diverges():
+    # The criterion of diso_plant::afc: a channel converges iff cos(θ − ∠G) > 0. With θ from
+    # afc_theta_for_path on G = 0.8 z^-3 the 50 Hz disturbance is cancelled (residual < 1e-6
+    # of its amplitude after 10 s); with θ + 180° the channel's loop is unstable and the
+    # error grows above the disturbance.
+    theta = ns.afc_theta_for_path([0, 0, 0, 0.8], [1.0], FS, [50.0])[0]
+    assert theta == pytest.approx(-3 * 360 * 50 / FS, abs=1e-9)
+    good, bad = run_loop(theta), run_loop(theta + 180.0)
+    print(f"AFC 50 Hz through 0.8 z^-3: residual {good:.3e} (θ designed), {bad:.3e} (θ + 180°)")
+    assert good < 1e-6
+    assert bad > 1.0
+
+
+def test_from_harmonics_equals_the_frequency_constructor():
+    e = np.random.default_rng(153).standard_normal(2000)
+    a = ns.AfcBank([10.0, 30.0], FS, [1e-3, 2e-3], [-10.0, -40.0]).process(e)
+    b = ns.AfcBank.from_harmonics([1, 3], 200, [1e-3, 2e-3], [-10.0, -40.0]).process(e)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_errors():
+    with pytest.raises(ValueError, match="freqs_hz"):
+        ns.afc_theta_eq15([0.0, 1.0], [1.0], FS, [1500.0])
+    with pytest.raises(ValueError):
+        ns.AfcBank.from_harmonics([1], 200, [0.0], [0.0])  # λ ≤ 0
+    with pytest.raises(ValueError):
+        ns.AfcBank.from_harmonics([150], 200, [1e-3], [0.0])  # above Nyquist
+    assert ns.afc_period([20.0, 60.0, 100.0], 10_000.0) == (500, [1, 3, 5])
+    with pytest.raises(ValueError, match="1500"):
+        ns.afc_period([1500.0], FS)  # above fs/2
