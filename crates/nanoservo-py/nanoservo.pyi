@@ -24,6 +24,9 @@ _Signal = npt.ArrayLike
 _DType = Union[None, str, type, np.dtype]
 _Path = Union[str, PathLike]
 _Overrides = Optional[Dict[str, Any]]
+_Tf = Tuple[Sequence[float], Sequence[float]]
+# a discrete response: (num, den) in ascending powers of z^-1, or Σ_branches Π_factors
+_Loop = Union[_Tf, Sequence[Sequence[_Tf]]]
 
 class Biquad:
     """One second-order section, afc_core's transposed direct form II.
@@ -351,33 +354,19 @@ def closed_loop_stability(num: Sequence[float], den: Sequence[float], fs_hz: flo
     `argument_principle_counts` ((beyond 1 − 1e-6, beyond 1 + 1e-6) or None),
     `argument_principle_error` (str or None)."""
 
-def afc_theta_eq15(
-    l_num: Sequence[float], l_den: Sequence[float], fs_hz: float, freqs_hz: Sequence[float]
-) -> _Array:
+def afc_theta_eq15(l_tp: _Loop, fs_hz: float, freqs_hz: Sequence[float]) -> _Array:
     """Eq. (15) as printed: θ = −∠[L_tp/(1 + L_tp)](e^{−jωT}) = ∠T(e^{jωT}), degrees, one per
-    frequency; L_tp the total open loop (ascending powers of z^-1)."""
+    frequency; L_tp the total open loop, `(num, den)` (ascending powers of z^-1) or branches
+    of factors `[[(num, den), ...], ...]` (Σ of products, evaluated factor by factor)."""
 
-def afc_theta_eq20(
-    p_num: Sequence[float],
-    p_den: Sequence[float],
-    l_num: Sequence[float],
-    l_den: Sequence[float],
-    fs_hz: float,
-    freqs_hz: Sequence[float],
-) -> _Array:
+def afc_theta_eq20(plant: _Loop, l_own: _Loop, fs_hz: float, freqs_hz: Sequence[float]) -> _Array:
     """Eqs. (20)/(21) as printed: θ = −∠[P_d/(1 + L_own)](e^{−jωT}), degrees."""
 
-def afc_theta_for_path(
-    g_num: Sequence[float], g_den: Sequence[float], fs_hz: float, freqs_hz: Sequence[float]
-) -> _Array:
+def afc_theta_for_path(path: _Loop, fs_hz: float, freqs_hz: Sequence[float]) -> _Array:
     """The optimal θ = ∠G(e^{jωT}) (degrees) for a channel whose output reaches −e through G."""
 
 def afc_phase_mismatch(
-    g_num: Sequence[float],
-    g_den: Sequence[float],
-    fs_hz: float,
-    freqs_hz: Sequence[float],
-    thetas_deg: Sequence[float],
+    path: _Loop, fs_hz: float, freqs_hz: Sequence[float], thetas_deg: Sequence[float]
 ) -> _Array:
     """θ − ∠G(e^{jωT}) wrapped to [−180, 180) degrees; converges iff |mismatch| < 90°."""
 

@@ -3,10 +3,56 @@
 
 use crate::arrays::{value_error, vec_f64};
 use crate::design::discrete_tf;
+use afc_core::FrequencyResponse;
 use diso_plant::afc;
+use diso_plant::DiscreteTf;
+use num_complex::Complex;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+
+/// A discrete response given as `(num, den)` (ascending powers of z^-1) or as a sum of
+/// products `[[(num, den), ...], ...]`: `Σ_branches Π_factors num/den`, evaluated factor by
+/// factor (a high-order loop multiplied out into one polynomial loses its accuracy near the
+/// unit circle: the AFC-DISO loop has order 40).
+struct Loop(Vec<Vec<DiscreteTf>>);
+
+impl FrequencyResponse<f64> for Loop {
+    fn freq_response(&self, omega_t: f64) -> Complex<f64> {
+        self.0
+            .iter()
+            .map(|branch| {
+                branch
+                    .iter()
+                    .fold(Complex::new(1.0, 0.0), |p, f| p * f.freq_response(omega_t))
+            })
+            .sum()
+    }
+}
+
+/// `what` as a [`Loop`] at `fs_hz` (see there for the two forms).
+fn loop_of(py: Python<'_>, what: &str, x: &Bound<'_, PyAny>, fs_hz: f64) -> PyResult<Loop> {
+    let tf = |num: &Bound<'_, PyAny>, den: &Bound<'_, PyAny>| discrete_tf(py, num, den, fs_hz);
+    if let Ok((num, den)) = x.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
+        if vec_f64(py, &num, "num").is_ok() && vec_f64(py, &den, "den").is_ok() {
+            return Ok(Loop(vec![vec![tf(&num, &den)?]]));
+        }
+    }
+    let branches: Vec<Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)>> = x.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "{what} must be (num, den) or a list of branches [[(num, den), ...], ...]"
+        ))
+    })?;
+    let mut out = Vec::with_capacity(branches.len());
+    for b in &branches {
+        out.push(
+            b.iter()
+                .map(|(n, d)| tf(n, d))
+                .collect::<PyResult<Vec<_>>>()?,
+        );
+    }
+    Ok(Loop(out))
+}
 
 /// `ωT = 2π f / fs` (rad/sample) of every frequency in `freqs_hz` (finite, in [0, fs/2]).
 fn omegas(py: Python<'_>, freqs_hz: &Bound<'_, PyAny>, fs_hz: f64) -> PyResult<Vec<f64>> {
@@ -34,82 +80,77 @@ fn degrees<'py>(py: Python<'py>, rad: impl Iterator<Item = f64>) -> Bound<'py, P
 /// Eq. (15) as printed (previous scheme, one bank at the common controller input):
 /// `θ_i = −∠[L_tp/(1 + L_tp)](e^{−jω_i T})`, which equals `∠T(e^{jω_i T})`,
 /// `T = L_tp/(1 + L_tp)` the complementary sensitivity (and the optimal θ of that injection
-/// point). `l_num`, `l_den`: the total open loop `L_tp = L_lp + L_up` (negative feedback) in
-/// ascending powers of z^-1 at `fs_hz` (Hz); `freqs_hz`: the channels' frequencies (Hz, in
-/// [0, fs/2]). Returns θ in **degrees**, in (−180, 180], one per frequency (a phase lag is
-/// negative, as in Table 5).
+/// point). `l_tp`: the total open loop `L_tp = L_lp + L_up` (negative feedback) at `fs_hz`
+/// (Hz), as `(num, den)` in ascending powers of z^-1 or as branches of factors
+/// `[[(num, den), ...], ...]` (`Σ Π`, e.g. `[[C_mlp, N_lp, P_lp], [C_mup, N_up, P_up]]`);
+/// `freqs_hz`: the channels' frequencies (Hz, in [0, fs/2]). Returns θ in **degrees**, in
+/// (−180, 180], one per frequency (a phase lag is negative, as in Table 5).
 #[pyfunction]
-#[pyo3(signature = (l_num, l_den, fs_hz, freqs_hz))]
+#[pyo3(signature = (l_tp, fs_hz, freqs_hz))]
 pub fn afc_theta_eq15<'py>(
     py: Python<'py>,
-    l_num: &Bound<'py, PyAny>,
-    l_den: &Bound<'py, PyAny>,
+    l_tp: &Bound<'py, PyAny>,
     fs_hz: f64,
     freqs_hz: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let l = discrete_tf(py, l_num, l_den, fs_hz)?;
+    let l = loop_of(py, "l_tp", l_tp, fs_hz)?;
     let w = omegas(py, freqs_hz, fs_hz)?;
     Ok(degrees(py, w.iter().map(|&w| afc::theta_eq15(&l, w))))
 }
 
 /// Eqs. (20)/(21) as printed (proposed scheme, one bank per actuator):
 /// `θ_i = −∠[P_d/(1 + L_own)](e^{−jω_i T})` = `∠[P_d/(1 + L_own)](e^{jω_i T})`, with
-/// `(p_num, p_den)` the actuator's discretized plant `P_dlp` (or `P_dup`) and
-/// `(l_num, l_den)` its own open loop `L_lp` (or `L_up`), ascending powers of z^-1 at
-/// `fs_hz`. Returns θ in degrees, one per frequency of `freqs_hz` (Hz).
+/// `plant` the actuator's discretized plant `P_dlp` (or `P_dup`) and `l_own` its own open
+/// loop `L_lp` (or `L_up`) at `fs_hz`, each `(num, den)` (ascending powers of z^-1) or
+/// branches of factors as in afc_theta_eq15. Returns θ in degrees, one per frequency of
+/// `freqs_hz` (Hz).
 ///
 /// Note (diso_plant::afc): this is not the path of either injection point of the MISO loop;
 /// use afc_theta_for_path with the path your injection point calls for.
 #[pyfunction]
-#[pyo3(signature = (p_num, p_den, l_num, l_den, fs_hz, freqs_hz))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (plant, l_own, fs_hz, freqs_hz))]
 pub fn afc_theta_eq20<'py>(
     py: Python<'py>,
-    p_num: &Bound<'py, PyAny>,
-    p_den: &Bound<'py, PyAny>,
-    l_num: &Bound<'py, PyAny>,
-    l_den: &Bound<'py, PyAny>,
+    plant: &Bound<'py, PyAny>,
+    l_own: &Bound<'py, PyAny>,
     fs_hz: f64,
     freqs_hz: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let p = discrete_tf(py, p_num, p_den, fs_hz)?;
-    let l = discrete_tf(py, l_num, l_den, fs_hz)?;
+    let p = loop_of(py, "plant", plant, fs_hz)?;
+    let l = loop_of(py, "l_own", l_own, fs_hz)?;
     let w = omegas(py, freqs_hz, fs_hz)?;
     Ok(degrees(py, w.iter().map(|&w| afc::theta_eq20(&p, &l, w))))
 }
 
 /// The optimal phase `θ_i = ∠G(e^{jω_i T})` (degrees, in (−180, 180]) of a channel whose
-/// output reaches `−e` through the path `G = g_num/g_den` (ascending powers of z^-1 at
-/// `fs_hz`): the channel converges for small λ iff `cos(θ − ∠G) > 0`, best damped at
+/// output reaches `−e` through the path `G` (at `fs_hz`; `(num, den)` in ascending powers
+/// of z^-1 or branches of factors as in afc_theta_eq15): the channel converges for small λ iff `cos(θ − ∠G) > 0`, best damped at
 /// `θ = ∠G` (derivation in diso_plant::afc).
 #[pyfunction]
-#[pyo3(signature = (g_num, g_den, fs_hz, freqs_hz))]
+#[pyo3(signature = (path, fs_hz, freqs_hz))]
 pub fn afc_theta_for_path<'py>(
     py: Python<'py>,
-    g_num: &Bound<'py, PyAny>,
-    g_den: &Bound<'py, PyAny>,
+    path: &Bound<'py, PyAny>,
     fs_hz: f64,
     freqs_hz: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let g = discrete_tf(py, g_num, g_den, fs_hz)?;
+    let g = loop_of(py, "path", path, fs_hz)?;
     let w = omegas(py, freqs_hz, fs_hz)?;
     Ok(degrees(py, w.iter().map(|&w| afc::theta_for_path(&g, w))))
 }
 
 /// `θ − ∠G(e^{jω_i T})` wrapped to [−180, 180) degrees for the channels at `freqs_hz` (Hz)
-/// with phases `thetas_deg` (degrees) and path `G = g_num/g_den` (ascending powers of
-/// z^-1 at `fs_hz`): a channel converges (small λ) iff `|mismatch| < 90°`.
+/// with phases `thetas_deg` (degrees) and path `G` (as afc_theta_for_path's): a channel converges (small λ) iff `|mismatch| < 90°`.
 #[pyfunction]
-#[pyo3(signature = (g_num, g_den, fs_hz, freqs_hz, thetas_deg))]
+#[pyo3(signature = (path, fs_hz, freqs_hz, thetas_deg))]
 pub fn afc_phase_mismatch<'py>(
     py: Python<'py>,
-    g_num: &Bound<'py, PyAny>,
-    g_den: &Bound<'py, PyAny>,
+    path: &Bound<'py, PyAny>,
     fs_hz: f64,
     freqs_hz: &Bound<'py, PyAny>,
     thetas_deg: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let g = discrete_tf(py, g_num, g_den, fs_hz)?;
+    let g = loop_of(py, "path", path, fs_hz)?;
     let w = omegas(py, freqs_hz, fs_hz)?;
     let t = vec_f64(py, thetas_deg, "thetas_deg")?;
     if t.len() != w.len() {
