@@ -114,6 +114,40 @@ fn three(c: &[f64], what: &str, names: &str) -> PyResult<[f64; 3]> {
     Ok(out)
 }
 
+/// The `#[pymethods]` of a block class (a struct with `engine: Engine` and `float: Float`):
+/// `process`, `reset` (documented by `reset: "..."`) and the `dtype` getter, then the
+/// class's own methods.
+macro_rules! block_methods {
+    (impl $ty:ident { reset: $reset:literal; $($methods:tt)* }) => {
+        #[pymethods]
+        impl $ty {
+            $($methods)*
+
+            /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns
+            /// `y` (same length, the block's dtype). The state carries over from the
+            /// previous call.
+            fn process<'py>(
+                &mut self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyAny>> {
+                self.engine.process(py, x)
+            }
+
+            #[doc = $reset]
+            fn reset(&mut self) {
+                self.engine.reset();
+            }
+
+            /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
+            #[getter]
+            fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                dtype_object(py, self.float)
+            }
+        }
+    };
+}
+
 fn dtype_object<'py>(py: Python<'py>, f: Float) -> PyResult<Bound<'py, PyAny>> {
     py.import("numpy")?.getattr("dtype")?.call1((f.name(),))
 }
@@ -139,8 +173,9 @@ pub struct Biquad {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl Biquad {
+    reset: "Puts the state back at rest (zero).";
     #[new]
     #[pyo3(signature = (b, a, dtype = None))]
     fn new(
@@ -185,21 +220,6 @@ impl Biquad {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y` (same
-    /// length, the block's dtype). The state carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Puts the state back at rest (zero).
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// Numerator `[b0, b1, b2]` as run (after the division by a0; rounded to f32 for a
     /// float32 block), as float64.
     #[getter]
@@ -213,12 +233,6 @@ impl Biquad {
         self.a.to_vec().into_pyarray(py)
     }
 
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
-    }
-
     fn __repr__(&self) -> String {
         format!(
             "Biquad(b={:?}, a={:?}, dtype={})",
@@ -227,6 +241,7 @@ impl Biquad {
             self.float.name()
         )
     }
+}
 }
 
 /// Builds the cascade with capacity `N` (the smallest power of two that holds the sections:
@@ -278,6 +293,12 @@ fn cascade<const N: usize>(
     })
 }
 
+/// Sections `[b0, b1, b2, a0, a1, a2]` as a float64 numpy array of shape (n, 6).
+fn sos_rows<'py>(py: Python<'py>, sections: &[[f64; 6]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = sections.iter().flatten().copied().collect();
+    flat.into_pyarray(py).reshape([sections.len(), 6])
+}
+
 /// Largest number of sections of a [`SosCascade`].
 pub const MAX_SECTIONS: usize = 32;
 
@@ -299,8 +320,9 @@ pub struct SosCascade {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl SosCascade {
+    reset: "Puts every section's state back at rest.";
     #[new]
     #[pyo3(signature = (sos, dtype = None, gain = 1.0))]
     fn new(
@@ -351,33 +373,11 @@ impl SosCascade {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y`; the
-    /// state carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Puts every section's state back at rest.
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// The sections as run, shape (n, 6), rows `[b0, b1, b2, 1, a1, a2]` (the gain folded
     /// into the first; rounded to f32 for a float32 block), as float64.
     #[getter]
     fn sos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self.sections.iter().flatten().copied().collect();
-        flat.into_pyarray(py).reshape([self.sections.len(), 6])
-    }
-
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
+        sos_rows(py, &self.sections)
     }
 
     fn __repr__(&self) -> String {
@@ -387,6 +387,7 @@ impl SosCascade {
             self.float.name()
         )
     }
+}
 }
 
 /// Largest number of taps of a [`Fir`].
@@ -439,8 +440,9 @@ pub struct Fir {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl Fir {
+    reset: "Clears the delay line (all zero).";
     #[new]
     #[pyo3(signature = (taps, dtype = None))]
     fn new(
@@ -483,31 +485,10 @@ impl Fir {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y`; the
-    /// delay line carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Clears the delay line (all zero).
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// The taps as run (rounded to f32 for a float32 block), `h0` first, as float64.
     #[getter]
     fn taps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.taps.clone().into_pyarray(py)
-    }
-
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
     }
 
     fn __repr__(&self) -> String {
@@ -517,6 +498,7 @@ impl Fir {
             self.float.name()
         )
     }
+}
 }
 
 /// The cascade of `sections` (gain folded into the first) at the smallest capacity that
@@ -560,8 +542,9 @@ pub struct Iir {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl Iir {
+    reset: "Puts every section's state back at rest.";
     #[new]
     #[pyo3(signature = (num, den, dtype = None))]
     fn new(
@@ -585,28 +568,12 @@ impl Iir {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y`; the
-    /// state carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Puts every section's state back at rest.
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// The sections as run, shape (n, 6), rows `[b0, b1, b2, 1, a1, a2]` (the gain folded
     /// into the first; rounded to f32 for a float32 block), as float64: `scipy.signal.sosfilt`
     /// of these rows is the same filter.
     #[getter]
     fn sos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self.sections.iter().flatten().copied().collect();
-        flat.into_pyarray(py).reshape([self.sections.len(), 6])
+        sos_rows(py, &self.sections)
     }
 
     /// The overall gain `num[first nonzero] / den[0]` of the realization (f64, before it is
@@ -634,12 +601,6 @@ impl Iir {
         self.design.max_pole_magnitude()
     }
 
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
-    }
-
     fn __repr__(&self) -> String {
         format!(
             "Iir(<order {}, {} sections, {} cancelled>, dtype={})",
@@ -649,4 +610,5 @@ impl Iir {
             self.float.name()
         )
     }
+}
 }
