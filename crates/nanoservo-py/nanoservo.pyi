@@ -170,6 +170,38 @@ class HysteresisIdentifier:
     @property
     def dtype(self) -> np.dtype: ...
 
+class AdaptiveHysteresisCompensator:
+    """The hysteresis paper's on-line scheme: every tick HysteresisIdentifier on (previous
+    command, measured x), every propose_every-th tick θ̂ proposed to the inverse compensator
+    (refused if inadmissible), then the command u = compensator(r). theta0 = (α, β, γ) is the
+    first set and the RLS's initial estimate; other settings as HysteresisIdentifier's."""
+
+    def __init__(
+        self,
+        theta0: Tuple[float, float, float],
+        p0: Tuple[float, float, float],
+        lambda_: float,
+        r0: float,
+        ts: float,
+        fc_hz: float = 2500.0,
+        propose_every: int = 50,
+        r_start: float = 0.0,
+        dtype: _DType = None,
+    ) -> None: ...
+    def tick(self, r: float, x: float) -> float:
+        """Reference r (µm), displacement x (µm) measured after the previous command; u (V)."""
+    def reset(self) -> None: ...
+    @property
+    def theta(self) -> Tuple[float, float, float]:
+        """The identifier's estimate (α̂, β̂, γ̂)."""
+    @property
+    def theta_in_use(self) -> Tuple[float, float, float]:
+        """The compensator's (α, β, γ)."""
+    @property
+    def status(self) -> str: ...
+    @property
+    def dtype(self) -> np.dtype: ...
+
 class AfcBank:
     """AFC channels (AFC-DISO paper, eqs. (12)/(13)), one per frequency (Hz, whole harmonics
     of a common period at fs_hz, at most 32), step sizes lambdas (> 0), phases thetas_deg

@@ -31,7 +31,7 @@ pub struct HysteresisCompensator {
     float: Float,
 }
 
-fn status_text(s: CompensatorStatus) -> String {
+pub fn status_text(s: CompensatorStatus) -> String {
     match s {
         CompensatorStatus::Initial => "initial".into(),
         CompensatorStatus::Accepted => "accepted".into(),

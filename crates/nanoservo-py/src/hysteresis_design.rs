@@ -4,7 +4,9 @@
 
 use crate::arrays::{parse_dtype, value_error, vec_f64, Float};
 use afc_core::ChCoefficients;
-use hysteresis::{FilteredRegressor, Identifier, Rls, RlsConfig, StationaryLoop};
+use hysteresis::{
+    AdaptiveCompensator, FilteredRegressor, Identifier, Rls, RlsConfig, StationaryLoop,
+};
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -249,6 +251,148 @@ impl HysteresisIdentifier {
             Id::F32(i, _) => i.rls().is_frozen(),
             Id::F64(i, _) => i.rls().is_frozen(),
         }
+    }
+
+    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
+    #[getter]
+    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("numpy")?
+            .getattr("dtype")?
+            .call1((self.float.name(),))
+    }
+}
+
+enum Adaptive {
+    F32(Box<AdaptiveCompensator<f32>>, Box<AdaptiveCompensator<f32>>),
+    F64(Box<AdaptiveCompensator<f64>>, Box<AdaptiveCompensator<f64>>),
+}
+
+fn adaptive<F: num_traits::Float + num_traits::FloatConst>(
+    theta0: [f64; 3],
+    p0: [f64; 3],
+    cfg: RlsConfig<f64>,
+    fc_hz: f64,
+    r_start: f64,
+    propose_every: u32,
+) -> PyResult<AdaptiveCompensator<F>> {
+    let f = |v: f64| F::from(v).unwrap_or_else(F::nan);
+    let [a, b, g] = theta0.map(f);
+    let coeffs = ChCoefficients::from_ch(a, b, g).map_err(value_error)?;
+    let comp = afc_core::HysteresisCompensator::new(coeffs, f(r_start));
+    let id = identifier::<F>(fc_hz, cfg.dt, theta0, p0, cfg)?;
+    AdaptiveCompensator::new(comp, id, propose_every).map_err(value_error)
+}
+
+/// The hysteresis paper's on-line scheme (Section III.B with Appendix A;
+/// hysteresis::AdaptiveCompensator): every tick the identifier (as HysteresisIdentifier) runs
+/// on the previous command and the measured displacement, every `propose_every`-th tick its
+/// estimate θ̂ is proposed to the inverse compensator (as HysteresisCompensator.propose:
+/// an inadmissible θ̂ is refused and the last valid set kept), then the compensator turns the
+/// reference into the command.
+///
+/// `theta0 = (α, β, γ)` (1/V, µm/V, µm/V²): the compensator's first set and the RLS's initial
+/// estimate; `p0`, `lambda_`, `r0`, `ts`, `fc_hz` as HysteresisIdentifier's; `r_start`: the
+/// reference (µm) the compensator starts at. `dtype`: numpy.float32 (the firmware's
+/// arithmetic) or numpy.float64.
+///
+/// Raises ValueError with the library's message for an inadmissible `theta0`, bad RLS
+/// settings or `propose_every = 0`.
+#[pyclass(module = "nanoservo")]
+pub struct AdaptiveHysteresisCompensator {
+    run: Adaptive,
+    float: Float,
+}
+
+#[pymethods]
+impl AdaptiveHysteresisCompensator {
+    #[new]
+    #[pyo3(signature = (
+        theta0, p0, lambda_, r0, ts, fc_hz = 2500.0,
+        propose_every = hysteresis::DEFAULT_PROPOSE_EVERY, r_start = 0.0, dtype = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        theta0: [f64; 3],
+        p0: [f64; 3],
+        lambda_: f64,
+        r0: f64,
+        ts: f64,
+        fc_hz: f64,
+        propose_every: u32,
+        r_start: f64,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let float = parse_dtype(py, dtype)?;
+        let cfg = RlsConfig {
+            lambda: lambda_,
+            r0,
+            dt: ts,
+        };
+        let run = match float {
+            Float::F32 => {
+                let a = adaptive::<f32>(theta0, p0, cfg, fc_hz, r_start, propose_every)?;
+                Adaptive::F32(Box::new(a), Box::new(a))
+            }
+            Float::F64 => {
+                let a = adaptive::<f64>(theta0, p0, cfg, fc_hz, r_start, propose_every)?;
+                Adaptive::F64(Box::new(a), Box::new(a))
+            }
+        };
+        Ok(Self { run, float })
+    }
+
+    /// One tick: the reference `r` (µm) and the displacement `x` (µm) measured in response to
+    /// the previous command; returns the command `u` (V). Non-finite inputs follow the blocks'
+    /// policies (no motion; held measurement), so `u` is always finite.
+    fn tick(&mut self, r: f64, x: f64) -> f64 {
+        match &mut self.run {
+            Adaptive::F32(a, _) => f64::from(a.tick(r as f32, x as f32)),
+            Adaptive::F64(a, _) => a.tick(r, x),
+        }
+    }
+
+    /// Back to the state at construction (θ̂ = theta0, compensator at rest at r_start).
+    fn reset(&mut self) {
+        match &mut self.run {
+            Adaptive::F32(a, a0) => **a = **a0,
+            Adaptive::F64(a, a0) => **a = **a0,
+        }
+    }
+
+    /// The identifier's current estimate `(α̂, β̂, γ̂)` (the compensator may still use an
+    /// older one), as float64.
+    #[getter]
+    fn theta(&self) -> (f64, f64, f64) {
+        let t = match &self.run {
+            Adaptive::F32(a, _) => a.theta().map(f64::from),
+            Adaptive::F64(a, _) => a.theta(),
+        };
+        (t[0], t[1], t[2])
+    }
+
+    /// The compensator's set in use `(α, β, γ)`, as float64.
+    #[getter]
+    fn theta_in_use(&self) -> (f64, f64, f64) {
+        match &self.run {
+            Adaptive::F32(a, _) => {
+                let k = a.compensator().coefficients();
+                (f64::from(k.a()), f64::from(k.beta()), f64::from(k.gamma()))
+            }
+            Adaptive::F64(a, _) => {
+                let k = a.compensator().coefficients();
+                (k.a(), k.beta(), k.gamma())
+            }
+        }
+    }
+
+    /// What the last proposal did: "initial", "accepted" or "holding last valid: <rule>".
+    #[getter]
+    fn status(&self) -> String {
+        crate::hysteresis::status_text(match &self.run {
+            Adaptive::F32(a, _) => a.compensator().status(),
+            Adaptive::F64(a, _) => a.compensator().status(),
+        })
     }
 
     /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.

@@ -29,6 +29,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<blocks::Iir>()?;
     m.add_class::<blocks::Fir>()?;
     m.add_class::<hysteresis_design::HysteresisIdentifier>()?;
+    m.add_class::<hysteresis_design::AdaptiveHysteresisCompensator>()?;
     m.add_class::<dcf::DcfDesign>()?;
     m.add_class::<dcf::Ptos>()?;
     m.add_class::<hysteresis::HysteresisCompensator>()?;

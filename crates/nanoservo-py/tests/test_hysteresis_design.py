@@ -72,17 +72,23 @@ def test_linear_feedforward_error_equals_the_loops_maximum_deviation():
     assert got >= ref - 1e-12  # the closed form finds the true maximum, the grid a lower one
 
 
+def plant_step(w0, u0, u1, alpha, beta, gamma):
+    """The exact w after the input moves linearly from u0 to u1 (eq. (1)): on a monotone step
+    (direction s) the ODE is linear in u, w = wp + (w0 − wp(u0)) e^{−sα(u−u0)} with the
+    particular solution wp(u) = (γ/α) u + s (β − γ/α)/α."""
+    s = 1.0 if u1 >= u0 else -1.0
+    c = gamma / alpha
+    wp = lambda v: c * v + s * (beta - c) / alpha
+    return wp(u1) + (w0 - wp(u0)) * np.exp(-s * alpha * (u1 - u0))
+
+
 def plant_response(u, alpha, beta, gamma):
-    """The exact response w(u[k]) of eq. (1) to an input moving linearly between samples:
-    on a monotone step (direction s) the ODE is linear in u, w = wp + (w0 − wp(u0)) e^{−sα(u−u0)}
-    with the particular solution wp(u) = (γ/α) u + s (β − γ/α)/α."""
+    """The exact response w(u[k]) of eq. (1) from rest to an input moving linearly between
+    samples (plant_step over each sample)."""
     w = np.empty(len(u))
     w_prev, u_prev = 0.0, 0.0
-    c = gamma / alpha
     for k, uk in enumerate(u):
-        s = 1.0 if uk >= u_prev else -1.0
-        wp = lambda v: c * v + s * (beta - c) / alpha
-        w_prev = wp(uk) + (w_prev - wp(u_prev)) * np.exp(-s * alpha * (uk - u_prev))
+        w_prev = plant_step(w_prev, u_prev, uk, alpha, beta, gamma)
         u_prev = uk
         w[k] = w_prev
     return w
@@ -139,3 +145,32 @@ def test_bad_parameters_raise_value_error():
         ns.HysteresisIdentifier((1e-2, 1e-1, 1e-3), (1e-4,) * 3, 0.0, 1e-2, 2e-5)
     with pytest.raises(ValueError):
         ns.HysteresisIdentifier((1e-2, 1e-1, 1e-3), (-1.0, 1e-4, 1e-4), 0.1, 1e-2, 2e-5)
+
+
+def test_adaptive_compensator_is_the_identifier_feeding_the_compensator():
+    # The on-line scheme against its parts composed here in Python: identifier on
+    # (u[k−1], x[k]) every tick, θ̂ proposed every 50th tick, then the compensator's command;
+    # the plant (true parameters ≠ θ0) simulated exactly (plant_response, one step at a time).
+    # Same f64 operations in the same order: equal bit for bit.
+    theta0, truth = (0.0191, 0.149, 0.00405), (ALPHA, BETA, GAMMA)
+    kw = dict(p0=(1e-4, 1e-4, 1e-4), lambda_=0.2, r0=1.7e-3, ts=2e-5, fc_hz=2500.0)
+    ad = ns.AdaptiveHysteresisCompensator(theta0, propose_every=50, **kw)
+    idf = ns.HysteresisIdentifier(theta0, **kw)
+    comp = ns.HysteresisCompensator(*theta0)
+    n = 3000
+    r = 5.0 * np.sin(2 * np.pi * 5.0 * np.arange(n) * 2e-5)
+    u_prev, x, us, refs = 0.0, 0.0, [], []
+    for k in range(n):
+        u = ad.tick(r[k], x)
+        idf.process([u_prev], [x])
+        if (k + 1) % 50 == 0:
+            comp.propose(*idf.theta)
+        us.append(u)
+        refs.append(comp.tick(r[k]))
+        x = plant_step(x, u_prev, u, *truth)  # the response to this command, read next tick
+        u_prev = u
+    np.testing.assert_array_equal(us, refs)
+    assert ad.theta == idf.theta
+    assert ad.status == comp.status == "accepted"
+    ad.reset()
+    assert ad.theta == pytest.approx(theta0) and ad.status == "initial"
