@@ -432,6 +432,10 @@ def decoupler_fir(d_hat: npt.ArrayLike, m: int = 60) -> _Array:
 def synchronous_average(record: _Signal, period: int, skip: int, periods: int) -> _Array:
     """Mean of `periods` periods of `record` after skipping `skip` periods."""
 
+def prbs(bits: int, amplitude: float = 1.0) -> _Array:
+    """One period (2^bits − 1 samples) of a ±amplitude maximal-length sequence (bits 8, 10,
+    12, 14 or 16): flat magnitude at every nonzero DFT bin."""
+
 def miic_update(
     r: _Signal,
     u_prev: _Signal,

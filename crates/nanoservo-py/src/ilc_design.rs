@@ -157,3 +157,20 @@ pub fn miic_update<'py>(
     d.set_item("bins_total", up.bins_total)?;
     Ok(d)
 }
+
+/// One period (`2^bits − 1` samples) of a ±`amplitude` maximal-length sequence (Fibonacci
+/// LFSR, Xilinx XAPP052 taps, all-ones seed; ilc::design::prbs::mls): the white-spectrum PRBS
+/// of the two-run ETFE experiment (Fig. 3 of the MIIC paper). Every nonzero DFT bin of one
+/// period has the same magnitude, so no ETFE bin is zero. `bits` ∈ {8, 10, 12, 14, 16};
+/// `amplitude` > 0 (the input's unit). Raises ValueError otherwise.
+#[pyfunction]
+#[pyo3(signature = (bits, amplitude = 1.0))]
+pub fn prbs<'py>(
+    py: Python<'py>,
+    bits: u32,
+    amplitude: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    Ok(ilc::design::prbs::mls(bits, amplitude)
+        .map_err(value_error)?
+        .into_pyarray(py))
+}

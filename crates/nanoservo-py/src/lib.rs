@@ -59,6 +59,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ilc_design::decoupler_fir, m)?)?;
     m.add_function(wrap_pyfunction!(ilc_design::synchronous_average, m)?)?;
     m.add_function(wrap_pyfunction!(ilc_design::miic_update, m)?)?;
+    m.add_function(wrap_pyfunction!(ilc_design::prbs, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::reproduction_names, m)?)?;

@@ -44,6 +44,23 @@ def test_decoupler_etfe_and_fir_match_numpy():
         ns.decoupler_fir(d[:30], m)
 
 
+def test_prbs_is_a_maximal_length_sequence():
+    # the defining properties, checked in numpy: period 2^n − 1 with 2^(n−1) ones; circular
+    # autocorrelation N at lag 0 and −1 at every other lag (so |DFT| = √(N+1) at every
+    # nonzero bin: each ETFE bin excited equally).
+    for bits in (8, 10, 12):
+        s = ns.prbs(bits, 2.0)
+        n = 2**bits - 1
+        assert len(s) == n and np.sum(s > 0) == 2 ** (bits - 1) and set(np.unique(s)) == {-2.0, 2.0}
+        b = s / 2.0
+        acf = np.real(np.fft.ifft(np.abs(np.fft.fft(b)) ** 2))
+        np.testing.assert_allclose(acf, np.r_[n, -np.ones(n - 1)], rtol=0, atol=1e-9)
+        mag = np.abs(np.fft.fft(b))[1:]
+        np.testing.assert_allclose(mag, np.sqrt(n + 1), rtol=1e-12)
+    with pytest.raises(ValueError, match="bits"):
+        ns.prbs(9)
+
+
 def test_synchronous_average():
     r = np.r_[np.full(4, 9.0), np.tile([1.0, 2.0, 3.0, 4.0], 3) + np.r_[np.zeros(4), 0.3 * np.ones(4), -0.3 * np.ones(4)]]
     np.testing.assert_allclose(ns.synchronous_average(r, 4, 1, 3), [1, 2, 3, 4], rtol=0, atol=1e-15)
