@@ -25,8 +25,10 @@ _DType = Union[None, str, type, np.dtype]
 _Path = Union[str, PathLike]
 _Overrides = Optional[Dict[str, Any]]
 _Tf = Tuple[Sequence[float], Sequence[float]]
-# a discrete response: (num, den) in ascending powers of z^-1, or Σ_branches Π_factors
-_Loop = Union[_Tf, Sequence[Sequence[_Tf]]]
+# a response: (num, den) in ascending powers of z^-1, or Σ_branches Π_factors with each
+# factor (num, den) in z^-1 or ("s", num, den) in descending powers of s (at s = j2πf)
+_Factor = Union[_Tf, Tuple[str, Sequence[float], Sequence[float]]]
+_Loop = Union[_Tf, Sequence[Sequence[_Factor]]]
 
 class Biquad:
     """One second-order section, afc_core's transposed direct form II.
@@ -389,7 +391,8 @@ def closed_loop_stability(num: Sequence[float], den: Sequence[float], fs_hz: flo
 def afc_theta_eq15(l_tp: _Loop, fs_hz: float, freqs_hz: Sequence[float]) -> _Array:
     """Eq. (15) as printed: θ = −∠[L_tp/(1 + L_tp)](e^{−jωT}) = ∠T(e^{jωT}), degrees, one per
     frequency; L_tp the total open loop, `(num, den)` (ascending powers of z^-1) or branches
-    of factors `[[(num, den), ...], ...]` (Σ of products, evaluated factor by factor)."""
+    of factors `[[factor, ...], ...]` (Σ of products, evaluated factor by factor), a factor
+    `(num, den)` in z^-1 or `("s", num, den)` continuous (descending powers of s, rad/s)."""
 
 def afc_theta_eq20(plant: _Loop, l_own: _Loop, fs_hz: float, freqs_hz: Sequence[float]) -> _Array:
     """Eqs. (20)/(21) as printed: θ = −∠[P_d/(1 + L_own)](e^{−jωT}), degrees."""

@@ -5,49 +5,81 @@ use crate::arrays::{value_error, vec_f64};
 use crate::design::discrete_tf;
 use afc_core::FrequencyResponse;
 use diso_plant::afc;
-use diso_plant::DiscreteTf;
+use diso_plant::{ContinuousResponse, DiscreteTf, Tf};
 use num_complex::Complex;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// A discrete response given as `(num, den)` (ascending powers of z^-1) or as a sum of
-/// products `[[(num, den), ...], ...]`: `Σ_branches Π_factors num/den`, evaluated factor by
-/// factor (a high-order loop multiplied out into one polynomial loses its accuracy near the
-/// unit circle: the AFC-DISO loop has order 40).
-struct Loop(Vec<Vec<DiscreteTf>>);
+/// One factor of a [`Loop`]: a discrete `num(z^-1)/den(z^-1)`, or a continuous
+/// `num(s)/den(s)` evaluated at `s = jω`, `ω = ωT·fs` (a plant without the ZOH half-sample
+/// delay, as the papers README evaluates Table 5).
+enum Factor {
+    Z(DiscreteTf),
+    S(Tf, f64),
+}
+
+/// A response given as `(num, den)` (ascending powers of z^-1) or as a sum of products
+/// `[[factor, ...], ...]`: `Σ_branches Π_factors`, each factor `(num, den)` in z^-1 or
+/// `("s", num, den)` in descending powers of s (rad/s), evaluated factor by factor (a
+/// high-order loop multiplied out into one polynomial loses its accuracy near the unit
+/// circle: the AFC-DISO loop has order 40).
+struct Loop(Vec<Vec<Factor>>);
 
 impl FrequencyResponse<f64> for Loop {
     fn freq_response(&self, omega_t: f64) -> Complex<f64> {
         self.0
             .iter()
             .map(|branch| {
-                branch
-                    .iter()
-                    .fold(Complex::new(1.0, 0.0), |p, f| p * f.freq_response(omega_t))
+                branch.iter().fold(Complex::new(1.0, 0.0), |p, f| {
+                    p * match f {
+                        Factor::Z(h) => h.freq_response(omega_t),
+                        // ω signed: at −ωT this is the conjugate, as for the discrete factors
+                        Factor::S(g, fs) => g.response_jw(omega_t * fs),
+                    }
+                })
             })
             .sum()
     }
 }
 
+/// One factor: `(num, den)` in z^-1 or `("s", num, den)` in s.
+fn factor(py: Python<'_>, x: &Bound<'_, PyAny>, fs_hz: f64) -> PyResult<Factor> {
+    if let Ok((tag, num, den)) = x.extract::<(String, Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
+        if tag != "s" {
+            return Err(PyValueError::new_err(format!(
+                "a continuous factor is (\"s\", num, den), got tag {tag:?}"
+            )));
+        }
+        let g = Tf::new(vec_f64(py, &num, "num")?, vec_f64(py, &den, "den")?)
+            .map_err(|e| value_error(format!("invalid model: {e}")))?;
+        return Ok(Factor::S(g, fs_hz));
+    }
+    let (num, den): (Bound<'_, PyAny>, Bound<'_, PyAny>) = x.extract().map_err(|_| {
+        PyValueError::new_err("a factor must be (num, den) in z^-1 or (\"s\", num, den) in s")
+    })?;
+    Ok(Factor::Z(discrete_tf(py, &num, &den, fs_hz)?))
+}
+
 /// `what` as a [`Loop`] at `fs_hz` (see there for the two forms).
 fn loop_of(py: Python<'_>, what: &str, x: &Bound<'_, PyAny>, fs_hz: f64) -> PyResult<Loop> {
-    let tf = |num: &Bound<'_, PyAny>, den: &Bound<'_, PyAny>| discrete_tf(py, num, den, fs_hz);
     if let Ok((num, den)) = x.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
         if vec_f64(py, &num, "num").is_ok() && vec_f64(py, &den, "den").is_ok() {
-            return Ok(Loop(vec![vec![tf(&num, &den)?]]));
+            return Ok(Loop(vec![vec![Factor::Z(discrete_tf(
+                py, &num, &den, fs_hz,
+            )?)]]));
         }
     }
-    let branches: Vec<Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)>> = x.extract().map_err(|_| {
+    let branches: Vec<Vec<Bound<'_, PyAny>>> = x.extract().map_err(|_| {
         PyValueError::new_err(format!(
-            "{what} must be (num, den) or a list of branches [[(num, den), ...], ...]"
+            "{what} must be (num, den) or a list of branches [[factor, ...], ...]"
         ))
     })?;
     let mut out = Vec::with_capacity(branches.len());
     for b in &branches {
         out.push(
             b.iter()
-                .map(|(n, d)| tf(n, d))
+                .map(|f| factor(py, f, fs_hz))
                 .collect::<PyResult<Vec<_>>>()?,
         );
     }
@@ -82,7 +114,9 @@ fn degrees<'py>(py: Python<'py>, rad: impl Iterator<Item = f64>) -> Bound<'py, P
 /// `T = L_tp/(1 + L_tp)` the complementary sensitivity (and the optimal θ of that injection
 /// point). `l_tp`: the total open loop `L_tp = L_lp + L_up` (negative feedback) at `fs_hz`
 /// (Hz), as `(num, den)` in ascending powers of z^-1 or as branches of factors
-/// `[[(num, den), ...], ...]` (`Σ Π`, e.g. `[[C_mlp, N_lp, P_lp], [C_mup, N_up, P_up]]`);
+/// `[[factor, ...], ...]` (`Σ Π`, e.g. `[[C_mlp, N_lp, P_lp], [C_mup, N_up, P_up]]`), each
+/// factor `(num, den)` in z^-1 or `("s", num, den)` in descending powers of s (rad/s,
+/// evaluated at `s = j2πf`: a continuous plant without the ZOH delay);
 /// `freqs_hz`: the channels' frequencies (Hz, in [0, fs/2]). Returns θ in **degrees**, in
 /// (−180, 180], one per frequency (a phase lag is negative, as in Table 5).
 #[pyfunction]

@@ -97,14 +97,46 @@ def zoh_modes(table):
     return out
 
 
-def paper_branches():
+def continuous_modes(table):
+    """Each mode α/(s² + 2ζω s + ω²) as a continuous factor ("s", num, den)."""
+    return [("s", [alpha], [1.0, 2 * zeta * 2 * np.pi * f, (2 * np.pi * f) ** 2]) for f, alpha, zeta in table]
+
+
+def paper_branches(plant=zoh_modes):
     """L_tp = C_mlp N_lp P_lp + C_mup N_up P_up as branches of factors (one branch per mode
     so that P = Σ modes stays a sum)."""
     branches = []
     for c, notches, modes in ((C_MLP, TABLE3A, TABLE1), (C_MUP, TABLE4A, TABLE2)):
         n = [ns.design_notch(FS, f0, zn, zd) for f0, zn, zd in notches]
-        branches += [[c, *n, mode] for mode in zoh_modes(modes)]
+        branches += [[c, *n, mode] for mode in plant(modes)]
     return branches
+
+
+def test_eq15_with_the_continuous_plant_matches_table5_to_3_degrees():
+    # The papers README: Table 5 is matched to about 3° rms by the plant evaluated without
+    # the ZOH delay (P(jω) of eqs. (1)–(2)). Reference in numpy: the same product, the modes
+    # evaluated at s = j2πf (the conjugate point −ωT ↔ −jω), ~1e-13 rad; 1e-9°. Asserted:
+    # < 4° rms from Table 5, and the recorded reproduction's value (1e-6°).
+    branches = paper_branches(continuous_modes)
+    f = 10.0 * np.asarray(TABLE5_H)
+    got = ns.afc_theta_eq15(branches, FS, f)
+    w = 2 * np.pi * f / FS
+
+    def factor_at(fac, w):
+        if isinstance(fac[0], str):
+            s = 1j * w * FS
+            return np.polyval(fac[1], s) / np.polyval(fac[2], s)
+        return h_at(np.asarray(fac[0]), np.asarray(fac[1]), w)
+
+    l = sum(np.prod([factor_at(fac, -w) for fac in b], axis=0) for b in branches)
+    ref = -np.degrees(np.angle(l / (1 + l)))
+    assert np.max(np.abs(wrap_deg(got - ref))) <= 1e-9
+    rms = np.sqrt(np.mean(wrap_deg(got - np.asarray(TABLE5_DEG)) ** 2))
+    print(f"eq. (15), continuous plant, vs Table 5: {rms:.2f} deg rms")
+    assert rms < 4.0
+    golden = json.loads((ROOT / "crates/sim-harness/tests/data/reproduce_all.json").read_text())
+    recorded = golden["afc-diso"]["closed_loop"]["theta_eq15_deg"]
+    assert np.max(np.abs(wrap_deg(got - np.asarray(recorded)))) <= 1e-6
 
 
 def test_eq15_on_the_papers_loop_against_numpy_and_table5():
@@ -129,6 +161,37 @@ def test_eq15_on_the_papers_loop_against_numpy_and_table5():
     golden = json.loads((ROOT / "crates/sim-harness/tests/data/reproduce_all.json").read_text())
     recorded = golden["afc-diso"]["closed_loop"]["theta_eq15_zoh_deg"]
     assert np.max(np.abs(wrap_deg(got - np.asarray(recorded)))) <= 1e-6
+
+
+TABLE6_LOWER_H, TABLE6_UPPER_H = [1, 3, 5, 7, 9, 21], [11, 13, 15, 17, 19]
+
+
+def test_eq20_21_on_the_papers_loop_is_the_recorded_reproduction():
+    # Eqs. (20)/(21) as printed, per actuator x: θ = ∠[P_x/(1 + L_x)], L_x = C_mx N_x P_x of
+    # that actuator alone, continuous plant. The reproduction records these θ (and that they
+    # are ≈ 91° rms from Table 6: the printed equations are not what Table 6 was designed
+    # with, see diso_plant::afc); the same loop built here must give the same θ (1e-6°) and
+    # equal the numpy formula (1e-9°).
+    got = []
+    refs = []
+    for c, notches, modes, harmonics in (
+        (C_MLP, TABLE3A, TABLE1, TABLE6_LOWER_H),
+        (C_MUP, TABLE4A, TABLE2, TABLE6_UPPER_H),
+    ):
+        n = [ns.design_notch(FS, f0, zn, zd) for f0, zn, zd in notches]
+        plant = [[m] for m in continuous_modes(modes)]
+        l_own = [[c, *n, m] for m in continuous_modes(modes)]
+        f = 10.0 * np.asarray(harmonics)
+        got += list(ns.afc_theta_eq20(plant, l_own, FS, f))
+        s_ = 1j * 2 * np.pi * f
+        p = sum(np.polyval(m[1], -s_) / np.polyval(m[2], -s_) for m in continuous_modes(modes))
+        w = -2 * np.pi * f / FS
+        cn = h_at(np.asarray(c[0]), np.asarray(c[1]), w) * np.prod([h_at(b, a, w) for b, a in n], axis=0)
+        refs += list(-np.degrees(np.angle(p / (1 + cn * p))))
+    assert np.max(np.abs(wrap_deg(np.asarray(got) - refs))) <= 1e-9
+    golden = json.loads((ROOT / "crates/sim-harness/tests/data/reproduce_all.json").read_text())
+    recorded = golden["afc-diso"]["closed_loop"]["theta_eq20_21_deg"]
+    assert np.max(np.abs(wrap_deg(np.asarray(got) - recorded))) <= 1e-6
 
 
 def run_loop(theta_deg, n=20000):
