@@ -65,9 +65,10 @@ def test_paper_controller_cancels_the_common_integrator_factor():
     assert np.max(np.abs(rem_n)) < 1e-12 and np.max(np.abs(rem_d)) < 1e-12
     x = np.random.default_rng(171).standard_normal(4000)
     y, ref = f.process(x), ss.lfilter(nr, dr, x)
-    # the remaining integrator accumulates the rounding linearly: ≤ n·8ε·Σ|x|·gain
+    # the remaining integrator (a pole on the unit circle) accumulates the per-tick rounding
+    # differences (a few ε of the signals' size) linearly: ≤ n · 16 ε · max|y| over n ticks
     err = np.max(np.abs(y - ref))
-    bound = len(x) * 8 * np.finfo(float).eps * np.sum(np.abs(x)) * 10
+    bound = len(x) * 16 * np.finfo(float).eps * np.max(np.abs(ref))
     print(f"C_mlp Iir vs lfilter of the reduced TF: {err:.3e} (bound {bound:.3e})")
     assert err <= bound
 

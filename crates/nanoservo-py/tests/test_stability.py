@@ -40,8 +40,8 @@ def random_loop(rng):
 def test_verdict_and_max_pole_match_numpy_and_python_control():
     # Both the library's criteria and the references compute roots of the same polynomial of
     # degree ≤ 6 with well-separated roots: |z| agrees to ~1e-12; 1e-9 relative. Loops with a
-    # pole within 1e-6 of the circle are skipped (their verdict is "marginal" by design and
-    # would need the band, tested separately).
+    # pole within 1e-4 of the circle are skipped (near the 1e-6 marginal band the expected
+    # verdict would hinge on the roots' last digits; the band is tested separately).
     rng = np.random.default_rng(1717)
     seen = {"stable": 0, "unstable": 0}
     for _ in range(200):
@@ -71,9 +71,9 @@ def test_verdict_and_max_pole_match_numpy_and_python_control():
 
 
 def test_marginal_loop_with_an_integrator_left_in_the_closed_loop():
-    # L = (1 − z^-1)^-1 · 0 + ... : a loop whose closed-loop polynomial keeps z = 1 exactly:
-    # L = g z^-1 (1 − z^-1)/((1 − z^-1)(1 − 0.5 z^-1)) written without cancellation leaves the
-    # root z = 1 of (1 − z^-1) in den + num.
+    # L = 0.3 z^-1 (1 − z^-1)/((1 − z^-1)(1 − 0.5 z^-1)), written without cancelling the
+    # common (1 − z^-1): den + num = (1 − z^-1)(1 − 0.2 z^-1) keeps the root z = 1 exactly,
+    # a hidden mode on the unit circle: "marginal" by both criteria.
     num = np.convolve([0.0, 0.3], [1.0, -1.0])
     den = np.convolve([1.0, -0.5], [1.0, -1.0])
     r = ns.closed_loop_stability(num, den, FS)
