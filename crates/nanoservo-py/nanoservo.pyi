@@ -286,12 +286,34 @@ class DcfDesign:
         """{"ol", "ol1", "ol2", "gamma", "tyr", "tyd"} at freqs_hz (eqs. (13), (26), (27), (35))."""
     def gamma_search(self, tyr_max: float, u2_max: float, step_um: float = 15.0) -> Optional[float]:
         """Largest γ with ‖T_yr‖∞ ≤ tyr_max and peak |u₂| ≤ u2_max V for a step_um step."""
+    def controller(
+        self,
+        ts: float,
+        enter_um: float = 15.0,
+        leave_um: float = 20.0,
+        single_stage: bool = False,
+        dtype: _DType = None,
+    ) -> "DsaController":
+        """The run-time controller of Fig. 7 (Tustin at ts, PTOS beyond the PA range, the mode
+        switch at enter_um/leave_um µm) in float32 or float64."""
     @property
     def parameters(self) -> Tuple[float, float, float]:
         """(η, β, γ)."""
     @property
     def gains(self) -> Tuple[_Array, _Array]:
         """F = diag(F₁, F₂) (2×4) and L (4×1)."""
+
+class DsaController:
+    """The DCF paper's run-time dual-stage controller (Fig. 7), from DcfDesign.controller."""
+
+    def tick(self, r: float, y: float) -> Tuple[float, float, str]:
+        """Reference r and measured y = y₁ + y₂ (µm) → (u1, u2, mode): the applied inputs (V)
+        and "ptos" or "two_dof"."""
+    def reset(self) -> None: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def dtype(self) -> np.dtype: ...
 
 class Ptos:
     """PTOS of eqs. (38)–(41) of the DCF paper: u = sat_ū[h₂ (f(e) − v)], f(e) = (h₁/h₂) e for

@@ -229,6 +229,41 @@ impl DcfDesign {
             .map_err(value_error)
     }
 
+    /// The run-time DSA controller of the paper's Fig. 7 (dcf::runtime::DsaController): the
+    /// 2-DOF controller Tustin-discretized at `ts` (s) with the input limits `u_max` (V) and
+    /// the PTOS (gains `F₁`, saturation `ū₁`) for errors beyond the PA range, switching to
+    /// the 2-DOF mode when `|r − y| ≤ enter_um` and back when `> leave_um` (µm).
+    /// `single_stage`: the Section IV baseline (PA off, PTOS on the LM always). `dtype`:
+    /// numpy.float32 (the firmware's arithmetic: the coefficients rounded once) or float64.
+    #[pyo3(signature = (ts, enter_um = 15.0, leave_um = 20.0, single_stage = false, dtype = None))]
+    fn controller(
+        &self,
+        py: Python<'_>,
+        ts: f64,
+        enter_um: f64,
+        leave_um: f64,
+        single_stage: bool,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<DsaController> {
+        let float = parse_dtype(py, dtype)?;
+        let raw = self.design.runtime_coefficients(ts).map_err(value_error)?;
+        let run = match float {
+            Float::F64 => {
+                let c = dcf::DsaController::<f64>::new(&raw, enter_um, leave_um)
+                    .map_err(value_error)?;
+                let c = if single_stage { c.single_stage() } else { c };
+                Dsa::F64(Box::new((c, Default::default())))
+            }
+            Float::F32 => {
+                let c = dcf::DsaController::<f32>::new(&raw, enter_um as f32, leave_um as f32)
+                    .map_err(value_error)?;
+                let c = if single_stage { c.single_stage() } else { c };
+                Dsa::F32(Box::new((c, Default::default())))
+            }
+        };
+        Ok(DsaController { run, float })
+    }
+
     /// `(η, β, γ)` of the design.
     #[getter]
     fn parameters(&self) -> (f64, f64, f64) {
@@ -367,6 +402,72 @@ impl Ptos {
     #[getter]
     fn alpha(&self) -> f64 {
         self.alpha
+    }
+
+    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
+    #[getter]
+    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("numpy")?
+            .getattr("dtype")?
+            .call1((self.float.name(),))
+    }
+}
+
+enum Dsa {
+    F32(Box<(dcf::DsaController<f32>, dcf::DsaState<f32>)>),
+    F64(Box<(dcf::DsaController<f64>, dcf::DsaState<f64>)>),
+}
+
+fn mode_name(m: dcf::Mode) -> &'static str {
+    match m {
+        dcf::Mode::Ptos => "ptos",
+        dcf::Mode::TwoDof => "two_dof",
+    }
+}
+
+/// The DCF paper's run-time dual-stage controller (Fig. 7; from DcfDesign.controller): one
+/// 5 kHz tick takes the reference `r` and the measured `y = y₁ + y₂` (µm) and returns the
+/// applied inputs `u₁` (LM, within ±ū₁) and `u₂` (PA, within ±ū₂; 0 in PTOS mode), V.
+/// Non-finite inputs hold the last reference / use the observer's prediction.
+#[pyclass(module = "nanoservo")]
+pub struct DsaController {
+    run: Dsa,
+    float: Float,
+}
+
+#[pymethods]
+impl DsaController {
+    /// One tick: returns `(u1, u2, mode)` with mode "ptos" or "two_dof".
+    fn tick(&mut self, r: f64, y: f64) -> (f64, f64, &'static str) {
+        match &mut self.run {
+            Dsa::F32(b) => {
+                let (c, s) = &mut **b;
+                let o = c.tick(s, r as f32, y as f32);
+                (f64::from(o.u1), f64::from(o.u2), mode_name(o.mode))
+            }
+            Dsa::F64(b) => {
+                let (c, s) = &mut **b;
+                let o = c.tick(s, r, y);
+                (o.u1, o.u2, mode_name(o.mode))
+            }
+        }
+    }
+
+    /// Back at rest: PTOS mode, zero state.
+    fn reset(&mut self) {
+        match &mut self.run {
+            Dsa::F32(b) => b.1 = Default::default(),
+            Dsa::F64(b) => b.1 = Default::default(),
+        }
+    }
+
+    /// The current mode, "ptos" or "two_dof".
+    #[getter]
+    fn mode(&self) -> &'static str {
+        match &self.run {
+            Dsa::F32(b) => mode_name(b.1.mode()),
+            Dsa::F64(b) => mode_name(b.1.mode()),
+        }
     }
 
     /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.

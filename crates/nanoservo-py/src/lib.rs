@@ -32,6 +32,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<hysteresis_design::AdaptiveHysteresisCompensator>()?;
     m.add_class::<dcf::DcfDesign>()?;
     m.add_class::<dcf::Ptos>()?;
+    m.add_class::<dcf::DsaController>()?;
     m.add_class::<hysteresis::HysteresisCompensator>()?;
     m.add_class::<controller::MisoController>()?;
     m.add_class::<afc::AfcBank>()?;

@@ -198,3 +198,56 @@ def test_ptos_f32_within_rounding():
 def test_ptos_errors():
     with pytest.raises(ValueError, match="h2"):
         ns.Ptos(0.0024, 0.0, 1.5e7, 1.0)
+
+
+def run_closed_loop(ctl, design, r_um, n, ts=2e-4):
+    """The run-time controller on the plant of eq. (6) discretized exactly (ZOH, scipy) at
+    ts: y_k read, (u1, u2) = tick(r, y_k), x_{k+1} = Ad x_k + Bd u_k. Returns y and modes."""
+    from scipy.signal import cont2discrete
+    a, b, c, d = design.plant_state_space()
+    ad, bd, _, _, _ = cont2discrete((a, b, c, d), ts, "zoh")
+    x = np.zeros(4)
+    ys, modes = [], []
+    for _ in range(n):
+        y = float((c @ x)[0])
+        u1, u2, mode = ctl.tick(r_um, y)
+        ys.append(y)
+        modes.append(mode)
+        x = ad @ x + bd @ np.array([u1, u2])
+    return np.array(ys), modes
+
+
+def test_runtime_controller_tracks_steps_in_both_modes(design):
+    # Fig. 7 behaviour on the exactly discretized plant: a 5 µm step is inside the PA range
+    # (2-DOF mode from the first tick) and a 100 µm step starts in PTOS mode and hands over to
+    # the 2-DOF mode; both settle on r (the LM is a double integrator, so a stable loop has no
+    # steady-state error to a step: measured ~1e-12 µm after 0.2 s, asserted 1e-4 µm).
+    for step in (5.0, 100.0):
+        ctl = design.controller(2e-4)
+        y, modes = run_closed_loop(ctl, design, step, 1000)
+        print(f"{step} µm step: first mode {modes[0]}, last {modes[-1]}, final error {abs(step - y[-1]):.2e} µm")
+        assert modes[0] == ("two_dof" if step <= 15.0 else "ptos")
+        assert modes[-1] == "two_dof"
+        assert abs(step - y[-1]) < 1e-4
+    ctl.reset()
+    assert ctl.mode == "ptos"
+
+
+def test_runtime_controller_f32_within_rounding_of_f64(design):
+    # f32 coefficients and arithmetic in a stable loop: the difference stays at the level of
+    # f32 rounding of the signals (U32 · |r| amplified by the closed loop's gain, ≲ 10):
+    # asserted 1e-4 of the step.
+    y64, _ = run_closed_loop(design.controller(2e-4), design, 5.0, 500)
+    y32, _ = run_closed_loop(design.controller(2e-4, dtype=np.float32), design, 5.0, 500)
+    err = np.max(np.abs(y32 - y64))
+    print(f"DSA controller f32 vs f64, 5 µm step: {err:.2e} µm")
+    assert 0 < err < 1e-4 * 5.0
+
+
+def test_single_stage_baseline_keeps_the_pa_off(design):
+    ctl = design.controller(2e-4, single_stage=True)
+    for _ in range(10):
+        u1, u2, mode = ctl.tick(5.0, 0.0)
+        assert u2 == 0.0 and mode == "ptos"
+    with pytest.raises(ValueError):
+        design.controller(2e-4, enter_um=30.0, leave_um=20.0)
