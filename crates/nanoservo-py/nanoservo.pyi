@@ -343,6 +343,18 @@ class MisoController:
     def from_scenario(
         path: _Path, overrides: _Overrides = None, dtype: _DType = None
     ) -> "MisoController": ...
+    @staticmethod
+    def from_chains(
+        chains: Sequence[Dict[str, Any]],
+        fs_hz: Optional[float] = None,
+        shared_bank: Optional[Dict[str, Sequence[float]]] = None,
+        shared_injection: str = "controller_input",
+        dtype: _DType = None,
+    ) -> "MisoController":
+        """From host-designed coefficients: per actuator (≤ 4) a dict with "controller"
+        (num, den) in z^-1 (≤ 8 sections), optional "notches" [(b, a), ...] (≤ 8), "limit"
+        (V), "bank" {"freqs_hz", "lambdas", "thetas_deg"} with "injection" ("before_notch" |
+        "controller_input"), "anti_windup"; an optional shared bank; fs_hz for the banks."""
     def process(self, e: _Signal) -> np.ndarray:
         """One tick per sample of e; commands of shape (len(e), n_actuators)."""
     def tick(self, e: float) -> List[float]: ...

@@ -1,7 +1,7 @@
 //! The N-actuator controller (`afc_core::MisoController`, the one the firmware and
 //! `nanoservo run` run) of an `[[actuator]]` scenario file, on numpy arrays.
 
-use crate::arrays::{array1, parse_dtype, Float};
+use crate::arrays::{array1, parse_dtype, value_error, Float};
 use crate::scenarios::{path_arg, set_pairs};
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -84,6 +84,62 @@ impl MisoController {
             Float::F32 => {
                 let c: SimController<f32> = d.controller.cast().ok_or_else(|| {
                     PyValueError::new_err("a coefficient of the design does not fit f32")
+                })?;
+                let state = Box::new(c.new_state());
+                Ctl::F32(Box::new(c), state)
+            }
+        };
+        Ok(Self { ctl, names, float })
+    }
+
+    /// A controller from host-designed coefficients (no scenario file): `chains`, one dict
+    /// per actuator (at most 4), in command-column order, with keys
+    /// - `"controller"`: `(num, den)` of the main controller `C(z)` (ascending powers of z^-1,
+    ///   realized as at most 8 sections by diso_plant::iir, as Iir);
+    /// - `"notches"` (optional): list of `(b, a)` second-order sections of the notch cascade
+    ///   `N` (at most 8; Biquad's convention);
+    /// - `"limit"` (optional): the symmetric command limit (V, > 0);
+    /// - `"bank"` (optional): the chain's own AFC bank `{"freqs_hz", "lambdas",
+    ///   "thetas_deg"}` (as AfcBank's, at `fs_hz`), entering at `"injection"`:
+    ///   `"before_notch"` (default: `u = N (C e + a)`) or `"controller_input"` (`u = N C (e + a)`);
+    /// - `"anti_windup"` (optional, default True).
+    ///
+    /// `shared_bank` (optional): a bank whose output enters every chain at
+    /// `shared_injection` (default `"controller_input"`, the AFC-DISO previous scheme).
+    /// `fs_hz`: the sample rate of the banks (Hz). The chains are built in f64 and rounded once
+    /// for float32. Raises ValueError with the library's message for any invalid part.
+    #[staticmethod]
+    #[pyo3(signature = (chains, fs_hz = None, shared_bank = None, shared_injection = "controller_input", dtype = None))]
+    fn from_chains(
+        py: Python<'_>,
+        chains: Vec<Bound<'_, PyDict>>,
+        fs_hz: Option<f64>,
+        shared_bank: Option<Bound<'_, PyDict>>,
+        shared_injection: &str,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let float = parse_dtype(py, dtype)?;
+        let built = chains
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                crate::raw_chain::chain(py, c, fs_hz)
+                    .map_err(|e| PyValueError::new_err(format!("chain {i}: {e}")))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let shared = match &shared_bank {
+            Some(b) => crate::raw_chain::bank(py, b, fs_hz)
+                .map_err(|e| PyValueError::new_err(format!("shared_bank: {e}")))?,
+            None => afc_core::AfcBank::empty(),
+        };
+        let inj = crate::raw_chain::injection(shared_injection)?;
+        let ctl = SimController::<f64>::new(&built, shared, inj).map_err(value_error)?;
+        let names = (0..built.len()).map(|i| format!("actuator {i}")).collect();
+        let ctl = match float {
+            Float::F64 => Ctl::F64(Box::new(ctl), Box::new(ctl.new_state())),
+            Float::F32 => {
+                let c: SimController<f32> = ctl.cast().ok_or_else(|| {
+                    PyValueError::new_err("a coefficient of the controller does not fit f32")
                 })?;
                 let state = Box::new(c.new_state());
                 Ctl::F32(Box::new(c), state)

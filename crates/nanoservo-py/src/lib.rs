@@ -16,6 +16,7 @@ mod design;
 mod hysteresis;
 mod hysteresis_design;
 mod ilc_design;
+mod raw_chain;
 mod scenarios;
 
 use pyo3::prelude::*;
