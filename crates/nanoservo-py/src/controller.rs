@@ -124,12 +124,12 @@ impl MisoController {
             .enumerate()
             .map(|(i, c)| {
                 crate::raw_chain::chain(py, c, fs_hz)
-                    .map_err(|e| PyValueError::new_err(format!("chain {i}: {e}")))
+                    .map_err(|e| PyValueError::new_err(format!("chain {i}: {}", e.value(py))))
             })
             .collect::<PyResult<Vec<_>>>()?;
         let shared = match &shared_bank {
             Some(b) => crate::raw_chain::bank(py, b, fs_hz)
-                .map_err(|e| PyValueError::new_err(format!("shared_bank: {e}")))?,
+                .map_err(|e| PyValueError::new_err(format!("shared_bank: {}", e.value(py))))?,
             None => afc_core::AfcBank::empty(),
         };
         let inj = crate::raw_chain::injection(shared_injection)?;

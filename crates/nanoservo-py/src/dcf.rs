@@ -336,7 +336,7 @@ impl Ptos {
         v: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let np = py.import("numpy")?;
-        let e = np.getattr("atleast_1d")?.call1((e,))?;
+        let e = crate::arrays::array1::<f64>(py, &np.getattr("atleast_1d")?.call1((e,))?, "e")?;
         let v = np
             .getattr("broadcast_to")?
             .call1((v, e.getattr("shape")?))

@@ -105,6 +105,17 @@ pub fn synchronous_average<'py>(
     periods: usize,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let r = vec_f64(py, record, "record")?;
+    // checked here: the library computes `period · (skip + periods)` unchecked (it wraps for
+    // absurd arguments, and would then allocate `period` samples)
+    let need = skip
+        .checked_add(periods)
+        .and_then(|n| n.checked_mul(period));
+    if need.is_none_or(|n| n > r.len()) {
+        return Err(PyValueError::new_err(format!(
+            "record has {} samples, needs period · (skip + periods) = {period} · ({skip} + {periods})",
+            r.len()
+        )));
+    }
     let a = dfdc::synchronous_average(&r, period, skip, periods).map_err(value_error)?;
     Ok(a.into_pyarray(py))
 }

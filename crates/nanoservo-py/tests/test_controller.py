@@ -83,8 +83,10 @@ def test_from_chains_limit_and_errors():
     np.testing.assert_array_equal(ctl.process([0.1, 1.0, -1.0])[:, 0], [1.0, 2.0, -2.0])
     f32 = ns.MisoController.from_chains([{"controller": ([10.0], [1.0])}], dtype=np.float32)
     assert f32.process([0.1]).dtype == np.float32
-    with pytest.raises(ValueError, match="chain 0"):
+    with pytest.raises(ValueError, match="^chain 0: "):
         ns.MisoController.from_chains([{"controller": ([1.0], [0.0])}])
+    with pytest.raises(ValueError, match="^chain 0: 9 sections exceed"):
+        ns.MisoController.from_chains([{"controller": ([1.0], [1.0]), "notches": [([1, 0, 0], [1, 0, 0])] * 9}])
     with pytest.raises(ValueError, match="fs_hz"):
         ns.MisoController.from_chains([{"controller": ([1.0], [1.0]), "bank": {"freqs_hz": [10.0], "lambdas": [1e-3], "thetas_deg": [0.0]}}])
     with pytest.raises(ValueError, match="injection"):

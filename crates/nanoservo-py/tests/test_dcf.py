@@ -198,6 +198,8 @@ def test_ptos_f32_within_rounding():
 def test_ptos_errors():
     with pytest.raises(ValueError, match="h2"):
         ns.Ptos(0.0024, 0.0, 1.5e7, 1.0)
+    with pytest.raises(ValueError, match="e must be 1-D"):
+        ns.Ptos(*PAPER_PTOS).output(np.ones((2, 2)), 0.0)
 
 
 def run_closed_loop(ctl, design, r_um, n, ts=2e-4):

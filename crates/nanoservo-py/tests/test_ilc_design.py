@@ -66,6 +66,9 @@ def test_synchronous_average():
     np.testing.assert_allclose(ns.synchronous_average(r, 4, 1, 3), [1, 2, 3, 4], rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match="record"):
         ns.synchronous_average(r, 4, 1, 10)
+    # period · (skip + periods) beyond usize: refused, not wrapped into a huge allocation
+    with pytest.raises(ValueError, match="record"):
+        ns.synchronous_average(r, 2**40, 2**40, 2**30)
 
 
 def miic_reference(r, u_prev, y_prev, fs, noise_rms, alpha=1.0, f_max=1000.0, nsr=1 - np.sqrt(0.5)):
