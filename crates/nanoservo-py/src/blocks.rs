@@ -114,6 +114,40 @@ fn three(c: &[f64], what: &str, names: &str) -> PyResult<[f64; 3]> {
     Ok(out)
 }
 
+/// The `#[pymethods]` of a block class (a struct with `engine: Engine` and `float: Float`):
+/// `process`, `reset` (documented by `reset: "..."`) and the `dtype` getter, then the
+/// class's own methods.
+macro_rules! block_methods {
+    (impl $ty:ident { reset: $reset:literal; $($methods:tt)* }) => {
+        #[pymethods]
+        impl $ty {
+            $($methods)*
+
+            /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns
+            /// `y` (same length, the block's dtype). The state carries over from the
+            /// previous call.
+            fn process<'py>(
+                &mut self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyAny>> {
+                self.engine.process(py, x)
+            }
+
+            #[doc = $reset]
+            fn reset(&mut self) {
+                self.engine.reset();
+            }
+
+            /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
+            #[getter]
+            fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                dtype_object(py, self.float)
+            }
+        }
+    };
+}
+
 fn dtype_object<'py>(py: Python<'py>, f: Float) -> PyResult<Bound<'py, PyAny>> {
     py.import("numpy")?.getattr("dtype")?.call1((f.name(),))
 }
@@ -139,8 +173,9 @@ pub struct Biquad {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl Biquad {
+    reset: "Puts the state back at rest (zero).";
     #[new]
     #[pyo3(signature = (b, a, dtype = None))]
     fn new(
@@ -185,21 +220,6 @@ impl Biquad {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y` (same
-    /// length, the block's dtype). The state carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Puts the state back at rest (zero).
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// Numerator `[b0, b1, b2]` as run (after the division by a0; rounded to f32 for a
     /// float32 block), as float64.
     #[getter]
@@ -213,12 +233,6 @@ impl Biquad {
         self.a.to_vec().into_pyarray(py)
     }
 
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
-    }
-
     fn __repr__(&self) -> String {
         format!(
             "Biquad(b={:?}, a={:?}, dtype={})",
@@ -227,6 +241,7 @@ impl Biquad {
             self.float.name()
         )
     }
+}
 }
 
 /// Builds the cascade with capacity `N` (the smallest power of two that holds the sections:
@@ -278,6 +293,12 @@ fn cascade<const N: usize>(
     })
 }
 
+/// Sections `[b0, b1, b2, a0, a1, a2]` as a float64 numpy array of shape (n, 6).
+fn sos_rows<'py>(py: Python<'py>, sections: &[[f64; 6]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = sections.iter().flatten().copied().collect();
+    flat.into_pyarray(py).reshape([sections.len(), 6])
+}
+
 /// Largest number of sections of a [`SosCascade`].
 pub const MAX_SECTIONS: usize = 32;
 
@@ -299,8 +320,9 @@ pub struct SosCascade {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl SosCascade {
+    reset: "Puts every section's state back at rest.";
     #[new]
     #[pyo3(signature = (sos, dtype = None, gain = 1.0))]
     fn new(
@@ -343,15 +365,7 @@ impl SosCascade {
                 .map_err(|e| PyValueError::new_err(format!("section {i}: {e}")))?;
             sections.push(bq);
         }
-        let built = match sections.len() {
-            0..=1 => cascade::<1>(gain, &sections, float),
-            2 => cascade::<2>(gain, &sections, float),
-            3..=4 => cascade::<4>(gain, &sections, float),
-            5..=8 => cascade::<8>(gain, &sections, float),
-            9..=16 => cascade::<16>(gain, &sections, float),
-            _ => cascade::<MAX_SECTIONS>(gain, &sections, float),
-        };
-        let (engine, sections) = built.map_err(value_error)?;
+        let (engine, sections) = cascade_of(gain, &sections, float).map_err(value_error)?;
         Ok(Self {
             engine,
             sections,
@@ -359,33 +373,11 @@ impl SosCascade {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y`; the
-    /// state carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Puts every section's state back at rest.
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// The sections as run, shape (n, 6), rows `[b0, b1, b2, 1, a1, a2]` (the gain folded
     /// into the first; rounded to f32 for a float32 block), as float64.
     #[getter]
     fn sos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self.sections.iter().flatten().copied().collect();
-        flat.into_pyarray(py).reshape([self.sections.len(), 6])
-    }
-
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
+        sos_rows(py, &self.sections)
     }
 
     fn __repr__(&self) -> String {
@@ -395,6 +387,7 @@ impl SosCascade {
             self.float.name()
         )
     }
+}
 }
 
 /// Largest number of taps of a [`Fir`].
@@ -447,8 +440,9 @@ pub struct Fir {
     float: Float,
 }
 
-#[pymethods]
+block_methods! {
 impl Fir {
+    reset: "Clears the delay line (all zero).";
     #[new]
     #[pyo3(signature = (taps, dtype = None))]
     fn new(
@@ -491,31 +485,10 @@ impl Fir {
         })
     }
 
-    /// Filters the samples of `x` (1-D, converted to the block's dtype) and returns `y`; the
-    /// delay line carries over from the previous call.
-    fn process<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.engine.process(py, x)
-    }
-
-    /// Clears the delay line (all zero).
-    fn reset(&mut self) {
-        self.engine.reset();
-    }
-
     /// The taps as run (rounded to f32 for a float32 block), `h0` first, as float64.
     #[getter]
     fn taps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.taps.clone().into_pyarray(py)
-    }
-
-    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        dtype_object(py, self.float)
     }
 
     fn __repr__(&self) -> String {
@@ -525,4 +498,117 @@ impl Fir {
             self.float.name()
         )
     }
+}
+}
+
+/// The cascade of `sections` (gain folded into the first) at the smallest capacity that
+/// holds them, in `float`; the sections as run.
+fn cascade_of(
+    gain: f64,
+    sections: &[afc_core::Biquad<f64>],
+    float: Float,
+) -> Result<(Engine, Vec<[f64; 6]>), FilterError> {
+    match sections.len() {
+        0..=1 => cascade::<1>(gain, sections, float),
+        2 => cascade::<2>(gain, sections, float),
+        3..=4 => cascade::<4>(gain, sections, float),
+        5..=8 => cascade::<8>(gain, sections, float),
+        9..=16 => cascade::<16>(gain, sections, float),
+        _ => cascade::<MAX_SECTIONS>(gain, sections, float),
+    }
+}
+
+/// A general IIR filter or controller `H(z) = num(z^-1) / den(z^-1)`, realized on the host
+/// by diso_plant::iir (roots, removal of common pole/zero factors such as a `(1 − z^-1)`
+/// shared by num and den, pairing into second-order sections like
+/// `scipy.signal.zpk2sos(pairing="nearest")`, integrators as exact `[1, −1, 0]` sections) and
+/// run by afc_core's Iir (= SosCascade: transposed direct form II per section, the gain
+/// folded into the first section). No root finding at run time.
+///
+/// `num`, `den`: coefficients in **ascending powers of z^-1** (`den[0] ≠ 0`; the convention
+/// of `scipy.signal.lfilter(num, den, x)`), order ≤ 32 after trailing zeros are dropped;
+/// dimensionless (the output keeps the input's unit times the filter's gain unit).
+/// `dtype`: numpy.float32 (the firmware's arithmetic: the realized sections rounded once to
+/// f32) or numpy.float64 (default). Non-finite policy as SosCascade's.
+///
+/// Raises ValueError with the library's message for empty/non-finite coefficients,
+/// `den[0] = 0`, an order above 32, roots that do not converge, or a coefficient not finite in
+/// f32.
+#[pyclass(module = "nanoservo")]
+pub struct Iir {
+    engine: Engine,
+    sections: Vec<[f64; 6]>,
+    design: diso_plant::iir::IirDesign,
+    float: Float,
+}
+
+block_methods! {
+impl Iir {
+    reset: "Puts every section's state back at rest.";
+    #[new]
+    #[pyo3(signature = (num, den, dtype = None))]
+    fn new(
+        py: Python<'_>,
+        num: &Bound<'_, PyAny>,
+        den: &Bound<'_, PyAny>,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let float = parse_dtype(py, dtype)?;
+        let (num, den) = (vec_f64(py, num, "num")?, vec_f64(py, den, "den")?);
+        let design = py
+            .detach(|| diso_plant::iir::IirDesign::new(&num, &den))
+            .map_err(value_error)?;
+        let (engine, sections) =
+            cascade_of(design.gain(), design.sections(), float).map_err(value_error)?;
+        Ok(Self {
+            engine,
+            sections,
+            design,
+            float,
+        })
+    }
+
+    /// The sections as run, shape (n, 6), rows `[b0, b1, b2, 1, a1, a2]` (the gain folded
+    /// into the first; rounded to f32 for a float32 block), as float64: `scipy.signal.sosfilt`
+    /// of these rows is the same filter.
+    #[getter]
+    fn sos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        sos_rows(py, &self.sections)
+    }
+
+    /// The overall gain `num[first nonzero] / den[0]` of the realization (f64, before it is
+    /// folded into the first section).
+    #[getter]
+    fn gain(&self) -> f64 {
+        self.design.gain()
+    }
+
+    /// Order of the realized filter, after common pole/zero factors were removed.
+    #[getter]
+    fn order(&self) -> usize {
+        self.design.order()
+    }
+
+    /// How many common pole/zero factors were removed (a complex pair counts 2).
+    #[getter]
+    fn cancelled(&self) -> usize {
+        self.design.cancelled()
+    }
+
+    /// Largest pole magnitude `|z|` of the realized (reduced) filter, f64 design.
+    #[getter]
+    fn max_pole_magnitude(&self) -> f64 {
+        self.design.max_pole_magnitude()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Iir(<order {}, {} sections, {} cancelled>, dtype={})",
+            self.design.order(),
+            self.sections.len(),
+            self.design.cancelled(),
+            self.float.name()
+        )
+    }
+}
 }
