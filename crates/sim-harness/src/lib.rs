@@ -16,6 +16,7 @@ pub mod scenarios;
 pub mod sections;
 pub mod sim;
 pub mod sourcegen;
+pub mod stages;
 pub mod staging;
 pub mod svg;
 pub mod sweep;

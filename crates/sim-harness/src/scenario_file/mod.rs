@@ -437,3 +437,12 @@ pub fn located(
         message: message.into(),
     }
 }
+
+/// An error of `file` that no span locates (a missing section, an impossible setting).
+pub fn unlocated(file: &str, message: impl Into<String>) -> ScenarioError {
+    ScenarioError {
+        file: file.to_string(),
+        at: None,
+        message: message.into(),
+    }
+}

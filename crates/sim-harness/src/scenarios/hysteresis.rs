@@ -1,7 +1,7 @@
 //! Reproduction of the hysteresis paper (Eielsen, Gravdahl, Pettersen, Rev. Sci. Instrum. 83,
 //! 085001, 2012) at 50 kHz: Tables I–III, the online identification of Appendix A and the
-//! adaptive loop; and the design/simulation code that `nanoservo run` uses for any
-//! `[hysteresis]` scenario ([`crate::sections::hysteresis`]).
+//! adaptive loop, on the stage of [`crate::stages::hysteresis`] (the design/simulation code
+//! that `nanoservo run` uses for any `[hysteresis]` scenario).
 //!
 //! # Setup
 //! The whole setup (Table I, the sample rate, the references, the identification and
@@ -56,24 +56,22 @@
 //!   measured period.
 
 pub mod output;
-pub mod signals;
 
 use crate::report::{num, Table};
-use crate::scenario_file::hysteresis::{
-    self as schema, IdentificationSettings, ParamSet, RealisticSettings, RunSettings, SetReference,
-    Setup,
-};
+use crate::scenario_file::hysteresis::{self as schema, ParamSet, SetReference, Setup};
 use crate::scenario_file::ScenarioError;
 use crate::scenarios::ReproductionOutput;
-use crate::sim::{simulate, Controller, ModalPlant, Plant, Trace};
+use crate::sim::{simulate, Trace};
+use crate::stages::hysteresis::{
+    compensated_error, identifier, last_max_abs_error, linear_error, ls_gain, param_set, required,
+    set_params, set_reference, simulate_stage, stationary_periods, AdaptiveController, Feedforward,
+    FfController, HysteresisPlant, Periodic,
+};
 use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
-use diso_plant::{ModalSum, ModalZohPlant, Mode};
 use hysteresis::{
-    extremal_gain, fit_gain, AdaptiveCompensator, ChParams, ChPlant, FilteredRegressor,
-    GainEstimator, Identifier, Rls, RlsConfig, DEFAULT_PROPOSE_EVERY,
+    extremal_gain, AdaptiveCompensator, GainEstimator, Identifier, RlsConfig, DEFAULT_PROPOSE_EVERY,
 };
 use serde::Serialize;
-use signals::{prbs_period, Gauss, SmoothedTriangle};
 
 /// Table II of the paper: (reference, linear feed-forward error µm, compensated error µm).
 pub const PAPER_TABLE2: [(&str, f64, f64); 5] = [
@@ -114,440 +112,9 @@ pub fn paper_setup_with(overrides: &[(String, toml::Value)]) -> Result<Setup, Sc
     })?;
     schema::validate(&s, section, file, &src)
 }
-
-fn get<'a, T>(v: &'a Option<T>, table: &str) -> Result<&'a T, String> {
-    v.as_ref()
-        .ok_or_else(|| format!("the scenario has no {table}; the reproduction needs it"))
-}
-
-fn stationary_periods(s: &Setup) -> Result<usize, String> {
-    s.stationary_periods
-        .ok_or_else(|| "the scenario has no hysteresis.stationary_periods".to_string())
-}
-
-fn set(s: &Setup, i: usize) -> Result<&ParamSet, String> {
-    s.sets.get(i).ok_or_else(|| format!("no parameter set {i}"))
-}
-
-fn params(s: &Setup, i: usize) -> Result<ChParams<f64>, String> {
-    Ok(set(s, i)?.params)
-}
-
 fn index(s: &Setup, name: &str) -> Result<usize, String> {
     s.index(name)
         .ok_or_else(|| format!("the scenario has no set named `{name}`"))
-}
-
-// ---------------------------------------------------------------------------------------------
-// Plant and controllers
-
-/// The simulated stage: hysteresis (1), optional mechanical mode, optional sensor noise.
-#[derive(Debug)]
-pub struct HysteresisPlant {
-    ch: ChPlant<f64>,
-    mode: Option<ModalPlant>,
-    noise: Option<Gauss>,
-    x_true: f64,
-    x_meas: f64,
-    /// If `Some`, every update appends the noise-free displacement (µm) it produced.
-    pub log_true: Option<Vec<f64>>,
-}
-
-impl HysteresisPlant {
-    /// The ideal plant `x = w` with `params`.
-    pub fn new(params: ChParams<f64>) -> Self {
-        Self {
-            ch: ChPlant::new(params),
-            mode: None,
-            noise: None,
-            x_true: 0.0,
-            x_meas: 0.0,
-            log_true: None,
-        }
-    }
-    /// Adds a mechanical mode of `mode_hz` (Hz) and damping ratio `zeta` with unit DC gain
-    /// after the hysteresis, discretized by exact ZOH at sample time `ts` (s).
-    pub fn with_mode(mut self, mode_hz: f64, zeta: f64, ts: f64) -> Result<Self, String> {
-        let w = std::f64::consts::TAU * mode_hz;
-        let g = ModalSum::new(vec![Mode::new(w * w, zeta, w)]).map_err(|e| e.to_string())?;
-        self.mode = Some(ModalPlant::new(
-            ModalZohPlant::new(&g, ts).map_err(|e| e.to_string())?,
-        ));
-        Ok(self)
-    }
-    /// Adds white Gaussian sensor noise of `sigma` µm rms.
-    pub fn with_noise(mut self, sigma: f64, seed: u64) -> Self {
-        self.noise = Some(Gauss::new(sigma, seed));
-        self
-    }
-    /// Switches the hysteresis parameters (state kept).
-    pub fn switch_params(&mut self, params: ChParams<f64>) {
-        self.ch.set_params(params);
-    }
-    /// The noise-free displacement, µm.
-    pub fn x_true(&self) -> f64 {
-        self.x_true
-    }
-}
-
-impl Plant for HysteresisPlant {
-    fn inputs(&self) -> usize {
-        1
-    }
-    fn outputs(&self) -> usize {
-        1
-    }
-    fn output(&self, y: &mut [f64]) {
-        if let Some(v) = y.first_mut() {
-            *v = self.x_meas;
-        }
-    }
-    fn update(&mut self, u: &[f64]) {
-        let w = self.ch.step(u.first().copied().unwrap_or(0.0));
-        self.x_true = match &mut self.mode {
-            Some(m) => {
-                m.update(&[w]);
-                let mut y = [0.0];
-                m.output(&mut y);
-                y[0]
-            }
-            None => w,
-        };
-        self.x_meas = self.x_true + self.noise.as_mut().map_or(0.0, Gauss::sample);
-        if let Some(log) = &mut self.log_true {
-            log.push(self.x_true);
-        }
-    }
-}
-
-/// The feed-forward law.
-#[derive(Clone, Copy, Debug)]
-pub enum Feedforward {
-    /// Eq. (11): `u = r/K`.
-    Linear {
-        /// `K`, µm/V
-        k: f64,
-    },
-    /// Eqs. (14)/(17).
-    Compensated(HysteresisCompensator<f64>),
-}
-
-/// Online identification of `(α, β, γ)` (filtered regressors (18)–(20) and RLS (A1)–(A8),
-/// [`hysteresis::Identifier`]) from the identification settings `id` (regressor cut-off,
-/// `θ̂(0)`, `P(0)`, `R0`) with forgetting factor `lambda` (1/s) at sample time `ts` (s).
-pub fn identifier(
-    id: &IdentificationSettings,
-    lambda: f64,
-    ts: f64,
-) -> Result<Identifier<f64>, String> {
-    Ok(Identifier::new(
-        FilteredRegressor::new(id.regressor_cutoff_hz, ts).map_err(|e| e.to_string())?,
-        Rls::new(
-            id.theta0,
-            id.p0,
-            RlsConfig {
-                lambda,
-                r0: id.r0,
-                dt: ts,
-            },
-        )
-        .map_err(|e| e.to_string())?,
-    ))
-}
-
-/// Feed-forward controller, optionally identifying online (without handing the estimate to
-/// the compensator: that is [`AdaptiveController`]). Records `e(k) = r(k−1) − x(k)` (see the
-/// module docs).
-#[derive(Clone, Copy, Debug)]
-pub struct FfController {
-    /// The feed-forward law.
-    pub ff: Feedforward,
-    /// Online identification, if any.
-    pub id: Option<Identifier<f64>>,
-    /// Online gain estimator of eq. (12); with linear feed-forward, `K` follows it each tick.
-    pub gain: Option<GainEstimator<f64>>,
-    r_prev: f64,
-    u_prev: f64,
-}
-
-impl FfController {
-    /// A controller at rest.
-    pub fn new(ff: Feedforward) -> Self {
-        Self {
-            ff,
-            id: None,
-            gain: None,
-            r_prev: 0.0,
-            u_prev: 0.0,
-        }
-    }
-}
-
-impl Controller for FfController {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        let (r, x) = (
-            r.first().copied().unwrap_or(0.0),
-            y.first().copied().unwrap_or(0.0),
-        );
-        if let Some(est) = &mut self.gain {
-            let k_hat = est.update(self.u_prev, x);
-            if let Feedforward::Linear { k } = &mut self.ff {
-                if k_hat > 0.0 {
-                    *k = k_hat;
-                }
-            }
-        }
-        if let Some(id) = &mut self.id {
-            id.tick(self.u_prev, x);
-        }
-        let cmd = match &mut self.ff {
-            Feedforward::Linear { k } => r / *k,
-            Feedforward::Compensated(c) => c.tick(r),
-        };
-        if let Some(v) = e.first_mut() {
-            *v = self.r_prev - x;
-        }
-        if let Some(v) = u.first_mut() {
-            *v = cmd;
-        }
-        self.r_prev = r;
-        self.u_prev = cmd;
-    }
-}
-
-/// The paper's adaptive loop as the firmware runs it, [`hysteresis::AdaptiveCompensator`]
-/// (identification every tick, `θ̂` proposed to the compensator every `propose_every`-th
-/// tick). Records `e(k) = r(k−1) − x(k)` like [`FfController`].
-#[derive(Clone, Copy, Debug)]
-pub struct AdaptiveController {
-    /// The run-time block.
-    pub ctl: AdaptiveCompensator<f64>,
-    r_prev: f64,
-}
-
-impl AdaptiveController {
-    /// The block, at rest.
-    pub fn new(ctl: AdaptiveCompensator<f64>) -> Self {
-        Self { ctl, r_prev: 0.0 }
-    }
-}
-
-impl Controller for AdaptiveController {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        let (r, x) = (
-            r.first().copied().unwrap_or(0.0),
-            y.first().copied().unwrap_or(0.0),
-        );
-        let cmd = self.ctl.tick(r, x);
-        if let Some(v) = e.first_mut() {
-            *v = self.r_prev - x;
-        }
-        if let Some(v) = u.first_mut() {
-            *v = cmd;
-        }
-        self.r_prev = r;
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Runs
-
-/// A periodic reference: one period of samples, repeated.
-#[derive(Clone, Debug)]
-pub struct Periodic(pub Vec<f64>);
-
-impl Periodic {
-    /// The smoothed triangle of `amp` µm at `freq` Hz with smoothing `blend`, sampled at
-    /// `fs_hz`.
-    pub fn triangle(amp: f64, freq: f64, blend: f64, fs_hz: f64) -> Self {
-        let tri = SmoothedTriangle { amp, freq, blend };
-        let ts = 1.0 / fs_hz;
-        Self(
-            (0..tri.period_samples(fs_hz))
-                .map(|k| tri.value(k as f64 * ts))
-                .collect(),
-        )
-    }
-    /// Samples per period.
-    pub fn len(&self) -> usize {
-        self.0.len()
-    }
-    /// Whether empty.
-    pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
-    }
-    /// `r(k)`.
-    pub fn at(&self, k: usize) -> f64 {
-        if self.0.is_empty() {
-            0.0
-        } else {
-            self.0[k % self.0.len()]
-        }
-    }
-}
-
-/// Runs `periods` periods of `reference` at sample time `ts` (s); returns the trace.
-pub fn run(
-    plant: &mut HysteresisPlant,
-    ctrl: &mut FfController,
-    reference: &Periodic,
-    periods: usize,
-    ts: f64,
-) -> Trace {
-    simulate(
-        plant,
-        ctrl,
-        1,
-        |k, r| r[0] = reference.at(k),
-        periods * reference.len(),
-        ts,
-    )
-}
-
-/// `max |e|` over the last `n` samples of the trace, µm.
-pub fn last_max_abs_error(tr: &Trace, n: usize) -> f64 {
-    let e = &tr.e[0];
-    e[e.len().saturating_sub(n)..]
-        .iter()
-        .fold(0.0, |m, v| m.max(v.abs()))
-}
-
-/// One simulated stage: the trace and, for realistic runs, the noise-free displacement.
-#[derive(Clone, Debug)]
-pub struct StageRun {
-    /// The recorded loop (`e(k) = r(k−1) − x(k)` on the measured `x`).
-    pub trace: Trace,
-    /// Realistic runs: the noise-free displacement after the command of tick `k`, µm.
-    pub x_true: Option<Vec<f64>>,
-}
-
-impl StageRun {
-    /// Stationary error over the last `n` ticks, µm: `max |e|` of the trace, or for realistic
-    /// runs `max |r(k) − x_true(k)|` (the noise-free displacement after the command of tick
-    /// `k`).
-    pub fn stationary_error(&self, n: usize) -> f64 {
-        let tr = &self.trace;
-        match &self.x_true {
-            None => last_max_abs_error(tr, n),
-            Some(x_true) => {
-                let start = tr.len().saturating_sub(n);
-                (start..tr.len())
-                    .filter_map(|k| Some((tr.r[0][k] - x_true.get(k)?).abs()))
-                    .fold(0.0, f64::max)
-            }
-        }
-    }
-}
-
-/// The one simulation of a `[hysteresis]` stage: plant `plant` (with the mechanical mode and
-/// sensor noise of `realistic`, if given) under feed-forward `ff`, `ticks` ticks of
-/// `reference`.
-pub fn simulate_stage(
-    setup: &Setup,
-    plant: ChParams<f64>,
-    ff: Feedforward,
-    reference: &Periodic,
-    ticks: usize,
-    realistic: Option<&RealisticSettings>,
-) -> Result<StageRun, String> {
-    let mut p = HysteresisPlant::new(plant);
-    if let Some(x) = realistic {
-        p = p
-            .with_mode(x.mode_hz, x.mode_zeta, setup.ts)?
-            .with_noise(x.noise_um, x.noise_seed);
-        p.log_true = Some(Vec::with_capacity(ticks));
-    }
-    let mut c = FfController::new(ff);
-    let trace = simulate(
-        &mut p,
-        &mut c,
-        1,
-        |k, r| r[0] = reference.at(k),
-        ticks,
-        setup.ts,
-    );
-    Ok(StageRun {
-        trace,
-        x_true: p.log_true.take(),
-    })
-}
-
-/// The least-squares gain of the stationary loop under linear feed-forward, iterated to its
-/// fixed point from `k0`: `K̂ = Σ x(k+1) u(k) / Σ u(k)²` over the last period.
-pub fn ls_gain(
-    setup: &Setup,
-    params: ChParams<f64>,
-    reference: &Periodic,
-    k0: f64,
-) -> Result<f64, String> {
-    let periods = stationary_periods(setup)?;
-    let mut k = k0;
-    for _ in 0..6 {
-        let n = reference.len();
-        let tr = simulate_stage(
-            setup,
-            params,
-            Feedforward::Linear { k },
-            reference,
-            (periods + 1) * n,
-            None,
-        )?
-        .trace;
-        let len = tr.len();
-        let u = &tr.u[0][len - n - 1..len - 1];
-        let x = &tr.y[0][len - n..];
-        match fit_gain(u, x) {
-            Some(kn) if (kn - k).abs() < 1e-12 * k => return Ok(kn),
-            Some(kn) => k = kn,
-            None => return Ok(k),
-        }
-    }
-    Ok(k)
-}
-
-/// Stationary max error (µm) with linear feed-forward gain `k`.
-pub fn linear_error(
-    setup: &Setup,
-    params: ChParams<f64>,
-    reference: &Periodic,
-    k: f64,
-) -> Result<(f64, Trace), String> {
-    let periods = stationary_periods(setup)?;
-    let r = simulate_stage(
-        setup,
-        params,
-        Feedforward::Linear { k },
-        reference,
-        periods * reference.len(),
-        None,
-    )?;
-    Ok((r.stationary_error(reference.len()), r.trace))
-}
-
-/// Stationary max error (µm) of the compensator with `comp_params` on a plant with `plant`.
-pub fn compensated_error(
-    setup: &Setup,
-    plant: ChParams<f64>,
-    comp_params: ChParams<f64>,
-    reference: &Periodic,
-) -> Result<(f64, Trace), String> {
-    let periods = stationary_periods(setup)?;
-    let comp = HysteresisCompensator::new(comp_params.coefficients(), 0.0);
-    let r = simulate_stage(
-        setup,
-        plant,
-        Feedforward::Compensated(comp),
-        reference,
-        periods * reference.len(),
-        None,
-    )?;
-    Ok((r.stationary_error(reference.len()), r.trace))
 }
 
 /// The neighbouring set of set `i` (see the module docs): the other set of the scenario with
@@ -563,25 +130,6 @@ pub fn neighbour(setup: &Setup, i: usize) -> usize {
         .filter(|&k| k != i)
         .min_by(|&a, &b| dist(th(i), th(a)).total_cmp(&dist(th(i), th(b))))
         .unwrap_or(0)
-}
-
-/// The reference of set `i`: its smoothed triangle (blend of the setup) or the PRBS period.
-pub fn set_reference(setup: &Setup, i: usize) -> Result<Periodic, String> {
-    match set(setup, i)?.reference {
-        SetReference::Triangle {
-            amplitude_um,
-            frequency_hz,
-        } => Ok(Periodic::triangle(
-            amplitude_um,
-            frequency_hz,
-            setup.blend,
-            setup.fs_hz,
-        )),
-        SetReference::Prbs => Ok(Periodic(prbs_period(
-            get(&setup.prbs, "[hysteresis.prbs]")?,
-            setup.ts,
-        )?)),
-    }
 }
 
 /// The reference of set `i` of the paper file (`scenarios/hysteresis.toml`) with the triangle
@@ -602,52 +150,6 @@ pub fn figure_tag(s: &ParamSet) -> String {
         } => format!("tri{amplitude_um}um{frequency_hz}hz").replace('.', "p"),
         SetReference::Prbs => "prbs".to_string(),
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-// The stage of `nanoservo run`
-
-/// What `nanoservo run` designs for a `[hysteresis]` stage.
-#[derive(Clone, Debug)]
-pub struct StageDesign {
-    /// Plant set index.
-    pub plant: usize,
-    /// Compensator set index (`None`: linear feed-forward).
-    pub compensator: Option<usize>,
-    /// The feed-forward law at rest.
-    pub feedforward: Feedforward,
-    /// Linear feed-forward only: the least-squares gain `K̂` of the plant on the run's set
-    /// reference, µm/V.
-    pub linear_gain: Option<f64>,
-    /// The set reference of the run (one period).
-    pub reference: Periodic,
-}
-
-/// Designs the `[hysteresis.run]` stage: the compensator of its set, or linear feed-forward
-/// with the least-squares gain of the plant on the run's set reference.
-pub fn design_stage(setup: &Setup, run: &RunSettings) -> Result<StageDesign, String> {
-    let reference = set_reference(setup, run.reference)?;
-    let plant = set(setup, run.plant)?;
-    let (feedforward, linear_gain) = match run.compensator {
-        Some(j) => (
-            Feedforward::Compensated(HysteresisCompensator::new(
-                params(setup, j)?.coefficients(),
-                0.0,
-            )),
-            None,
-        ),
-        None => {
-            let k = ls_gain(setup, plant.params, &reference, plant.k)?;
-            (Feedforward::Linear { k }, Some(k))
-        }
-    };
-    Ok(StageDesign {
-        plant: run.plant,
-        compensator: run.compensator,
-        feedforward,
-        linear_gain,
-        reference,
-    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -709,9 +211,9 @@ pub struct KRow {
 /// running RLS estimate (the paper's "adapting the gain coefficient K") on set `i`. Returns
 /// `K̂` at the end of the run, µm/V.
 pub fn online_gain(setup: &Setup, i: usize) -> Result<f64, String> {
-    let g = get(&setup.gain_estimator, "[hysteresis.gain_estimator]")?;
+    let g = required(&setup.gain_estimator, "[hysteresis.gain_estimator]")?;
     let r = set_reference(setup, i)?;
-    let mut plant = HysteresisPlant::new(params(setup, i)?);
+    let mut plant = HysteresisPlant::new(set_params(setup, i)?);
     let mut c = FfController::new(Feedforward::Linear { k: g.k0 });
     c.gain = Some(
         GainEstimator::new(
@@ -798,7 +300,7 @@ pub fn table2(setup: &Setup) -> Result<(Vec<Table2Row>, NamedTraces), String> {
         let (lin, tr_lin) = linear_error(setup, p, &r, k)?;
         let (matched, _) = compensated_error(setup, p, p, &r)?;
         let j = neighbour(setup, i);
-        let (mis, tr_comp) = compensated_error(setup, p, params(setup, j)?, &r)?;
+        let (mis, tr_comp) = compensated_error(setup, p, set_params(setup, j)?, &r)?;
         let (pl, pc) = PAPER_TABLE2
             .iter()
             .find(|row| row.0 == s.name)
@@ -830,7 +332,8 @@ pub fn table3(setup: &Setup) -> Result<Vec<Table3Row>, String> {
         .map(|&(plant, comp, paper)| {
             let (i, j) = (index(setup, plant)?, index(setup, comp)?);
             let r = set_reference(setup, i)?;
-            let (e, _) = compensated_error(setup, params(setup, i)?, params(setup, j)?, &r)?;
+            let (e, _) =
+                compensated_error(setup, set_params(setup, i)?, set_params(setup, j)?, &r)?;
             Ok(Table3Row {
                 case: format!("{plant} using parameters of {comp}"),
                 paper_um: paper,
@@ -876,8 +379,8 @@ pub fn identify(
     seconds: f64,
     noise: Option<f64>,
 ) -> Result<Vec<(f64, f64, [f64; 3])>, String> {
-    let id = get(&setup.identification, "[hysteresis.identification]")?;
-    let s = set(setup, row)?;
+    let id = required(&setup.identification, "[hysteresis.identification]")?;
+    let s = param_set(setup, row)?;
     let p = s.params;
     let r = set_reference(setup, row)?;
     let mut plant = HysteresisPlant::new(p);
@@ -921,7 +424,7 @@ pub fn settle_time(series: &[(f64, f64)], thr: f64) -> Option<f64> {
 /// Identification results of `[hysteresis.identification]` (noise-free, and with its sensor
 /// noise: mean estimate over the last `average_last_s`).
 pub fn identification(setup: &Setup) -> Result<IdentificationResult, String> {
-    let id = get(&setup.identification, "[hysteresis.identification]")?;
+    let id = required(&setup.identification, "[hysteresis.identification]")?;
     let clean = identify(setup, id.set, id.lambda, id.duration_s, None)?;
     let series: Vec<(f64, f64)> = clean.iter().map(|(t, e, _)| (*t, *e)).collect();
     let noisy = identify(setup, id.set, id.lambda, id.duration_s, Some(id.noise_um))?;
@@ -941,7 +444,7 @@ pub fn identification(setup: &Setup) -> Result<IdentificationResult, String> {
     Ok(IdentificationResult {
         time_to_1pct_s: settle_time(&series, ID_CRITERION),
         final_rel_error: series.last().map_or(f64::NAN, |s| s.1),
-        final_rel_error_noise: params(setup, id.set)?.max_rel_error(mean),
+        final_rel_error_noise: set_params(setup, id.set)?.max_rel_error(mean),
     })
 }
 
@@ -949,10 +452,10 @@ pub fn identification(setup: &Setup) -> Result<IdentificationResult, String> {
 /// switching sets at `switch_s`; identification and compensator from `θ̂(0)` of
 /// `[hysteresis.identification]`. Returns the result and the per-period `(t, max |e|)`.
 pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> {
-    let ad = get(&setup.adaptive, "[hysteresis.adaptive]")?;
-    let id = get(&setup.identification, "[hysteresis.identification]")?;
+    let ad = required(&setup.adaptive, "[hysteresis.adaptive]")?;
+    let id = required(&setup.identification, "[hysteresis.identification]")?;
     let r = set_reference(setup, ad.reference)?;
-    let mut plant = HysteresisPlant::new(params(setup, ad.plant)?);
+    let mut plant = HysteresisPlant::new(set_params(setup, ad.plant)?);
     let [a, b, g] = id.theta0;
     let start = ChCoefficients::from_ch(a, b, g).map_err(|e| e.to_string())?;
     let mut c = AdaptiveController::new(
@@ -969,7 +472,7 @@ pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> 
     let mut series = Vec::new();
     for n in 0..n_before + n_after {
         if n == n_before {
-            plant.switch_params(params(setup, ad.switch_to)?);
+            plant.switch_params(set_params(setup, ad.switch_to)?);
         }
         let tr = simulate(
             &mut plant,
@@ -1001,11 +504,11 @@ pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> 
 /// noise, linear feed-forward (least-squares gain) vs compensation with the neighbouring set;
 /// errors on the noise-free displacement (µm).
 pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
-    let x = get(&setup.realistic, "[hysteresis.realistic]")?;
+    let x = required(&setup.realistic, "[hysteresis.realistic]")?;
     let periods = stationary_periods(setup)?;
     let i = x.set;
     let r = set_reference(setup, i)?;
-    let s = set(setup, i)?;
+    let s = param_set(setup, i)?;
     let k = ls_gain(setup, s.params, &r, s.k)?;
     let true_err = |ff: Feedforward| -> Result<f64, String> {
         Ok(
@@ -1013,7 +516,8 @@ pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
                 .stationary_error(r.len()),
         )
     };
-    let comp = HysteresisCompensator::new(params(setup, neighbour(setup, i))?.coefficients(), 0.0);
+    let comp =
+        HysteresisCompensator::new(set_params(setup, neighbour(setup, i))?.coefficients(), 0.0);
     Ok((
         true_err(Feedforward::Linear { k })?,
         true_err(Feedforward::Compensated(comp))?,
@@ -1023,10 +527,10 @@ pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
 /// Plant set `plant` compensated with set `j`: (stationary max error µm, reduction % against
 /// linear feed-forward with the least-squares gain).
 pub fn prbs_with_set(setup: &Setup, plant: usize, j: usize) -> Result<(f64, f64), String> {
-    let s = set(setup, plant)?;
+    let s = param_set(setup, plant)?;
     let r = set_reference(setup, plant)?;
     let (lin, _) = linear_error(setup, s.params, &r, ls_gain(setup, s.params, &r, s.k)?)?;
-    let (e, _) = compensated_error(setup, s.params, params(setup, j)?, &r)?;
+    let (e, _) = compensated_error(setup, s.params, set_params(setup, j)?, &r)?;
     Ok((e, 100.0 * (1.0 - e / lin)))
 }
 

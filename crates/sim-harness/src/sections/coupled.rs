@@ -2,8 +2,8 @@
 //! per-axis feedback, the data-based FIR decoupler (DFDC) and MIIC (the MIIC paper;
 //! `scenarios/miic.toml`).
 //!
-//! Both go through the design path of `nanoservo reproduce miic`
-//! ([`crate::scenarios::miic::Setup`], [`design_dfdc`], [`run_config`]):
+//! Both go through the stage's one design path, shared with `nanoservo reproduce miic`
+//! ([`crate::stages::coupled`]: [`Setup`], [`design_dfdc`], [`run_config`]):
 //!
 //! * **design**: the feedback controller `C(z)` (the continuous `[coupled.controller]`
 //!   discretized at the sample rate), per-axis bandwidth and margins of `P_ii C`, the DFDC from
@@ -30,8 +30,8 @@ use crate::export::{self as ex, Convention, Format};
 use crate::progress::Progress;
 use crate::report::{num, Table};
 use crate::scenario_file::coupled::CoupledSection;
-use crate::scenario_file::{Scenario, ScenarioError};
-use crate::scenarios::miic::{
+use crate::scenario_file::{unlocated, Scenario, ScenarioError};
+use crate::stages::coupled::{
     axis_loop_analysis, configs_of, design_dfdc, run_config, trajectory, trials_of, ConfigRun,
     DfdcResult, Setup, Trajectory,
 };
@@ -46,14 +46,6 @@ use toml::Spanned;
 
 /// Noise tag of the `run` trials (any fixed value: common random numbers across configs).
 const RUN_TAG: u64 = 1;
-
-fn plain(file: &str, m: impl Into<String>) -> ScenarioError {
-    ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m.into(),
-    }
-}
 
 /// Per-axis analysis of `P_ii C`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -200,7 +192,7 @@ pub fn design(
     src: &str,
 ) -> Result<CoupledDesign, ScenarioError> {
     let setup = Setup::from_section(s, section, file, src)?;
-    let fail = |m: String| plain(file, m);
+    let fail = |m: String| unlocated(file, m);
     let mut axes = [AxisAnalysis {
         bandwidth_hz: 0.0,
         phase_margin_deg: 0.0,
@@ -265,7 +257,7 @@ pub fn simulate(
         return Ok(None);
     }
     let traj = reference_trajectory(d, s, section, file, src)?.ok_or_else(|| {
-        plain(
+        unlocated(
             file,
             "duration_s > 0 needs a [reference] to simulate (raster, star, or a periodic \
              1-axis kind with coupled.drive_axis)",
@@ -278,7 +270,7 @@ pub fn simulate(
     for c in configs {
         runs.push(
             run_config(&d.setup, &traj, c, Some(&d.dfdc.design), RUN_TAG, &progress)
-                .map_err(|m| plain(file, m))?,
+                .map_err(|m| unlocated(file, m))?,
         );
     }
     progress.finish();
@@ -678,5 +670,5 @@ pub fn export(
             convention,
         ),
     }
-    .map_err(|m| plain(file, m))
+    .map_err(|m| unlocated(file, m))
 }

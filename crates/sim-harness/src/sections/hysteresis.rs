@@ -1,7 +1,8 @@
 //! `run` and `export` of a scenario with a `[hysteresis]` section (the hysteresis paper's
 //! stage: Coleman-Hodgdon plant, inverse compensator or linear feed-forward).
 //!
-//! Both go through the reproduction's code ([`crate::scenarios::hysteresis`]):
+//! Both go through the stage's code ([`crate::stages::hysteresis`], shared with the paper's
+//! reproduction):
 //! [`design_stage`] designs the feed-forward of `[hysteresis.run]` and [`simulate_stage`] is
 //! the one simulation of every hysteresis run, so `nanoservo run scenarios/hysteresis.toml`
 //! gives exactly the numbers of `nanoservo reproduce hysteresis` for the same case (tested).
@@ -26,9 +27,8 @@ use crate::export::{self as ex, Convention, Format};
 use crate::report::{num, Table};
 use crate::scenario_file::hysteresis::{validate, HysteresisSection, Setup};
 use crate::scenario_file::{located, Scenario, ScenarioError};
-use crate::scenarios::hysteresis::{
-    design_stage, output, simulate_stage, Feedforward, Periodic, StageDesign,
-};
+use crate::stages::hysteresis::trace::{csv, last_period};
+use crate::stages::hysteresis::{design_stage, simulate_stage, Feedforward, Periodic, StageDesign};
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::hysteresis_compensator::ChCoefficients;
 use afc_core::Biquad;
@@ -173,10 +173,7 @@ pub fn run(
         let st_n = period.unwrap_or(eval_n).min(ticks);
         report.stationary_error_um = Some(sim.stationary_error(st_n));
         report.stationary_window_s = Some(st_n as f64 * setup.ts);
-        files.push((
-            "trace.csv".to_string(),
-            output::csv(tr, tr.len()).into_bytes(),
-        ));
+        files.push(("trace.csv".to_string(), csv(tr, tr.len()).into_bytes()));
         files.push((
             "stage.svg".to_string(),
             figure(&report, tr, eval_n).into_bytes(),
@@ -248,7 +245,7 @@ pub fn render(r: &HysteresisRunReport) -> String {
 }
 
 fn figure(r: &HysteresisRunReport, tr: &crate::sim::Trace, n: usize) -> String {
-    let (t, rr, _, x, e) = output::last_period(tr, n);
+    let (t, rr, _, x, e) = last_period(tr, n);
     Figure::new(&format!(
         "{}: plant {}, {}",
         r.scenario,

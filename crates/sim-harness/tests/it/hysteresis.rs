@@ -4,6 +4,8 @@
 use hysteresis::{extremal_gain, linear_ff_max_error, TABLE_I};
 use sim_harness::scenario_file::hysteresis::Setup;
 use sim_harness::scenarios::hysteresis::{self as h, PAPER_TABLE2, PAPER_TABLE3};
+use sim_harness::stages::hysteresis::signals::prbs_period;
+use sim_harness::stages::hysteresis::{self as stage};
 
 /// The paper's setup, `scenarios/hysteresis.toml`.
 fn paper() -> Setup {
@@ -115,8 +117,8 @@ fn linear_ff_error_matches_closed_form_oracle() {
         let p = s.params().unwrap();
         let peak = s.amplitude_um * (1.0 - 1.5 * setup.blend);
         let k = extremal_gain(p.coefficients(), peak).unwrap();
-        let r = h::set_reference(&setup, i).unwrap();
-        let (sim, _) = h::linear_error(&setup, p, &r, k).unwrap();
+        let r = stage::set_reference(&setup, i).unwrap();
+        let (sim, _) = stage::linear_error(&setup, p, &r, k).unwrap();
         let cf = linear_ff_max_error(p.coefficients(), k, peak / k);
         assert!((sim - cf).abs() < 1e-6, "{}: {sim} vs {cf}", s.name);
     }
@@ -329,9 +331,10 @@ fn nanoservo_run_paper_file_json_is_the_table2_mismatch_case() {
         j_set,
         "the file's case is the mismatch column"
     );
-    let r = h::set_reference(&setup, i).unwrap();
+    let r = stage::set_reference(&setup, i).unwrap();
     let (mis, _) =
-        h::compensated_error(&setup, setup.sets[i].params, setup.sets[j_set].params, &r).unwrap();
+        stage::compensated_error(&setup, setup.sets[i].params, setup.sets[j_set].params, &r)
+            .unwrap();
     // 1.6 s = the 8 stationary periods of Table II; window = the last period
     assert_eq!(j["stationary_error_um"].as_f64().unwrap(), mis);
     assert_eq!(j["error_max_um"].as_f64().unwrap(), mis);
@@ -370,10 +373,10 @@ fn overrides_of_the_compensator_and_extras_change_the_run() {
     let k = linear["linear_gain_um_per_v"].as_f64().unwrap();
     let setup = paper();
     let i = setup.index("5.0 um @ 5.0 Hz").unwrap();
-    let r = h::set_reference(&setup, i).unwrap();
+    let r = stage::set_reference(&setup, i).unwrap();
     let p = setup.sets[i].params;
-    assert_eq!(k, h::ls_gain(&setup, p, &r, setup.sets[i].k).unwrap());
-    let (lin, _) = h::linear_error(&setup, p, &r, k).unwrap();
+    assert_eq!(k, stage::ls_gain(&setup, p, &r, setup.sets[i].k).unwrap());
+    let (lin, _) = stage::linear_error(&setup, p, &r, k).unwrap();
     assert_eq!(linear["stationary_error_um"].as_f64().unwrap(), lin);
     assert!(lin > 10.0 * e0);
     let real = run_paper(&[("hysteresis.run.realistic", toml::Value::Boolean(true))]);
@@ -395,12 +398,12 @@ fn export_json_round_trips_into_the_runtime_structs() {
         .unwrap();
     let back: ExportedHysteresis = serde_json::from_str(&json).unwrap();
     let setup = paper();
-    let design = h::design_stage(&setup, setup.run.as_ref().unwrap()).unwrap();
+    let design = stage::design_stage(&setup, setup.run.as_ref().unwrap()).unwrap();
     assert_eq!(
         back,
         ExportedHysteresis::from_design(&setup, &design).unwrap()
     );
-    let h::Feedforward::Compensated(designed) = design.feedforward else {
+    let stage::Feedforward::Compensated(designed) = design.feedforward else {
         panic!("the paper file's run uses a compensator");
     };
     let mut a = designed;
@@ -504,12 +507,23 @@ fn setup_errors_are_located_and_name_the_rule() {
 fn prbs_follows_the_file() {
     let setup = paper();
     let i = setup.index("Filtered PRBS").unwrap();
-    let p = h::set_reference(&setup, i).unwrap();
+    let p = stage::set_reference(&setup, i).unwrap();
     assert_eq!(p.len(), 38_750);
     let other = with("hysteresis.prbs.seed", toml::Value::Integer(5));
-    let q = h::set_reference(&other, i).unwrap();
+    let q = stage::set_reference(&other, i).unwrap();
     assert_eq!(q.len(), 38_750);
     assert!(p.0 != q.0);
     let fast = with("hysteresis.prbs.clock_hz", toml::Value::Float(50.0));
-    assert_eq!(h::set_reference(&fast, i).unwrap().len(), 31_000);
+    assert_eq!(stage::set_reference(&fast, i).unwrap().len(), 31_000);
+}
+
+/// The PRBS period of the paper file: 38 750 samples, within the ±5 µm range.
+#[test]
+fn prbs_period_length_and_range() {
+    let s = paper();
+    let p = prbs_period(s.prbs.as_ref().unwrap(), s.ts).unwrap();
+    assert_eq!(p.len(), 38_750);
+    let max = p.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    // second-order Butterworth step overshoot is 4.32 % of the 10 µm step: ≤ 5.432 µm
+    assert!(max > 4.5 && max < 5.0 + 0.0433 * 10.0, "{max}");
 }

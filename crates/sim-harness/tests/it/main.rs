@@ -14,6 +14,7 @@ mod firmware_reference;
 mod golden_reproduce;
 mod html_report;
 mod hysteresis;
+mod layering;
 mod miic;
 mod reliability_cli;
 mod reliability_f32_f64;

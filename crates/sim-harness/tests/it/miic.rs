@@ -2,7 +2,8 @@
 //! The whole reproduction runs once (about 2 s in release) and is shared by the tests.
 
 use sim_harness::progress::Progress;
-use sim_harness::scenarios::miic::{self, Config, Results};
+use sim_harness::scenarios::miic::{self, Results};
+use sim_harness::stages::coupled::{self as stage, Config};
 use std::sync::OnceLock;
 
 fn results() -> &'static Results {
@@ -138,11 +139,11 @@ fn raster_with_odd_line_count_lets_miic_learn_the_coupling() {
     assert!(sw.get_ref().raster.get_ref().reference.is_none());
     let reference = s.reference.as_ref().unwrap();
     assert_eq!(reference.get_ref().lines, Some(5));
-    let setup = miic::Setup::from_scenario(&s, "miic.toml", &src).unwrap();
+    let setup = stage::Setup::from_scenario(&s, "miic.toml", &src).unwrap();
     assert_eq!(setup, r.setup);
-    let traj = miic::trajectory(&setup, reference, Some(0.112), None, "miic.toml", &src).unwrap();
+    let traj = stage::trajectory(&setup, reference, Some(0.112), None, "miic.toml", &src).unwrap();
     let hidden = Progress::hidden();
-    let run = |c| miic::run_config(&setup, &traj, c, Some(&r.dfdc.design), 7, &hidden).unwrap();
+    let run = |c| stage::run_config(&setup, &traj, c, Some(&r.dfdc.design), 7, &hidden).unwrap();
     let (c3, c4) = (run(Config::C3), run(Config::C4));
     let (a, b) = (c3.last.rms_nm(0), c4.last.rms_nm(0));
     assert!(a < 1.3 * b, "C3 {a} C4 {b}");

@@ -14,8 +14,8 @@ use sim_harness::scenarios::afc_diso::closed_loop::{
 };
 use sim_harness::scenarios::afc_diso::TS;
 use sim_harness::scenarios::dcf::{self as dcf_scn, DsaPlant};
-use sim_harness::scenarios::hysteresis::{set_reference, HysteresisPlant};
 use sim_harness::sim::{simulate, Controller, Trace};
+use sim_harness::stages::hysteresis::{set_reference, HysteresisPlant};
 
 fn afc_run<F: Float>(ctl: Box<sim_harness::run::SimController<F>>) -> Trace {
     let mut p = plant(0.0).unwrap();

@@ -6,8 +6,8 @@
 //! Release only (the CI command is `cargo test --workspace --release`).
 
 use crate::reliability_support::{hyst_setup, Adaptive};
-use sim_harness::scenarios::hysteresis::{set_reference, HysteresisPlant};
 use sim_harness::sim::simulate;
+use sim_harness::stages::hysteresis::{set_reference, HysteresisPlant};
 use std::time::Instant;
 
 const ROW: usize = 2;

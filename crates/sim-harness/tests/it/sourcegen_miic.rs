@@ -5,8 +5,8 @@
 use diso_plant::presets::miic as p;
 use diso_plant::ContinuousResponse;
 use sim_harness::paper_files;
-use sim_harness::scenarios::miic::Setup;
 use sim_harness::sourcegen::{self, miic};
+use sim_harness::stages::coupled::Setup;
 
 #[test]
 fn generated_miic_file_is_up_to_date() {

@@ -1,7 +1,8 @@
 //! `--out DIR` of `reproduce miic`: SVG analogues of Figs. 5–7 and 9–15 and the
 //! per-iteration MIIC convergence data (CSV + SVG).
 
-use super::{fir_advanced_response, Case, Config, Results};
+use super::{Case, Results};
+use crate::stages::coupled::{fir_advanced_response, Config};
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::FrequencyResponse;
 use diso_plant::presets::miic::PartialFractionZoh;

@@ -177,17 +177,6 @@ mod tests {
         assert!((max - 4.8125).abs() < 1e-9);
     }
 
-    /// The PRBS period of the paper file: 38 750 samples, within the ±5 µm range.
-    #[test]
-    fn prbs_period_length_and_range() {
-        let s = super::super::paper_setup().unwrap();
-        let p = prbs_period(s.prbs.as_ref().unwrap(), s.ts).unwrap();
-        assert_eq!(p.len(), 38_750);
-        let max = p.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        // second-order Butterworth step overshoot is 4.32 % of the 10 µm step: ≤ 5.432 µm
-        assert!(max > 4.5 && max < 5.0 + 0.0433 * 10.0, "{max}");
-    }
-
     #[test]
     fn gauss_has_the_requested_sigma() {
         let mut g = Gauss::new(5e-3, 7);
