@@ -2,6 +2,7 @@
 //! turns a parsed [`Invocation`] into the text the binary prints.
 
 use crate::cli::{self, C2dMethod, Command, Invocation, ModeSpec, UsageError};
+use crate::export::SectionCoefficients;
 use crate::report::{num, Table};
 use crate::scenario_file::{self as sf, overrides, Scenario, ScenarioError};
 use crate::scenarios;
@@ -61,16 +62,6 @@ impl From<PlantError> for RunError {
     fn from(e: PlantError) -> Self {
         Self::BadModel(e)
     }
-}
-
-/// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`; serializes as
-/// `{"b":[b0,b1,b2],"a":[1,a1,a2]}`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct SectionCoefficients {
-    /// numerator `[b0, b1, b2]`
-    pub b: [f64; 3],
-    /// denominator `[1, a1, a2]`
-    pub a: [f64; 3],
 }
 
 /// `design notch`: the matched-z discretization (DC gain 1) of
@@ -354,7 +345,7 @@ fn dispatch(
             sets,
         } => {
             if sets.is_empty() {
-                return crate::export::export_file(file, *format, *convention)
+                return crate::sections::export_file(file, *format, *convention)
                     .map_err(RunError::Scenario);
             }
             let (sc, text) = load_scenario(file, sets)?;
@@ -363,7 +354,7 @@ fn dispatch(
             if let Some(r) = crate::sections::export(&sc, &name, src, *format, *convention) {
                 return r.map_err(at_user);
             }
-            // as export::export_file, on the overridden scenario
+            // as sections::export_file, on the overridden scenario
             let d = crate::run::design(&sc, &name, src).map_err(at_user)?;
             let title = if sc.name.is_empty() {
                 file.file_stem()

@@ -26,12 +26,10 @@
 
 pub mod c_module;
 
-use crate::run::{self, Design, SimBank, CONTROLLER_CAPACITY};
-use crate::scenario_file::{self as sf, ScenarioError};
+use crate::run::{Design, SimBank, CONTROLLER_CAPACITY};
 use afc_core::{Biquad, Iir, Saturation};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Output format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,6 +49,17 @@ pub enum Convention {
     Papers,
     /// `{b0, b1, b2, −a1, −a2}` (CMSIS-DSP).
     Cmsis,
+}
+
+/// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`; serializes as
+/// `{"b":[b0,b1,b2],"a":[1,a1,a2]}` (the section shape of every JSON output: `design notch`, the
+/// reproductions' reports).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SectionCoefficients {
+    /// numerator `[b0, b1, b2]`
+    pub b: [f64; 3],
+    /// denominator `[1, a1, a2]`
+    pub a: [f64; 3],
 }
 
 /// One actuator's run-time coefficients.
@@ -360,25 +369,4 @@ pub fn render_tables(
         }
     }
     Ok(o)
-}
-
-/// Parses and designs `path`, then renders the export.
-pub fn export_file(path: &Path, format: Format, c: Convention) -> Result<String, ScenarioError> {
-    let (s, src) = sf::parse_file(path)?;
-    let file = path.display().to_string();
-    if let Some(r) = crate::sections::export(&s, &file, &src, format, c) {
-        return r;
-    }
-    let d = run::design(&s, &file, &src)?;
-    let name = if s.name.is_empty() {
-        path.file_stem()
-            .map_or("scenario".into(), |x| x.to_string_lossy().into_owned())
-    } else {
-        s.name.clone()
-    };
-    render(&Exported::from_design(&d), &name, format, c).map_err(|m| ScenarioError {
-        file,
-        at: None,
-        message: m,
-    })
 }

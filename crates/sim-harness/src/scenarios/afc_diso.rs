@@ -45,7 +45,7 @@ pub mod closed_loop;
 pub mod output;
 pub mod setup;
 
-use crate::commands::SectionCoefficients;
+use crate::export::SectionCoefficients;
 use crate::report::{num, opt_num, Table};
 use crate::run::{ActuatorDesign, DiscretePlant, SimBank};
 use crate::scenarios::ReproductionOutput;

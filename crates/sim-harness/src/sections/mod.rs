@@ -1,15 +1,16 @@
 //! `nanoservo run` and `nanoservo export` for scenario files that describe their stage with a
 //! paper section (`[hysteresis]`, `[dual_stage]`, `[coupled]`) instead of `[[actuator]]`.
 //!
-//! Each section has one module with its design (shared with the paper reproduction, which
-//! loads `scenarios/<paper>.toml` through [`crate::paper_files`]), its `run` and its `export`.
+//! Each section has one module with its `run` and its `export` (its stage's design and
+//! simulation are in [`crate::stages`], shared with the paper reproductions); [`export_file`]
+//! is `nanoservo export FILE` for every kind of stage.
 
 pub mod coupled;
 pub mod dual_stage;
 pub mod hysteresis;
 
 use crate::export::{Convention, Format};
-use crate::scenario_file::{Scenario, ScenarioError};
+use crate::scenario_file::{unlocated, Scenario, ScenarioError};
 use std::path::Path;
 
 /// What `run` produced for a section scenario.
@@ -94,4 +95,24 @@ pub fn export(
         return Some(coupled::export(s, c, file, src, format, convention));
     }
     None
+}
+
+/// `nanoservo export FILE` (no `--set`): parses and designs `path`, then renders the export —
+/// the section's own ([`export`]) or, for `[[actuator]]` stages, the design of
+/// [`crate::run::design`] through [`crate::export::render`].
+pub fn export_file(path: &Path, format: Format, c: Convention) -> Result<String, ScenarioError> {
+    let (s, src) = crate::scenario_file::parse_file(path)?;
+    let file = path.display().to_string();
+    if let Some(r) = export(&s, &file, &src, format, c) {
+        return r;
+    }
+    let d = crate::run::design(&s, &file, &src)?;
+    let name = if s.name.is_empty() {
+        path.file_stem()
+            .map_or("scenario".into(), |x| x.to_string_lossy().into_owned())
+    } else {
+        s.name.clone()
+    };
+    crate::export::render(&crate::export::Exported::from_design(&d), &name, format, c)
+        .map_err(|m| unlocated(&file, m))
 }

@@ -247,8 +247,8 @@ fn every_scenario_file_exports_c_and_rust_that_compile() {
     for f in &files {
         let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
         for conv in [Convention::Papers, Convention::Cmsis] {
-            let c = sim_harness::export::export_file(f, Format::C, conv).unwrap();
-            let r = sim_harness::export::export_file(f, Format::Rust, conv).unwrap();
+            let c = sim_harness::sections::export_file(f, Format::C, conv).unwrap();
+            let r = sim_harness::sections::export_file(f, Format::Rust, conv).unwrap();
             assert!(
                 c.contains("Sign convention") && r.contains("Sign convention"),
                 "{stem}"

@@ -3,8 +3,8 @@
 //! above it — in a `use`, a path or a doc link alike (`crate::X` anywhere in the file).
 //!
 //! The layers, bottom up: the schema (`scenario_file`), the paper-independent stages
-//! (`stages`), `run`/`export` of a section (`sections`, `export`), the papers' reproductions
-//! (`scenarios`), the command line (`commands`, `cli`).
+//! (`stages`), the export writers (`export`), `run`/`export` of a section (`sections`), the
+//! papers' reproductions (`scenarios`), the command line (`commands`, `cli`).
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -19,8 +19,9 @@ const RULES: &[(&str, &[&str])] = &[
         "stages",
         &["scenarios", "sections", "export", "commands", "cli"],
     ),
+    ("export", &["scenarios", "sections", "commands", "cli"]),
     ("sections", &["scenarios", "commands", "cli"]),
-    ("export", &["scenarios", "commands", "cli"]),
+    ("scenarios", &["commands", "cli"]),
 ];
 
 /// Every `.rs` file under `dir`, recursively.
