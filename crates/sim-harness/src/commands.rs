@@ -325,7 +325,7 @@ fn dispatch(
                 *exit_code = EXIT_UNSTABLE;
             }
             if let Some(dir) = out {
-                crate::run::write_outputs(&r, dir).map_err(|m| {
+                crate::run_report::write_outputs(&r, dir).map_err(|m| {
                     RunError::Scenario(ScenarioError {
                         file: name.clone(),
                         at: None,
@@ -336,7 +336,7 @@ fn dispatch(
             if inv.json {
                 return to_json(&r.report);
             }
-            Ok(crate::run::render(&r.report))
+            Ok(crate::run_report::render(&r.report))
         }
         Command::Export {
             file,
@@ -397,7 +397,7 @@ fn dispatch(
             let r = crate::sweep::sweep(&src, &name, &dir, &set_values(sets), spec, true)
                 .map_err(RunError::Scenario)?;
             if let Some(d) = out {
-                crate::sweep::write_outputs(&r, spec.spacing, d).map_err(|m| {
+                crate::sweep_report::write_outputs(&r, spec.spacing, d).map_err(|m| {
                     RunError::Scenario(ScenarioError {
                         file: name.clone(),
                         at: None,
@@ -408,7 +408,7 @@ fn dispatch(
             if inv.json {
                 return to_json(&r);
             }
-            Ok(crate::sweep::render(&r))
+            Ok(crate::sweep_report::render(&r))
         }
         Command::ReproduceList => {
             if inv.json {

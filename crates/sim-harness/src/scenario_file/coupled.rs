@@ -1,7 +1,7 @@
 //! The `[coupled]` section of a scenario file: a coupled 2-axis (2×2) stage with per-axis
 //! feedback, the data-based FIR decoupler (DFDC) and MIIC learning — the MIIC paper
 //! (`scenarios/miic.toml`). `nanoservo run`/`export` and `nanoservo reproduce miic` build
-//! the stage from it through one design path ([`crate::stages::coupled::Setup`]).
+//! the stage from it through one design path (`stages::coupled::Setup`).
 //!
 //! The stage (eqs. (1)–(3) of the MIIC paper), inputs in V, outputs in µm:
 //! `y_x = P_xx u_x + P_xy u_y`, `y_y = P_yy u_y + P_yx u_x`, each coupling defined through
@@ -101,7 +101,7 @@ pub enum Discretization {
 #[serde(deny_unknown_fields)]
 pub struct DfdcSpec {
     /// FIR length `M` (= the Hann window length of eqs. (21)–(22)); one of
-    /// [`SUPPORTED_TAPS`](crate::stages::coupled::SUPPORTED_TAPS).
+    /// `stages::coupled::SUPPORTED_TAPS`.
     pub taps: usize,
     /// PRBS register length, bits: 8, 10, 12, 14 or 16 (period `2^bits − 1` samples).
     pub prbs_bits: u32,
@@ -214,7 +214,7 @@ pub struct PeriodSweep {
 
 /// Checks the section's scalar rules (ranges, names); the model-level checks (ZPK form,
 /// controller order, tap counts, periods) are made where the design is built, with the same
-/// located errors ([`crate::stages::coupled::Setup::from_section`]).
+/// located errors (`stages::coupled::Setup::from_section`).
 pub fn validate(
     section: &Spanned<CoupledSection>,
     file: &str,

@@ -85,7 +85,7 @@ pub struct SetEntry {
 pub struct TriangleEntry {
     /// Half-width of the smoothed window around each extremum, fraction of the period
     /// (`0 ≤ blend < 0.25`; 0 = sharp). The window is an even quartic matching value, slope and
-    /// curvature of the linear parts ([`crate::stages::hysteresis::signals::SmoothedTriangle`]);
+    /// curvature of the linear parts (`stages::hysteresis::signals::SmoothedTriangle`);
     /// 0.025 is the paper's "10 % of the signal".
     pub blend: Spanned<f64>,
 }

@@ -4,7 +4,8 @@
 //!
 //! The layers, bottom up: the schema (`scenario_file`), the paper-independent stages
 //! (`stages`), the export writers (`export`), `run`/`export` of a section (`sections`), the
-//! papers' reproductions (`scenarios`), the command line (`commands`, `cli`).
+//! papers' reproductions (`scenarios`), the command line (`commands`, `cli`). The simulations
+//! of `run` and `sweep` return data; `run_report` and `sweep_report` render it.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -13,7 +14,14 @@ use std::path::{Path, PathBuf};
 const RULES: &[(&str, &[&str])] = &[
     (
         "scenario_file",
-        &["scenarios", "sections", "export", "commands", "cli"],
+        &[
+            "stages",
+            "scenarios",
+            "sections",
+            "export",
+            "commands",
+            "cli",
+        ],
     ),
     (
         "stages",
@@ -22,6 +30,31 @@ const RULES: &[(&str, &[&str])] = &[
     ("export", &["scenarios", "sections", "commands", "cli"]),
     ("sections", &["scenarios", "commands", "cli"]),
     ("scenarios", &["commands", "cli"]),
+    // the simulations return data; their text, figures and files are the report modules' job
+    (
+        "run",
+        &[
+            "run_report",
+            "report",
+            "svg",
+            "staging",
+            "sections",
+            "scenarios",
+            "commands",
+            "cli",
+        ],
+    ),
+    (
+        "sweep",
+        &[
+            "sweep_report",
+            "report",
+            "svg",
+            "staging",
+            "commands",
+            "cli",
+        ],
+    ),
 ];
 
 /// Every `.rs` file under `dir`, recursively.

@@ -15,6 +15,7 @@ use diso_plant::miso::closed_loop_ss;
 use diso_plant::stability::{ArgumentError, ClosedLoopStability, PoleCount};
 use diso_plant::{c2d, DiscreteSs, Tf};
 use sim_harness::run::{self, FloatType, LoopReport, RunReport};
+use sim_harness::run_report;
 use sim_harness::scenario_file as sf;
 use sim_harness::sweep::{sweep, Spacing, SweepSpec};
 use std::path::{Path, PathBuf};
@@ -225,7 +226,7 @@ fn marginal_loop_is_reported_as_marginal_with_its_frequency() {
             "{form}: {}",
             afc.phase_margin_deg
         );
-        let text = run::render(&r);
+        let text = run_report::render(&r);
         assert!(text.contains("marginal (60.0 Hz)"), "{form}:\n{text}");
         let json = serde_json::to_value(&r).unwrap();
         assert_eq!(json["afc_loop"]["stability"], "marginal");
@@ -307,8 +308,8 @@ fn disagreeing_criteria_are_reported_as_unresolved() {
     assert_eq!(disputed.stability_check.eigenvalues.stability, "stable");
     let ap = disputed.stability_check.argument_principle.unwrap();
     assert_eq!((ap.stability, ap.beyond_outer), ("unstable", 1));
-    assert_eq!(run::stability_cell(&disputed), "UNRESOLVED");
-    let note = run::stability_note(&disputed).unwrap();
+    assert_eq!(run_report::stability_cell(&disputed), "UNRESOLVED");
+    let note = run_report::stability_note(&disputed).unwrap();
     assert!(
         note.starts_with("WARNING: stability unresolved")
             && note.contains("eigenvalues say stable (0 poles")
@@ -327,8 +328,8 @@ fn disagreeing_criteria_are_reported_as_unresolved() {
         .clone()
         .unwrap();
     assert!(why.contains("evaluations"), "{why}");
-    assert!(run::stability_note(&failed).unwrap().contains(&why));
+    assert!(run_report::stability_note(&failed).unwrap().contains(&why));
     let agreed = loop_of(&ClosedLoopStability::new(&eig, Ok(PoleCount::of(&eig))));
     assert_eq!((agreed.stability, agreed.stable), ("stable", true));
-    assert!(run::stability_note(&agreed).is_none());
+    assert!(run_report::stability_note(&agreed).is_none());
 }
