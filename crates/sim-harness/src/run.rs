@@ -237,6 +237,11 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// An error of the file at no particular place.
+    fn plain(&self, message: String) -> ScenarioError {
+        sf::unlocated(self.file, message)
+    }
+
     fn err<T>(
         &self,
         span: core::ops::Range<usize>,
@@ -541,11 +546,37 @@ fn bank(
     Ok((bank, auto))
 }
 
-/// Designs every coefficient of a parsed scenario (`src` and `file` for error locations).
+/// Designs every coefficient of a parsed scenario (`src` and `file` for error locations):
+/// each actuator (`actuator_design`), the base controller, then the AFC banks that
+/// `afc_scheme` selects (`add_banks`; θ `auto` needs the base loop).
 pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioError> {
     let ctx = Ctx { file, src };
     let fs = s.sample_rate(file, src)?;
-    let ts = 1.0 / fs;
+    let actuators = actuator_specs(&ctx, s)?;
+    let acts = actuators
+        .get_ref()
+        .iter()
+        .enumerate()
+        .map(|(i, a)| actuator_design(&ctx, i, a, actuators.span(), fs))
+        .collect::<Result<Vec<_>, _>>()?;
+    let base_ctl = Design::controller_of(&chains(&acts, false), &AfcBank::empty())
+        .map_err(|m| ctx.plain(m))?;
+    let base = Design {
+        fs_hz: fs,
+        actuators: acts,
+        shared_afc: AfcBank::empty(),
+        shared_afc_auto: false,
+        controller: base_ctl,
+    };
+    let (use_shared, use_own) = afc_scheme(&ctx, s, actuators.get_ref())?;
+    add_banks(&ctx, s, actuators.get_ref(), base, use_shared, use_own)
+}
+
+/// The `[[actuator]]` list: at least one, at most [`MAX_ACTUATORS`].
+fn actuator_specs<'s>(
+    ctx: &Ctx<'_>,
+    s: &'s Scenario,
+) -> Result<&'s toml::Spanned<Vec<sf::Actuator>>, ScenarioError> {
     let Some(actuators) = s.actuator.as_ref().filter(|a| !a.get_ref().is_empty()) else {
         let span = s.actuator.as_ref().map_or(0..0, toml::Spanned::span);
         return ctx.err(span, "expected at least one [[actuator]]");
@@ -559,76 +590,157 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
             ),
         );
     }
-    let mut acts = Vec::new();
-    for (i, a) in actuators.get_ref().iter().enumerate() {
-        let at = format!("actuator[{i}]");
-        // an error about one value of this actuator, at that value (else at its plant)
-        let at_value = |key: &str| ctx.value_span(&format!("{at}.{key}"), a.plant.span());
-        let (plant, plant_ss, plant_check) = discretize(&ctx, &at, &a.plant, ts)?;
-        let (num, den, cspan) = match &a.controller {
-            Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
-            None => (vec![1.0], vec![1.0], actuators.span()),
-        };
-        let controller_tf = DiscreteTf::new(num.clone(), den.clone(), ts).map_err(|e| {
+    Ok(actuators)
+}
+
+/// The run-time chains of `acts`, with their own banks (before-notch injection) if
+/// `with_own`.
+fn chains(acts: &[ActuatorDesign], with_own: bool) -> Vec<SimChain<f64>> {
+    acts.iter()
+        .map(|a| a.chain(with_own.then_some((&a.afc, Injection::BeforeNotch))))
+        .collect()
+}
+
+/// Actuator `i` of the file at sample rate `fs` (Hz), without its AFC bank: the plant
+/// ([`discretize`]), the main controller, the notch cascade and the command limit.
+/// `list_span` (the `[[actuator]]` list) locates the errors of an actuator without a
+/// controller.
+fn actuator_design(
+    ctx: &Ctx<'_>,
+    i: usize,
+    a: &sf::Actuator,
+    list_span: core::ops::Range<usize>,
+    fs: f64,
+) -> Result<ActuatorDesign, ScenarioError> {
+    let at = format!("actuator[{i}]");
+    let ts = 1.0 / fs;
+    let (plant, plant_ss, plant_check) = discretize(ctx, &at, &a.plant, ts)?;
+    let (controller_tf, controller) = main_controller(ctx, a, list_span, ts)?;
+    let notches = a
+        .notch
+        .iter()
+        .enumerate()
+        .map(|(j, n)| notch_section(ctx, &format!("{at}.notch[{j}]"), n, fs))
+        .collect::<Result<Vec<_>, _>>()?;
+    let limit = command_limit(ctx, &at, a, &plant)?;
+    let notches = SosCascade::from_sections(1.0, &notches).map_err(|e| {
+        located(
+            ctx.file,
+            ctx.src,
+            a.plant.span(),
+            format!("notches of `{}`: {e} (the simulator's capacity)", a.name),
+        )
+    })?;
+    Ok(ActuatorDesign {
+        name: a.name.clone(),
+        plant,
+        plant_ss,
+        plant_check,
+        controller_tf,
+        controller,
+        notches,
+        limit,
+        stroke: a.stroke,
+        afc: AfcBank::empty(),
+        afc_auto: false,
+    })
+}
+
+/// The main controller of actuator `a` at sample time `ts` (s): as given (`1/1` without a
+/// `controller`), and as run-time sections ([`diso_plant::iir::realize`]).
+fn main_controller(
+    ctx: &Ctx<'_>,
+    a: &sf::Actuator,
+    list_span: core::ops::Range<usize>,
+    ts: f64,
+) -> Result<(DiscreteTf, Iir<f64, CONTROLLER_CAPACITY>), ScenarioError> {
+    let (file, src) = (ctx.file, ctx.src);
+    let (num, den, cspan) = match &a.controller {
+        Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
+        None => (vec![1.0], vec![1.0], list_span),
+    };
+    let controller_tf = DiscreteTf::new(num.clone(), den.clone(), ts).map_err(|e| {
+        located(
+            file,
+            src,
+            cspan.clone(),
+            format!("controller of `{}`: {e}", a.name),
+        )
+    })?;
+    let controller =
+        diso_plant::iir::realize::<f64, CONTROLLER_CAPACITY>(&num, &den).map_err(|e| {
             located(
                 file,
                 src,
                 cspan.clone(),
-                format!("controller of `{}`: {e}", a.name),
+                format!(
+                    "controller of `{}` (at most {CONTROLLER_CAPACITY} sections): {e}",
+                    a.name
+                ),
             )
         })?;
-        let controller =
-            diso_plant::iir::realize::<f64, CONTROLLER_CAPACITY>(&num, &den).map_err(|e| {
-                located(
-                    file,
-                    src,
-                    cspan.clone(),
-                    format!(
-                        "controller of `{}` (at most {CONTROLLER_CAPACITY} sections): {e}",
-                        a.name
-                    ),
-                )
-            })?;
-        let mut notches = Vec::new();
-        for (j, n) in a.notch.iter().enumerate() {
-            let sp = n.span();
-            let v = n.get_ref();
-            // a notch's errors about one value, at that value, named as in the file
-            let notch_fail = |e: diso_plant::PlantError| match e {
-                diso_plant::PlantError::NonPositiveDamping { index, zeta } => {
-                    let key = if index == 0 { "zeta_num" } else { "zeta_den" };
-                    located(
-                        file,
-                        src,
-                        ctx.value_span(&format!("{at}.notch[{j}].{key}"), sp.clone()),
-                        format!("notch: damping ratio {key} = {zeta} must be > 0"),
-                    )
-                }
-                diso_plant::PlantError::AboveNyquist { .. }
-                | diso_plant::PlantError::NonPositiveFrequency { .. } => located(
-                    file,
-                    src,
-                    ctx.value_span(&format!("{at}.notch[{j}].f0_hz"), sp.clone()),
-                    format!("notch: {e}"),
-                ),
-                e => located(file, src, sp.clone(), format!("notch: {e}")),
-            };
-            let bq = match (v.f0_hz, v.zeta_num, v.zeta_den, v.b, v.a) {
-                (Some(f0), Some(zn), Some(zd), None, None) => {
-                    diso_plant::notch::matched_notch(fs, f0, zn, zd).map_err(notch_fail)?
-                }
-                (None, None, None, Some(b), Some(aa)) => Biquad::new(b, aa)
-                    .map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))?,
-                _ => {
-                    return ctx.err(
-                        sp,
-                        "notch: expected either f0_hz, zeta_num and zeta_den, or b and a",
-                    )
-                }
-            };
-            notches.push(bq);
+    Ok((controller_tf, controller))
+}
+
+/// One notch section (`at` is its dotted path, `actuator[i].notch[j]`) at sample rate `fs`
+/// (Hz): the matched notch of `f0_hz`, `zeta_num`, `zeta_den`, or the given `b`, `a`. An
+/// error about one value is located at that value, named as in the file.
+fn notch_section(
+    ctx: &Ctx<'_>,
+    at: &str,
+    n: &toml::Spanned<sf::Notch>,
+    fs: f64,
+) -> Result<Biquad<f64>, ScenarioError> {
+    let (file, src) = (ctx.file, ctx.src);
+    let sp = n.span();
+    let v = n.get_ref();
+    let notch_fail = |e: diso_plant::PlantError| match e {
+        diso_plant::PlantError::NonPositiveDamping { index, zeta } => {
+            let key = if index == 0 { "zeta_num" } else { "zeta_den" };
+            located(
+                file,
+                src,
+                ctx.value_span(&format!("{at}.{key}"), sp.clone()),
+                format!("notch: damping ratio {key} = {zeta} must be > 0"),
+            )
         }
-        let limit = match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
+        diso_plant::PlantError::AboveNyquist { .. }
+        | diso_plant::PlantError::NonPositiveFrequency { .. } => located(
+            file,
+            src,
+            ctx.value_span(&format!("{at}.f0_hz"), sp.clone()),
+            format!("notch: {e}"),
+        ),
+        e => located(file, src, sp.clone(), format!("notch: {e}")),
+    };
+    match (v.f0_hz, v.zeta_num, v.zeta_den, v.b, v.a) {
+        (Some(f0), Some(zn), Some(zd), None, None) => {
+            diso_plant::notch::matched_notch(fs, f0, zn, zd).map_err(notch_fail)
+        }
+        (None, None, None, Some(b), Some(aa)) => {
+            Biquad::new(b, aa).map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))
+        }
+        _ => ctx.err(
+            sp,
+            "notch: expected either f0_hz, zeta_num and zeta_den, or b and a",
+        ),
+    }
+}
+
+/// The command limit of actuator `a` (`at`: `actuator[i]`): `command_limit`, or
+/// `±stroke / (2 |DC gain|)` of the discretized `plant` with `command_limit_from_stroke`, or
+/// none.
+fn command_limit(
+    ctx: &Ctx<'_>,
+    at: &str,
+    a: &sf::Actuator,
+    plant: &DiscretePlant,
+) -> Result<Option<Saturation<f64>>, ScenarioError> {
+    let (file, src) = (ctx.file, ctx.src);
+    // an error about one value of this actuator, at that value (else at its plant)
+    let at_value = |key: &str| ctx.value_span(&format!("{at}.{key}"), a.plant.span());
+    Ok(
+        match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
             (Some(_), true, _) => {
                 return ctx.err(
                     at_value("command_limit_from_stroke"),
@@ -648,7 +760,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 )
             }
             (None, true, Some(stroke)) => {
-                let dc = match &plant {
+                let dc = match plant {
                     DiscretePlant::Modal { model, .. } => model.dc_gain(),
                     DiscretePlant::Ss(tf) => tf.freq_response(0.0).re,
                 };
@@ -674,75 +786,55 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 )
             })?),
             (None, false, _) => None,
-        };
-        let notches = SosCascade::from_sections(1.0, &notches).map_err(|e| {
-            located(
-                file,
-                src,
-                a.plant.span(),
-                format!("notches of `{}`: {e} (the simulator's capacity)", a.name),
-            )
-        })?;
-        acts.push(ActuatorDesign {
-            name: a.name.clone(),
-            plant,
-            plant_ss,
-            plant_check,
-            controller_tf,
-            controller,
-            notches,
-            limit,
-            stroke: a.stroke,
-            afc: AfcBank::empty(),
-            afc_auto: false,
-        });
-    }
-    let chains = |acts: &[ActuatorDesign], with_own: bool| -> Vec<SimChain<f64>> {
-        acts.iter()
-            .map(|a| a.chain(with_own.then_some((&a.afc, Injection::BeforeNotch))))
-            .collect()
-    };
-    let fail = |m: String| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m,
-    };
-    let base_ctl = Design::controller_of(&chains(&acts, false), &AfcBank::empty()).map_err(fail)?;
-    let mut d = Design {
-        fs_hz: fs,
-        actuators: acts,
-        shared_afc: AfcBank::empty(),
-        shared_afc_auto: false,
-        controller: base_ctl,
-    };
-    // `afc_scheme` selects the banks that run (shared, per actuator).
-    let (use_shared, use_own) = match s.afc_scheme.as_ref().map(|x| (*x.get_ref(), x.span())) {
-        None | Some((sf::AfcScheme::All, _)) => (true, true),
-        Some((sf::AfcScheme::None, _)) => (false, false),
-        Some((sf::AfcScheme::Shared, sp)) if s.afc.is_none() => {
-            return ctx.err(sp, "afc_scheme = \"shared\" needs a shared [afc] bank")
-        }
-        Some((sf::AfcScheme::Shared, _)) => (true, false),
-        Some((sf::AfcScheme::PerActuator, sp))
-            if actuators.get_ref().iter().all(|a| a.afc.is_none()) =>
-        {
-            return ctx.err(
-                sp,
-                "afc_scheme = \"per_actuator\" needs an [actuator.afc] bank",
-            )
-        }
-        Some((sf::AfcScheme::PerActuator, _)) => (false, true),
-    };
-    // θ auto needs the base loop (the controller without banks), so the banks come after
-    // the chains.
-    let base = d.clone();
-    for (i, a) in actuators.get_ref().iter().enumerate() {
+        },
+    )
+}
+
+/// The banks that `afc_scheme` selects: `(shared, per actuator)`.
+fn afc_scheme(
+    ctx: &Ctx<'_>,
+    s: &Scenario,
+    actuators: &[sf::Actuator],
+) -> Result<(bool, bool), ScenarioError> {
+    Ok(
+        match s.afc_scheme.as_ref().map(|x| (*x.get_ref(), x.span())) {
+            None | Some((sf::AfcScheme::All, _)) => (true, true),
+            Some((sf::AfcScheme::None, _)) => (false, false),
+            Some((sf::AfcScheme::Shared, sp)) if s.afc.is_none() => {
+                return ctx.err(sp, "afc_scheme = \"shared\" needs a shared [afc] bank")
+            }
+            Some((sf::AfcScheme::Shared, _)) => (true, false),
+            Some((sf::AfcScheme::PerActuator, sp)) if actuators.iter().all(|a| a.afc.is_none()) => {
+                return ctx.err(
+                    sp,
+                    "afc_scheme = \"per_actuator\" needs an [actuator.afc] bank",
+                )
+            }
+            Some((sf::AfcScheme::PerActuator, _)) => (false, true),
+        },
+    )
+}
+
+/// `base` (the design without banks) with the selected AFC banks of the file, θ `auto`
+/// designed on the base loop (per actuator: the angle of its injection path; shared:
+/// eq. (15)), and the controller that runs them.
+fn add_banks(
+    ctx: &Ctx<'_>,
+    s: &Scenario,
+    actuators: &[sf::Actuator],
+    base: Design,
+    use_shared: bool,
+    use_own: bool,
+) -> Result<Design, ScenarioError> {
+    let fs = base.fs_hz;
+    let mut d = base.clone();
+    for (i, a) in actuators.iter().enumerate() {
         if let Some(spec) = a.afc.as_ref().filter(|_| use_own) {
             let path = |wt: f64| {
                 miso_analysis::afc_path(&base.controller, &base.actuators, BankRef::Actuator(i), wt)
             };
             let auto = |wt: f64| path(wt).arg();
-            let (b, au) = bank(&ctx, spec, fs, &auto)?;
+            let (b, au) = bank(ctx, spec, fs, &auto)?;
             if let Some(t) = d.actuators.get_mut(i) {
                 t.afc = b;
                 t.afc_auto = au;
@@ -752,12 +844,12 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
     if let Some(spec) = s.afc.as_ref().filter(|_| use_shared) {
         let l = FnResponse(|w: f64| base.base_loop(w));
         let auto = |wt: f64| diso_plant::afc::theta_eq15(&l, wt);
-        let (b, au) = bank(&ctx, spec, fs, &auto)?;
+        let (b, au) = bank(ctx, spec, fs, &auto)?;
         d.shared_afc = b;
         d.shared_afc_auto = au;
     }
-    d.controller =
-        Design::controller_of(&chains(&d.actuators, true), &d.shared_afc).map_err(fail)?;
+    d.controller = Design::controller_of(&chains(&d.actuators, true), &d.shared_afc)
+        .map_err(|m| ctx.plain(m))?;
     Ok(d)
 }
 
@@ -1439,19 +1531,44 @@ pub fn run_scenario(
     let d = design(s, file, src)?;
     check_reference_keys(s, file, src)?;
     let fs = d.fs_hz;
+    let fail = |m: String| sf::unlocated(file, m);
+    let (base_loop, afc_loop) = loop_reports(s, &d).map_err(fail)?;
+    let n = (s.duration_s.max(0.0) * fs).round() as usize;
+    let (simulation, trace) = if n == 0 {
+        (None, None)
+    } else {
+        let r = reference_samples(s, file, src, n)?;
+        let (tr, saturated) = simulate_design(s, &d, &r, float).map_err(fail)?;
+        (Some(sim_summary(s, &d, &tr, &saturated, float)), Some(tr))
+    };
+    let warnings = warnings(&d, simulation.as_ref());
+    Ok(RunOutput {
+        report: RunReport {
+            name: s.name.clone(),
+            sample_rate_hz: fs,
+            base_loop,
+            afc_loop,
+            afc_banks: bank_reports(&d),
+            simulation,
+            warnings,
+        },
+        design: d,
+        trace,
+    })
+}
+
+/// The loop reports of the design over the scenario's `analysis.sensitivity_band_hz`: the
+/// base loop, and the loop with the banks' LTI equivalents if it has a bank.
+fn loop_reports(s: &Scenario, d: &Design) -> Result<(LoopReport, Option<LoopReport>), String> {
+    let fs = d.fs_hz;
     let band = s
         .analysis
         .and_then(|a| a.sensitivity_band_hz)
         .unwrap_or([1.0, 0.99 * fs / 2.0]);
-    let fail = |m: String| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m,
-    };
-    let base_cl = d.stability(false).map_err(fail)?;
+    let base_cl = d.stability(false)?;
     let base_loop = loop_report(&FnResponse(|w: f64| d.base_loop(w)), fs, band, &base_cl);
     let afc_loop = if d.has_afc() {
-        let cl = d.stability(true).map_err(fail)?;
+        let cl = d.stability(true)?;
         Some(loop_report(
             &FnResponse(|w: f64| d.afc_loop(w)),
             fs,
@@ -1461,7 +1578,12 @@ pub fn run_scenario(
     } else {
         None
     };
-    let mut afc_banks = Vec::new();
+    Ok((base_loop, afc_loop))
+}
+
+/// The report of every non-empty bank: the shared one first, then the actuators' in order.
+fn bank_reports(d: &Design) -> Vec<BankReport> {
+    let fs = d.fs_hz;
     let bank_rep = |name: &str, b: &SimBank, auto: bool, how: &'static str| {
         let lt: Vec<(f64, f64)> = b
             .channels_learning()
@@ -1476,6 +1598,7 @@ pub fn run_scenario(
             theta_source: if auto { how } else { "given" },
         }
     };
+    let mut afc_banks = Vec::new();
     if !d.shared_afc.is_empty() {
         afc_banks.push(bank_rep(
             "shared",
@@ -1494,108 +1617,112 @@ pub fn run_scenario(
             ));
         }
     }
-    let n = (s.duration_s.max(0.0) * fs).round() as usize;
-    let (simulation, trace) = if n == 0 {
-        (None, None)
-    } else {
-        let r = reference_samples(s, file, src, n)?;
-        let plants: Vec<Box<dyn sim::Plant>> = d
-            .actuators
-            .iter()
-            .map(|a| -> Result<Box<dyn sim::Plant>, String> {
-                Ok(match &a.plant {
-                    DiscretePlant::Modal { model, .. } => Box::new(ModalPlant::new(
-                        ModalZohPlant::new(model, 1.0 / fs).map_err(|e| e.to_string())?,
-                    )),
-                    DiscretePlant::Ss(_) => Box::new(SsPlant::new(&a.plant_ss)),
-                })
+    afc_banks
+}
+
+/// The design's plants stepped in closed loop with its controller (in `float`) on the
+/// reference samples `r`, with the scenario's disturbances and noise: the trace and the
+/// clipped-tick counts per actuator.
+fn simulate_design(
+    s: &Scenario,
+    d: &Design,
+    r: &[f64],
+    float: FloatType,
+) -> Result<(Trace, Vec<usize>), String> {
+    let fs = d.fs_hz;
+    let plants: Vec<Box<dyn sim::Plant>> = d
+        .actuators
+        .iter()
+        .map(|a| -> Result<Box<dyn sim::Plant>, String> {
+            Ok(match &a.plant {
+                DiscretePlant::Modal { model, .. } => Box::new(ModalPlant::new(
+                    ModalZohPlant::new(model, 1.0 / fs).map_err(|e| e.to_string())?,
+                )),
+                DiscretePlant::Ss(_) => Box::new(SsPlant::new(&a.plant_ss)),
             })
-            .collect::<Result<_, _>>()
-            .map_err(fail)?;
-        let mut plant = sim::Diagonal(plants);
-        let (tr, saturated) = match float {
-            FloatType::F64 => simulate_loop(
-                ControllerLoop::new(d.controller.clone(), s.disturbance.clone(), s.noise, fs),
+        })
+        .collect::<Result<_, _>>()?;
+    let mut plant = sim::Diagonal(plants);
+    Ok(match float {
+        FloatType::F64 => simulate_loop(
+            ControllerLoop::new(d.controller.clone(), s.disturbance.clone(), s.noise, fs),
+            &mut plant,
+            r,
+            fs,
+        ),
+        FloatType::F32 => {
+            let c32: SimController<f32> = d
+                .controller
+                .cast()
+                .ok_or("a coefficient of the design does not fit f32 (--float f32)")?;
+            simulate_loop(
+                ControllerLoop::new(Box::new(c32), s.disturbance.clone(), s.noise, fs),
                 &mut plant,
-                &r,
+                r,
                 fs,
-            ),
-            FloatType::F32 => {
-                let c32: SimController<f32> = d.controller.cast().ok_or_else(|| {
-                    fail("a coefficient of the design does not fit f32 (--float f32)".into())
-                })?;
-                simulate_loop(
-                    ControllerLoop::new(Box::new(c32), s.disturbance.clone(), s.noise, fs),
-                    &mut plant,
-                    &r,
-                    fs,
-                )
-            }
-        };
-        let win = s
-            .evaluate_last_s
-            .map_or(n / 5, |w| ((w * fs).round() as usize).min(n))
-            .max(1);
-        let start = n - win;
-        let e = tr.e.first().map_or(&[][..], |v| &v[start..]);
-        let error_rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
-        let error_max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let mut freqs: Vec<f64> = std::iter::once(&d.shared_afc)
-            .chain(d.actuators.iter().map(|a| &a.afc))
-            .flat_map(|b| bank_frequencies_hz(b, fs))
-            .chain(s.disturbance.iter().map(|x| x.frequency_hz))
-            .collect();
-        freqs.sort_by(f64::total_cmp);
-        freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        let harmonic_residuals = freqs
-            .iter()
-            .map(|&f| [f, metrics::harmonic_amplitude(e, f, fs)])
-            .collect();
-        let actuators = d
-            .actuators
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                let maxabs = |v: Option<&Vec<f64>>| {
-                    v.map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
-                };
-                let my = maxabs(tr.y.get(i));
-                ActuatorSummary {
-                    name: a.name.clone(),
-                    max_abs_output: my,
-                    stroke: a.stroke,
-                    within_stroke: a.stroke.map(|s| my <= s),
-                    max_abs_command: maxabs(tr.u.get(i)),
-                    command_limit: a.limit.map(|l| [l.limits().0, l.limits().1]),
-                    saturated_fraction: saturated.get(i).copied().unwrap_or(0) as f64 / n as f64,
-                }
-            })
-            .collect();
-        (
-            Some(SimSummary {
-                controller_float: float,
-                duration_s: n as f64 / fs,
-                evaluated_from_s: start as f64 / fs,
-                error_rms,
-                error_max,
-                harmonic_residuals,
-                actuators,
-            }),
-            Some(tr),
-        )
-    };
-    let warnings = warnings(&d, simulation.as_ref());
-    Ok(RunOutput {
-        report: RunReport {
-            name: s.name.clone(),
-            sample_rate_hz: fs,
-            base_loop,
-            afc_loop,
-            afc_banks,
-            simulation,
-            warnings,
-        },
-        design: d,
-        trace,
+            )
+        }
     })
+}
+
+/// The simulation's summary over the scenario's evaluation window (`evaluate_last_s`, default
+/// the last 20 %): error RMS and maximum, the residual at every bank and disturbance
+/// frequency, and per actuator its output, command and clipped fraction.
+fn sim_summary(
+    s: &Scenario,
+    d: &Design,
+    tr: &Trace,
+    saturated: &[usize],
+    float: FloatType,
+) -> SimSummary {
+    let fs = d.fs_hz;
+    let n = tr.len();
+    let win = s
+        .evaluate_last_s
+        .map_or(n / 5, |w| ((w * fs).round() as usize).min(n))
+        .max(1);
+    let start = n - win;
+    let e = tr.e.first().map_or(&[][..], |v| &v[start..]);
+    let error_rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    let error_max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let mut freqs: Vec<f64> = std::iter::once(&d.shared_afc)
+        .chain(d.actuators.iter().map(|a| &a.afc))
+        .flat_map(|b| bank_frequencies_hz(b, fs))
+        .chain(s.disturbance.iter().map(|x| x.frequency_hz))
+        .collect();
+    freqs.sort_by(f64::total_cmp);
+    freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let harmonic_residuals = freqs
+        .iter()
+        .map(|&f| [f, metrics::harmonic_amplitude(e, f, fs)])
+        .collect();
+    let actuators = d
+        .actuators
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let maxabs = |v: Option<&Vec<f64>>| {
+                v.map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
+            };
+            let my = maxabs(tr.y.get(i));
+            ActuatorSummary {
+                name: a.name.clone(),
+                max_abs_output: my,
+                stroke: a.stroke,
+                within_stroke: a.stroke.map(|s| my <= s),
+                max_abs_command: maxabs(tr.u.get(i)),
+                command_limit: a.limit.map(|l| [l.limits().0, l.limits().1]),
+                saturated_fraction: saturated.get(i).copied().unwrap_or(0) as f64 / n as f64,
+            }
+        })
+        .collect();
+    SimSummary {
+        controller_float: float,
+        duration_s: n as f64 / fs,
+        evaluated_from_s: start as f64 / fs,
+        error_rms,
+        error_max,
+        harmonic_residuals,
+        actuators,
+    }
 }
