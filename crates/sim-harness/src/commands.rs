@@ -2,6 +2,7 @@
 //! turns a parsed [`Invocation`] into the text the binary prints.
 
 use crate::cli::{self, C2dMethod, Command, Invocation, ModeSpec, UsageError};
+use crate::export::SectionCoefficients;
 use crate::report::{num, Table};
 use crate::scenario_file::{self as sf, overrides, Scenario, ScenarioError};
 use crate::scenarios;
@@ -61,16 +62,6 @@ impl From<PlantError> for RunError {
     fn from(e: PlantError) -> Self {
         Self::BadModel(e)
     }
-}
-
-/// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`; serializes as
-/// `{"b":[b0,b1,b2],"a":[1,a1,a2]}`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct SectionCoefficients {
-    /// numerator `[b0, b1, b2]`
-    pub b: [f64; 3],
-    /// denominator `[1, a1, a2]`
-    pub a: [f64; 3],
 }
 
 /// `design notch`: the matched-z discretization (DC gain 1) of
@@ -334,7 +325,7 @@ fn dispatch(
                 *exit_code = EXIT_UNSTABLE;
             }
             if let Some(dir) = out {
-                crate::run::write_outputs(&r, dir).map_err(|m| {
+                crate::run_report::write_outputs(&r, dir).map_err(|m| {
                     RunError::Scenario(ScenarioError {
                         file: name.clone(),
                         at: None,
@@ -345,7 +336,7 @@ fn dispatch(
             if inv.json {
                 return to_json(&r.report);
             }
-            Ok(crate::run::render(&r.report))
+            Ok(crate::run_report::render(&r.report))
         }
         Command::Export {
             file,
@@ -354,7 +345,7 @@ fn dispatch(
             sets,
         } => {
             if sets.is_empty() {
-                return crate::export::export_file(file, *format, *convention)
+                return crate::sections::export_file(file, *format, *convention)
                     .map_err(RunError::Scenario);
             }
             let (sc, text) = load_scenario(file, sets)?;
@@ -363,7 +354,7 @@ fn dispatch(
             if let Some(r) = crate::sections::export(&sc, &name, src, *format, *convention) {
                 return r.map_err(at_user);
             }
-            // as export::export_file, on the overridden scenario
+            // as sections::export_file, on the overridden scenario
             let d = crate::run::design(&sc, &name, src).map_err(at_user)?;
             let title = if sc.name.is_empty() {
                 file.file_stem()
@@ -406,7 +397,7 @@ fn dispatch(
             let r = crate::sweep::sweep(&src, &name, &dir, &set_values(sets), spec, true)
                 .map_err(RunError::Scenario)?;
             if let Some(d) = out {
-                crate::sweep::write_outputs(&r, spec.spacing, d).map_err(|m| {
+                crate::sweep_report::write_outputs(&r, spec.spacing, d).map_err(|m| {
                     RunError::Scenario(ScenarioError {
                         file: name.clone(),
                         at: None,
@@ -417,7 +408,7 @@ fn dispatch(
             if inv.json {
                 return to_json(&r);
             }
-            Ok(crate::sweep::render(&r))
+            Ok(crate::sweep_report::render(&r))
         }
         Command::ReproduceList => {
             if inv.json {

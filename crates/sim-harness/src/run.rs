@@ -1,5 +1,6 @@
 //! `nanoservo run FILE.toml`: design what is `auto`, analyse the loop, simulate it with
-//! [`crate::sim::simulate`], summarize, and write figures and traces.
+//! [`crate::sim::simulate`] and summarize it as data ([`RunReport`], [`RunOutput`]); the text
+//! report, figures and traces are written by `run_report`.
 //!
 //! # The loop a scenario describes
 //! Actuator `i` has a ZOH-discretized plant `P_i`, a main controller `C_i`, a notch cascade
@@ -24,12 +25,10 @@
 //! eqs. (20)/(21)).
 
 use crate::metrics;
-use crate::report::{num, opt_num, Table};
 use crate::scenario_file::{
     self as sf, located, OneOrMany, PlantKind, ReferenceKind, Scenario, ScenarioError, Theta,
 };
 use crate::sim::{self, ModalPlant, Trace};
-use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::frequency::FnResponse;
 use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoState};
 use afc_core::{AfcBank, Biquad, Complex, FrequencyResponse, Iir, Saturation, SosCascade};
@@ -39,7 +38,6 @@ use diso_plant::stability::{self, ClosedLoopStability, PoleCount, Verdict};
 use diso_plant::{DiscreteSs, DiscreteTf, ModalSum, ModalZohPlant, Mode, StateSpace, Tf, Zpk};
 use num_traits::Float;
 use serde::Serialize;
-use std::path::Path;
 
 /// Most actuators a scenario may have (the simulator's [`SimController`] capacity).
 pub const MAX_ACTUATORS: usize = 4;
@@ -239,6 +237,11 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// An error of the file at no particular place.
+    fn plain(&self, message: String) -> ScenarioError {
+        sf::unlocated(self.file, message)
+    }
+
     fn err<T>(
         &self,
         span: core::ops::Range<usize>,
@@ -543,11 +546,37 @@ fn bank(
     Ok((bank, auto))
 }
 
-/// Designs every coefficient of a parsed scenario (`src` and `file` for error locations).
+/// Designs every coefficient of a parsed scenario (`src` and `file` for error locations):
+/// each actuator (`actuator_design`), the base controller, then the AFC banks that
+/// `afc_scheme` selects (`add_banks`; θ `auto` needs the base loop).
 pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioError> {
     let ctx = Ctx { file, src };
     let fs = s.sample_rate(file, src)?;
-    let ts = 1.0 / fs;
+    let actuators = actuator_specs(&ctx, s)?;
+    let acts = actuators
+        .get_ref()
+        .iter()
+        .enumerate()
+        .map(|(i, a)| actuator_design(&ctx, i, a, actuators.span(), fs))
+        .collect::<Result<Vec<_>, _>>()?;
+    let base_ctl = Design::controller_of(&chains(&acts, false), &AfcBank::empty())
+        .map_err(|m| ctx.plain(m))?;
+    let base = Design {
+        fs_hz: fs,
+        actuators: acts,
+        shared_afc: AfcBank::empty(),
+        shared_afc_auto: false,
+        controller: base_ctl,
+    };
+    let (use_shared, use_own) = afc_scheme(&ctx, s, actuators.get_ref())?;
+    add_banks(&ctx, s, actuators.get_ref(), base, use_shared, use_own)
+}
+
+/// The `[[actuator]]` list: at least one, at most [`MAX_ACTUATORS`].
+fn actuator_specs<'s>(
+    ctx: &Ctx<'_>,
+    s: &'s Scenario,
+) -> Result<&'s toml::Spanned<Vec<sf::Actuator>>, ScenarioError> {
     let Some(actuators) = s.actuator.as_ref().filter(|a| !a.get_ref().is_empty()) else {
         let span = s.actuator.as_ref().map_or(0..0, toml::Spanned::span);
         return ctx.err(span, "expected at least one [[actuator]]");
@@ -561,85 +590,166 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
             ),
         );
     }
-    let mut acts = Vec::new();
-    for (i, a) in actuators.get_ref().iter().enumerate() {
-        let at = format!("actuator[{i}]");
-        // an error about one value of this actuator, at that value (else at its plant)
-        let at_value = |key: &str| ctx.value_span(&format!("{at}.{key}"), a.plant.span());
-        let (plant, plant_ss, plant_check) = discretize(&ctx, &at, &a.plant, ts)?;
-        let (num, den, cspan) = match &a.controller {
-            Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
-            None => (vec![1.0], vec![1.0], actuators.span()),
-        };
-        let controller_tf = DiscreteTf::new(num.clone(), den.clone(), ts).map_err(|e| {
+    Ok(actuators)
+}
+
+/// The run-time chains of `acts`, with their own banks (before-notch injection) if
+/// `with_own`.
+fn chains(acts: &[ActuatorDesign], with_own: bool) -> Vec<SimChain<f64>> {
+    acts.iter()
+        .map(|a| a.chain(with_own.then_some((&a.afc, Injection::BeforeNotch))))
+        .collect()
+}
+
+/// Actuator `i` of the file at sample rate `fs` (Hz), without its AFC bank: the plant
+/// ([`discretize`]), the main controller, the notch cascade and the command limit.
+/// `list_span` (the `[[actuator]]` list) locates the errors of an actuator without a
+/// controller.
+fn actuator_design(
+    ctx: &Ctx<'_>,
+    i: usize,
+    a: &sf::Actuator,
+    list_span: core::ops::Range<usize>,
+    fs: f64,
+) -> Result<ActuatorDesign, ScenarioError> {
+    let at = format!("actuator[{i}]");
+    let ts = 1.0 / fs;
+    let (plant, plant_ss, plant_check) = discretize(ctx, &at, &a.plant, ts)?;
+    let (controller_tf, controller) = main_controller(ctx, a, list_span, ts)?;
+    let notches = a
+        .notch
+        .iter()
+        .enumerate()
+        .map(|(j, n)| notch_section(ctx, &format!("{at}.notch[{j}]"), n, fs))
+        .collect::<Result<Vec<_>, _>>()?;
+    let limit = command_limit(ctx, &at, a, &plant)?;
+    let notches = SosCascade::from_sections(1.0, &notches).map_err(|e| {
+        located(
+            ctx.file,
+            ctx.src,
+            a.plant.span(),
+            format!("notches of `{}`: {e} (the simulator's capacity)", a.name),
+        )
+    })?;
+    Ok(ActuatorDesign {
+        name: a.name.clone(),
+        plant,
+        plant_ss,
+        plant_check,
+        controller_tf,
+        controller,
+        notches,
+        limit,
+        stroke: a.stroke,
+        afc: AfcBank::empty(),
+        afc_auto: false,
+    })
+}
+
+/// The main controller of actuator `a` at sample time `ts` (s): as given (`1/1` without a
+/// `controller`), and as run-time sections ([`diso_plant::iir::realize`]).
+fn main_controller(
+    ctx: &Ctx<'_>,
+    a: &sf::Actuator,
+    list_span: core::ops::Range<usize>,
+    ts: f64,
+) -> Result<(DiscreteTf, Iir<f64, CONTROLLER_CAPACITY>), ScenarioError> {
+    let (file, src) = (ctx.file, ctx.src);
+    let (num, den, cspan) = match &a.controller {
+        Some(c) => (c.get_ref().num.clone(), c.get_ref().den.clone(), c.span()),
+        None => (vec![1.0], vec![1.0], list_span),
+    };
+    let controller_tf = DiscreteTf::new(num.clone(), den.clone(), ts).map_err(|e| {
+        located(
+            file,
+            src,
+            cspan.clone(),
+            format!("controller of `{}`: {e}", a.name),
+        )
+    })?;
+    let controller =
+        diso_plant::iir::realize::<f64, CONTROLLER_CAPACITY>(&num, &den).map_err(|e| {
             located(
                 file,
                 src,
                 cspan.clone(),
-                format!("controller of `{}`: {e}", a.name),
-            )
-        })?;
-        let controller =
-            diso_plant::iir::realize::<f64, CONTROLLER_CAPACITY>(&num, &den).map_err(|e| {
-                located(
-                    file,
-                    src,
-                    cspan.clone(),
-                    format!(
-                        "controller of `{}` (at most {CONTROLLER_CAPACITY} sections): {e}",
-                        a.name
-                    ),
-                )
-            })?;
-        let mut notches = Vec::new();
-        for (j, n) in a.notch.iter().enumerate() {
-            let sp = n.span();
-            let v = n.get_ref();
-            // a notch's errors about one value, at that value, named as in the file
-            let notch_fail = |e: diso_plant::PlantError| match e {
-                diso_plant::PlantError::NonPositiveDamping { index, zeta } => {
-                    let key = if index == 0 { "zeta_num" } else { "zeta_den" };
-                    located(
-                        file,
-                        src,
-                        ctx.value_span(&format!("{at}.notch[{j}].{key}"), sp.clone()),
-                        format!("notch: damping ratio {key} = {zeta} must be > 0"),
-                    )
-                }
-                diso_plant::PlantError::AboveNyquist { .. }
-                | diso_plant::PlantError::NonPositiveFrequency { .. } => located(
-                    file,
-                    src,
-                    ctx.value_span(&format!("{at}.notch[{j}].f0_hz"), sp.clone()),
-                    format!("notch: {e}"),
-                ),
-                e => located(file, src, sp.clone(), format!("notch: {e}")),
-            };
-            let bq = match (v.f0_hz, v.zeta_num, v.zeta_den, v.b, v.a) {
-                (Some(f0), Some(zn), Some(zd), None, None) => {
-                    diso_plant::notch::matched_notch(fs, f0, zn, zd).map_err(notch_fail)?
-                }
-                (None, None, None, Some(b), Some(aa)) => Biquad::new(b, aa)
-                    .map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))?,
-                _ => {
-                    return ctx.err(
-                        sp,
-                        "notch: expected either f0_hz, zeta_num and zeta_den, or b and a",
-                    )
-                }
-            };
-            notches.push(bq);
-        }
-        if let Some(stroke) = a.stroke.filter(|s| !(s.is_finite() && *s > 0.0)) {
-            return ctx.err(
-                at_value("stroke"),
                 format!(
-                    "actuator `{}`: stroke = {stroke} must be a finite travel > 0 (peak to peak, output units)",
+                    "controller of `{}` (at most {CONTROLLER_CAPACITY} sections): {e}",
                     a.name
                 ),
-            );
+            )
+        })?;
+    Ok((controller_tf, controller))
+}
+
+/// One notch section (`at` is its dotted path, `actuator[i].notch[j]`) at sample rate `fs`
+/// (Hz): the matched notch of `f0_hz`, `zeta_num`, `zeta_den`, or the given `b`, `a`. An
+/// error about one value is located at that value, named as in the file.
+fn notch_section(
+    ctx: &Ctx<'_>,
+    at: &str,
+    n: &toml::Spanned<sf::Notch>,
+    fs: f64,
+) -> Result<Biquad<f64>, ScenarioError> {
+    let (file, src) = (ctx.file, ctx.src);
+    let sp = n.span();
+    let v = n.get_ref();
+    let notch_fail = |e: diso_plant::PlantError| match e {
+        diso_plant::PlantError::NonPositiveDamping { index, zeta } => {
+            let key = if index == 0 { "zeta_num" } else { "zeta_den" };
+            located(
+                file,
+                src,
+                ctx.value_span(&format!("{at}.{key}"), sp.clone()),
+                format!("notch: damping ratio {key} = {zeta} must be > 0"),
+            )
         }
-        let limit = match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
+        diso_plant::PlantError::AboveNyquist { .. }
+        | diso_plant::PlantError::NonPositiveFrequency { .. } => located(
+            file,
+            src,
+            ctx.value_span(&format!("{at}.f0_hz"), sp.clone()),
+            format!("notch: {e}"),
+        ),
+        e => located(file, src, sp.clone(), format!("notch: {e}")),
+    };
+    match (v.f0_hz, v.zeta_num, v.zeta_den, v.b, v.a) {
+        (Some(f0), Some(zn), Some(zd), None, None) => {
+            diso_plant::notch::matched_notch(fs, f0, zn, zd).map_err(notch_fail)
+        }
+        (None, None, None, Some(b), Some(aa)) => {
+            Biquad::new(b, aa).map_err(|e| located(file, src, sp.clone(), format!("notch: {e}")))
+        }
+        _ => ctx.err(
+            sp,
+            "notch: expected either f0_hz, zeta_num and zeta_den, or b and a",
+        ),
+    }
+}
+
+/// The command limit of actuator `a` (`at`: `actuator[i]`): `command_limit`, or
+/// `±stroke / (2 |DC gain|)` of the discretized `plant` with `command_limit_from_stroke`, or
+/// none.
+fn command_limit(
+    ctx: &Ctx<'_>,
+    at: &str,
+    a: &sf::Actuator,
+    plant: &DiscretePlant,
+) -> Result<Option<Saturation<f64>>, ScenarioError> {
+    let (file, src) = (ctx.file, ctx.src);
+    // an error about one value of this actuator, at that value (else at its plant)
+    let at_value = |key: &str| ctx.value_span(&format!("{at}.{key}"), a.plant.span());
+    if let Some(stroke) = a.stroke.filter(|s| !(s.is_finite() && *s > 0.0)) {
+        return ctx.err(
+            at_value("stroke"),
+            format!(
+                "actuator `{}`: stroke = {stroke} must be a finite travel > 0 (peak to peak, output units)",
+                a.name
+            ),
+        );
+    }
+    Ok(
+        match (a.command_limit, a.command_limit_from_stroke, a.stroke) {
             (Some(_), true, _) => {
                 return ctx.err(
                     at_value("command_limit_from_stroke"),
@@ -659,7 +769,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 )
             }
             (None, true, Some(stroke)) => {
-                let dc = match &plant {
+                let dc = match plant {
                     DiscretePlant::Modal { model, .. } => model.dc_gain(),
                     DiscretePlant::Ss(tf) => tf.freq_response(0.0).re,
                 };
@@ -685,75 +795,55 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
                 )
             })?),
             (None, false, _) => None,
-        };
-        let notches = SosCascade::from_sections(1.0, &notches).map_err(|e| {
-            located(
-                file,
-                src,
-                a.plant.span(),
-                format!("notches of `{}`: {e} (the simulator's capacity)", a.name),
-            )
-        })?;
-        acts.push(ActuatorDesign {
-            name: a.name.clone(),
-            plant,
-            plant_ss,
-            plant_check,
-            controller_tf,
-            controller,
-            notches,
-            limit,
-            stroke: a.stroke,
-            afc: AfcBank::empty(),
-            afc_auto: false,
-        });
-    }
-    let chains = |acts: &[ActuatorDesign], with_own: bool| -> Vec<SimChain<f64>> {
-        acts.iter()
-            .map(|a| a.chain(with_own.then_some((&a.afc, Injection::BeforeNotch))))
-            .collect()
-    };
-    let fail = |m: String| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m,
-    };
-    let base_ctl = Design::controller_of(&chains(&acts, false), &AfcBank::empty()).map_err(fail)?;
-    let mut d = Design {
-        fs_hz: fs,
-        actuators: acts,
-        shared_afc: AfcBank::empty(),
-        shared_afc_auto: false,
-        controller: base_ctl,
-    };
-    // `afc_scheme` selects the banks that run (shared, per actuator).
-    let (use_shared, use_own) = match s.afc_scheme.as_ref().map(|x| (*x.get_ref(), x.span())) {
-        None | Some((sf::AfcScheme::All, _)) => (true, true),
-        Some((sf::AfcScheme::None, _)) => (false, false),
-        Some((sf::AfcScheme::Shared, sp)) if s.afc.is_none() => {
-            return ctx.err(sp, "afc_scheme = \"shared\" needs a shared [afc] bank")
-        }
-        Some((sf::AfcScheme::Shared, _)) => (true, false),
-        Some((sf::AfcScheme::PerActuator, sp))
-            if actuators.get_ref().iter().all(|a| a.afc.is_none()) =>
-        {
-            return ctx.err(
-                sp,
-                "afc_scheme = \"per_actuator\" needs an [actuator.afc] bank",
-            )
-        }
-        Some((sf::AfcScheme::PerActuator, _)) => (false, true),
-    };
-    // θ auto needs the base loop (the controller without banks), so the banks come after
-    // the chains.
-    let base = d.clone();
-    for (i, a) in actuators.get_ref().iter().enumerate() {
+        },
+    )
+}
+
+/// The banks that `afc_scheme` selects: `(shared, per actuator)`.
+fn afc_scheme(
+    ctx: &Ctx<'_>,
+    s: &Scenario,
+    actuators: &[sf::Actuator],
+) -> Result<(bool, bool), ScenarioError> {
+    Ok(
+        match s.afc_scheme.as_ref().map(|x| (*x.get_ref(), x.span())) {
+            None | Some((sf::AfcScheme::All, _)) => (true, true),
+            Some((sf::AfcScheme::None, _)) => (false, false),
+            Some((sf::AfcScheme::Shared, sp)) if s.afc.is_none() => {
+                return ctx.err(sp, "afc_scheme = \"shared\" needs a shared [afc] bank")
+            }
+            Some((sf::AfcScheme::Shared, _)) => (true, false),
+            Some((sf::AfcScheme::PerActuator, sp)) if actuators.iter().all(|a| a.afc.is_none()) => {
+                return ctx.err(
+                    sp,
+                    "afc_scheme = \"per_actuator\" needs an [actuator.afc] bank",
+                )
+            }
+            Some((sf::AfcScheme::PerActuator, _)) => (false, true),
+        },
+    )
+}
+
+/// `base` (the design without banks) with the selected AFC banks of the file, θ `auto`
+/// designed on the base loop (per actuator: the angle of its injection path; shared:
+/// eq. (15)), and the controller that runs them.
+fn add_banks(
+    ctx: &Ctx<'_>,
+    s: &Scenario,
+    actuators: &[sf::Actuator],
+    base: Design,
+    use_shared: bool,
+    use_own: bool,
+) -> Result<Design, ScenarioError> {
+    let fs = base.fs_hz;
+    let mut d = base.clone();
+    for (i, a) in actuators.iter().enumerate() {
         if let Some(spec) = a.afc.as_ref().filter(|_| use_own) {
             let path = |wt: f64| {
                 miso_analysis::afc_path(&base.controller, &base.actuators, BankRef::Actuator(i), wt)
             };
             let auto = |wt: f64| path(wt).arg();
-            let (b, au) = bank(&ctx, spec, fs, &auto)?;
+            let (b, au) = bank(ctx, spec, fs, &auto)?;
             if let Some(t) = d.actuators.get_mut(i) {
                 t.afc = b;
                 t.afc_auto = au;
@@ -763,12 +853,12 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
     if let Some(spec) = s.afc.as_ref().filter(|_| use_shared) {
         let l = FnResponse(|w: f64| base.base_loop(w));
         let auto = |wt: f64| diso_plant::afc::theta_eq15(&l, wt);
-        let (b, au) = bank(&ctx, spec, fs, &auto)?;
+        let (b, au) = bank(ctx, spec, fs, &auto)?;
         d.shared_afc = b;
         d.shared_afc_auto = au;
     }
-    d.controller =
-        Design::controller_of(&chains(&d.actuators, true), &d.shared_afc).map_err(fail)?;
+    d.controller = Design::controller_of(&chains(&d.actuators, true), &d.shared_afc)
+        .map_err(|m| ctx.plain(m))?;
     Ok(d)
 }
 
@@ -1450,19 +1540,44 @@ pub fn run_scenario(
     let d = design(s, file, src)?;
     check_reference_keys(s, file, src)?;
     let fs = d.fs_hz;
+    let fail = |m: String| sf::unlocated(file, m);
+    let (base_loop, afc_loop) = loop_reports(s, &d).map_err(fail)?;
+    let n = (s.duration_s.max(0.0) * fs).round() as usize;
+    let (simulation, trace) = if n == 0 {
+        (None, None)
+    } else {
+        let r = reference_samples(s, file, src, n)?;
+        let (tr, saturated) = simulate_design(s, &d, &r, float).map_err(fail)?;
+        (Some(sim_summary(s, &d, &tr, &saturated, float)), Some(tr))
+    };
+    let warnings = warnings(&d, simulation.as_ref());
+    Ok(RunOutput {
+        report: RunReport {
+            name: s.name.clone(),
+            sample_rate_hz: fs,
+            base_loop,
+            afc_loop,
+            afc_banks: bank_reports(&d),
+            simulation,
+            warnings,
+        },
+        design: d,
+        trace,
+    })
+}
+
+/// The loop reports of the design over the scenario's `analysis.sensitivity_band_hz`: the
+/// base loop, and the loop with the banks' LTI equivalents if it has a bank.
+fn loop_reports(s: &Scenario, d: &Design) -> Result<(LoopReport, Option<LoopReport>), String> {
+    let fs = d.fs_hz;
     let band = s
         .analysis
         .and_then(|a| a.sensitivity_band_hz)
         .unwrap_or([1.0, 0.99 * fs / 2.0]);
-    let fail = |m: String| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m,
-    };
-    let base_cl = d.stability(false).map_err(fail)?;
+    let base_cl = d.stability(false)?;
     let base_loop = loop_report(&FnResponse(|w: f64| d.base_loop(w)), fs, band, &base_cl);
     let afc_loop = if d.has_afc() {
-        let cl = d.stability(true).map_err(fail)?;
+        let cl = d.stability(true)?;
         Some(loop_report(
             &FnResponse(|w: f64| d.afc_loop(w)),
             fs,
@@ -1472,7 +1587,12 @@ pub fn run_scenario(
     } else {
         None
     };
-    let mut afc_banks = Vec::new();
+    Ok((base_loop, afc_loop))
+}
+
+/// The report of every non-empty bank: the shared one first, then the actuators' in order.
+fn bank_reports(d: &Design) -> Vec<BankReport> {
+    let fs = d.fs_hz;
     let bank_rep = |name: &str, b: &SimBank, auto: bool, how: &'static str| {
         let lt: Vec<(f64, f64)> = b
             .channels_learning()
@@ -1487,6 +1607,7 @@ pub fn run_scenario(
             theta_source: if auto { how } else { "given" },
         }
     };
+    let mut afc_banks = Vec::new();
     if !d.shared_afc.is_empty() {
         afc_banks.push(bank_rep(
             "shared",
@@ -1505,333 +1626,112 @@ pub fn run_scenario(
             ));
         }
     }
-    let n = (s.duration_s.max(0.0) * fs).round() as usize;
-    let (simulation, trace) = if n == 0 {
-        (None, None)
-    } else {
-        let r = reference_samples(s, file, src, n)?;
-        let plants: Vec<Box<dyn sim::Plant>> = d
-            .actuators
-            .iter()
-            .map(|a| -> Result<Box<dyn sim::Plant>, String> {
-                Ok(match &a.plant {
-                    DiscretePlant::Modal { model, .. } => Box::new(ModalPlant::new(
-                        ModalZohPlant::new(model, 1.0 / fs).map_err(|e| e.to_string())?,
-                    )),
-                    DiscretePlant::Ss(_) => Box::new(SsPlant::new(&a.plant_ss)),
-                })
+    afc_banks
+}
+
+/// The design's plants stepped in closed loop with its controller (in `float`) on the
+/// reference samples `r`, with the scenario's disturbances and noise: the trace and the
+/// clipped-tick counts per actuator.
+fn simulate_design(
+    s: &Scenario,
+    d: &Design,
+    r: &[f64],
+    float: FloatType,
+) -> Result<(Trace, Vec<usize>), String> {
+    let fs = d.fs_hz;
+    let plants: Vec<Box<dyn sim::Plant>> = d
+        .actuators
+        .iter()
+        .map(|a| -> Result<Box<dyn sim::Plant>, String> {
+            Ok(match &a.plant {
+                DiscretePlant::Modal { model, .. } => Box::new(ModalPlant::new(
+                    ModalZohPlant::new(model, 1.0 / fs).map_err(|e| e.to_string())?,
+                )),
+                DiscretePlant::Ss(_) => Box::new(SsPlant::new(&a.plant_ss)),
             })
-            .collect::<Result<_, _>>()
-            .map_err(fail)?;
-        let mut plant = sim::Diagonal(plants);
-        let (tr, saturated) = match float {
-            FloatType::F64 => simulate_loop(
-                ControllerLoop::new(d.controller.clone(), s.disturbance.clone(), s.noise, fs),
+        })
+        .collect::<Result<_, _>>()?;
+    let mut plant = sim::Diagonal(plants);
+    Ok(match float {
+        FloatType::F64 => simulate_loop(
+            ControllerLoop::new(d.controller.clone(), s.disturbance.clone(), s.noise, fs),
+            &mut plant,
+            r,
+            fs,
+        ),
+        FloatType::F32 => {
+            let c32: SimController<f32> = d
+                .controller
+                .cast()
+                .ok_or("a coefficient of the design does not fit f32 (--float f32)")?;
+            simulate_loop(
+                ControllerLoop::new(Box::new(c32), s.disturbance.clone(), s.noise, fs),
                 &mut plant,
-                &r,
+                r,
                 fs,
-            ),
-            FloatType::F32 => {
-                let c32: SimController<f32> = d.controller.cast().ok_or_else(|| {
-                    fail("a coefficient of the design does not fit f32 (--float f32)".into())
-                })?;
-                simulate_loop(
-                    ControllerLoop::new(Box::new(c32), s.disturbance.clone(), s.noise, fs),
-                    &mut plant,
-                    &r,
-                    fs,
-                )
-            }
-        };
-        let win = s
-            .evaluate_last_s
-            .map_or(n / 5, |w| ((w * fs).round() as usize).min(n))
-            .max(1);
-        let start = n - win;
-        let e = tr.e.first().map_or(&[][..], |v| &v[start..]);
-        let error_rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
-        let error_max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let mut freqs: Vec<f64> = std::iter::once(&d.shared_afc)
-            .chain(d.actuators.iter().map(|a| &a.afc))
-            .flat_map(|b| bank_frequencies_hz(b, fs))
-            .chain(s.disturbance.iter().map(|x| x.frequency_hz))
-            .collect();
-        freqs.sort_by(f64::total_cmp);
-        freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        let harmonic_residuals = freqs
-            .iter()
-            .map(|&f| [f, metrics::harmonic_amplitude(e, f, fs)])
-            .collect();
-        let actuators = d
-            .actuators
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                let maxabs = |v: Option<&Vec<f64>>| {
-                    v.map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
-                };
-                let my = maxabs(tr.y.get(i));
-                ActuatorSummary {
-                    name: a.name.clone(),
-                    max_abs_output: my,
-                    stroke: a.stroke,
-                    within_stroke: a.stroke.map(|s| my <= 0.5 * s),
-                    max_abs_command: maxabs(tr.u.get(i)),
-                    command_limit: a.limit.map(|l| [l.limits().0, l.limits().1]),
-                    saturated_fraction: saturated.get(i).copied().unwrap_or(0) as f64 / n as f64,
-                }
-            })
-            .collect();
-        (
-            Some(SimSummary {
-                controller_float: float,
-                duration_s: n as f64 / fs,
-                evaluated_from_s: start as f64 / fs,
-                error_rms,
-                error_max,
-                harmonic_residuals,
-                actuators,
-            }),
-            Some(tr),
-        )
-    };
-    let warnings = warnings(&d, simulation.as_ref());
-    Ok(RunOutput {
-        report: RunReport {
-            name: s.name.clone(),
-            sample_rate_hz: fs,
-            base_loop,
-            afc_loop,
-            afc_banks,
-            simulation,
-            warnings,
-        },
-        design: d,
-        trace,
+            )
+        }
     })
 }
 
-/// The `stable` cell of the loop table: `yes`, `NO`, `marginal (F Hz)` or `UNRESOLVED`.
-pub fn stability_cell(l: &LoopReport) -> String {
-    match l.stability {
-        "stable" => "yes".to_string(),
-        "unstable" => "NO".to_string(),
-        "marginal" => format!("marginal ({} Hz)", num(l.closed_loop_max_pole_hz, 1)),
-        _ => "UNRESOLVED".to_string(),
-    }
-}
-
-/// A line explaining a marginal or unresolved verdict (`None` for stable/unstable).
-pub fn stability_note(l: &LoopReport) -> Option<String> {
-    let c = &l.stability_check;
-    let counts = |p: &PoleCounts| {
-        format!(
-            "{} ({} poles beyond |z| = 1 - {band:e}, {} beyond 1 + {band:e})",
-            p.stability,
-            p.beyond_inner,
-            p.beyond_outer,
-            band = c.marginal_band
-        )
-    };
-    match l.stability {
-        "marginal" => Some(format!(
-            "marginal: a closed-loop pole within {:e} of the unit circle, |z| = {:.9} at {} Hz: \
-             a mode that barely decays (e.g. an AFC channel with a tiny path gain at its \
-             harmonic) or lies on the circle (e.g. two AFC channels on one harmonic)",
-            c.marginal_band,
-            l.closed_loop_max_pole_magnitude,
-            num(l.closed_loop_max_pole_hz, 3)
-        )),
-        "unresolved" => Some(format!(
-            "WARNING: stability unresolved: the eigenvalues say {}, the argument principle says {}",
-            counts(&c.eigenvalues),
-            match (&c.argument_principle, &c.argument_principle_error) {
-                (Some(p), _) => counts(p),
-                (None, Some(e)) => format!("nothing ({e})"),
-                (None, None) => "nothing".to_string(),
-            }
-        )),
-        _ => None,
-    }
-}
-
-/// The human-readable summary.
-pub fn render(r: &RunReport) -> String {
-    let mut t = Table::new([
-        "",
-        "GM [dB]",
-        "at [Hz]",
-        "PM [deg]",
-        "at [Hz]",
-        "max|S| [dB]",
-        "at [Hz]",
-        "max |pole|",
-        "stable",
-    ])
-    .title(format!(
-        "scenario `{}` at {} Hz: loop analysis",
-        r.name, r.sample_rate_hz
-    ));
-    let mut row = |name: &str, l: &LoopReport| {
-        t.row([
-            name.to_string(),
-            num(l.gain_margin_db, 2),
-            opt_num(l.phase_crossover_hz, 1),
-            num(l.phase_margin_deg, 2),
-            opt_num(l.gain_crossover_hz, 1),
-            num(l.max_sensitivity_db, 2),
-            num(l.max_sensitivity_at_hz, 1),
-            num(l.closed_loop_max_pole_magnitude, 5),
-            stability_cell(l),
-        ]);
-    };
-    row("base loop", &r.base_loop);
-    if let Some(a) = &r.afc_loop {
-        row("with AFC (LTI equivalent)", a);
-    }
-    let mut out = t.render();
-    let loops = std::iter::once(("base loop", &r.base_loop))
-        .chain(r.afc_loop.as_ref().map(|a| ("with AFC", a)));
-    for (name, l) in loops {
-        if let Some(note) = stability_note(l) {
-            out.push_str(&format!("{name}: {note}\n"));
-        }
-    }
-    for b in &r.afc_banks {
-        let mut t = Table::new(["harmonic [Hz]", "lambda", "theta [deg]"])
-            .title(format!("AFC bank `{}` (theta {})", b.bank, b.theta_source));
-        for ((f, l), th) in b.harmonics_hz.iter().zip(&b.lambda).zip(&b.theta_deg) {
-            t.row([num(*f, 2), num(*l, 4), num(*th, 2)]);
-        }
-        out.push('\n');
-        out.push_str(&t.render());
-    }
-    if let Some(s) = &r.simulation {
-        let mut t = Table::new(["quantity", "value"]).title(format!(
-            "simulation: {} s, evaluated over [{}, {}] s, controller in {}",
-            s.duration_s,
-            s.evaluated_from_s,
-            s.duration_s,
-            s.controller_float.name()
-        ));
-        t.row(["error RMS".to_string(), num(s.error_rms, 5)]);
-        t.row(["error MAX".to_string(), num(s.error_max, 5)]);
-        for [f, a] in &s.harmonic_residuals {
-            t.row([format!("residual at {} Hz", num(*f, 2)), num(*a, 5)]);
-        }
-        for a in &s.actuators {
-            t.row([
-                format!("{}: max |y| (stroke)", a.name),
-                format!("{} ({})", num(a.max_abs_output, 4), opt_num(a.stroke, 4)),
-            ]);
-            t.row([
-                format!("{}: max |u| (limit), saturated", a.name),
-                format!(
-                    "{} ({}), {:.2} %",
-                    num(a.max_abs_command, 4),
-                    a.command_limit
-                        .map_or("-".to_string(), |l| format!("{}..{}", l[0], l[1])),
-                    100.0 * a.saturated_fraction
-                ),
-            ]);
-        }
-        out.push('\n');
-        out.push_str(&t.render());
-    }
-    out
-}
-
-/// Writes `trace.csv`, `error.svg`, `outputs.svg` and `sensitivity.svg` of a run into `dir`
-/// (created). The files are first written into a temporary sibling directory, then renamed,
-/// so `dir` never holds a half-written set.
-pub fn write_outputs(out: &RunOutput, dir: &Path) -> Result<(), String> {
-    crate::staging::write_staged(dir, |tmp| write_into(out, tmp))
-}
-
-fn write_into(out: &RunOutput, dir: &Path) -> Result<(), String> {
-    let w = |name: &str, text: &str| {
-        std::fs::write(dir.join(name), text).map_err(|e| format!("cannot write {name}: {e}"))
-    };
-    let fs = out.design.fs_hz;
-    let freqs: Vec<f64> = (0..600)
-        .map(|i| 10f64.powf(0.0 + (fs / 2.0 * 0.99).log10() * i as f64 / 599.0))
+/// The simulation's summary over the scenario's evaluation window (`evaluate_last_s`, default
+/// the last 20 %): error RMS and maximum, the residual at every bank and disturbance
+/// frequency, and per actuator its output, command and clipped fraction.
+fn sim_summary(
+    s: &Scenario,
+    d: &Design,
+    tr: &Trace,
+    saturated: &[usize],
+    float: FloatType,
+) -> SimSummary {
+    let fs = d.fs_hz;
+    let n = tr.len();
+    let win = s
+        .evaluate_last_s
+        .map_or(n / 5, |w| ((w * fs).round() as usize).min(n))
+        .max(1);
+    let start = n - win;
+    let e = tr.e.first().map_or(&[][..], |v| &v[start..]);
+    let error_rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    let error_max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let mut freqs: Vec<f64> = std::iter::once(&d.shared_afc)
+        .chain(d.actuators.iter().map(|a| &a.afc))
+        .flat_map(|b| bank_frequencies_hz(b, fs))
+        .chain(s.disturbance.iter().map(|x| x.frequency_hz))
         .collect();
-    let s_db = |l: &dyn Fn(f64) -> Complex<f64>| -> Vec<f64> {
-        freqs
-            .iter()
-            .map(|f| {
-                let w = 2.0 * std::f64::consts::PI * f / fs;
-                -20.0 * (Complex::new(1.0, 0.0) + l(w)).norm().log10()
-            })
-            .collect()
-    };
-    let mut p = Panel::new(
-        "|S| = |1/(1+L)|",
-        Axis::log("frequency [Hz]"),
-        Axis::linear("gain [dB]"),
-    );
-    p.push(Series::line(
-        "base loop",
-        freqs.clone(),
-        s_db(&|w| out.design.base_loop(w)),
-    ));
-    if out.design.has_afc() {
-        p.push(Series::line(
-            "with AFC",
-            freqs.clone(),
-            s_db(&|w| out.design.afc_loop(w)),
-        ));
-    }
-    w(
-        "sensitivity.svg",
-        &Figure::new("sensitivity").panel(p).render(),
-    )?;
-    if let Some(tr) = &out.trace {
-        let t: Vec<f64> = (0..tr.len()).map(|k| tr.t(k)).collect();
-        let e = tr.e.first().cloned().unwrap_or_default();
-        let pe = Panel::new(
-            "error e = r - y",
-            Axis::linear("time [s]"),
-            Axis::linear("error"),
-        )
-        .with(Series::line("e", t.clone(), e));
-        w(
-            "error.svg",
-            &Figure::new(&format!("{}: error", out.report.name))
-                .panel(pe)
-                .render(),
-        )?;
-        let mut py = Panel::new(
-            "outputs",
-            Axis::linear("time [s]"),
-            Axis::linear("displacement"),
-        );
-        if let Some(r) = tr.r.first() {
-            py.push(Series::dashed("r", t.clone(), r.clone()));
-        }
-        for (a, y) in out.design.actuators.iter().zip(&tr.y) {
-            py.push(Series::line(&format!("y {}", a.name), t.clone(), y.clone()));
-        }
-        w(
-            "outputs.svg",
-            &Figure::new(&format!("{}: outputs", out.report.name))
-                .panel(py)
-                .render(),
-        )?;
-        let mut csv = String::from("t_s,r,e");
-        for a in &out.design.actuators {
-            csv.push_str(&format!(",y_{0},u_{0}", a.name));
-        }
-        csv.push('\n');
-        for k in 0..tr.len() {
-            csv.push_str(&format!("{},{},{}", tr.t(k), tr.r[0][k], tr.e[0][k]));
-            for (y, u) in tr.y.iter().zip(&tr.u) {
-                csv.push_str(&format!(",{},{}", y[k], u[k]));
+    freqs.sort_by(f64::total_cmp);
+    freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let harmonic_residuals = freqs
+        .iter()
+        .map(|&f| [f, metrics::harmonic_amplitude(e, f, fs)])
+        .collect();
+    let actuators = d
+        .actuators
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let maxabs = |v: Option<&Vec<f64>>| {
+                v.map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
+            };
+            let my = maxabs(tr.y.get(i));
+            ActuatorSummary {
+                name: a.name.clone(),
+                max_abs_output: my,
+                stroke: a.stroke,
+                within_stroke: a.stroke.map(|s| my <= 0.5 * s),
+                max_abs_command: maxabs(tr.u.get(i)),
+                command_limit: a.limit.map(|l| [l.limits().0, l.limits().1]),
+                saturated_fraction: saturated.get(i).copied().unwrap_or(0) as f64 / n as f64,
             }
-            csv.push('\n');
-        }
-        w("trace.csv", &csv)?;
+        })
+        .collect();
+    SimSummary {
+        controller_float: float,
+        duration_s: n as f64 / fs,
+        evaluated_from_s: start as f64 / fs,
+        error_rms,
+        error_max,
+        harmonic_residuals,
+        actuators,
     }
-    let json = serde_json::to_string_pretty(&out.report).map_err(|e| e.to_string())?;
-    w("report.json", &(json + "\n"))
 }
