@@ -256,7 +256,8 @@ fn dispatch(
 ) -> Result<String, RunError> {
     crate::progress::set_enabled(!inv.json);
     match &inv.command {
-        Command::Help => Ok(cli::USAGE.to_string()),
+        Command::Help(text) => Ok(text.clone()),
+        Command::Completions(shell) => Ok(cli::completions(*shell)),
         Command::DesignNotch {
             fs_hz,
             f0_hz,
