@@ -665,7 +665,7 @@ fn compiles_warning_free_as_c_cpp_and_for_cortex_m4() {
     }
 }
 
-/// The flags: `--help` lists the format, `--cmsis` and `--prefix`/`--out` are checked.
+/// The flags: `export --help` lists the format, `--cmsis` and `--prefix`/`--out` are checked.
 #[test]
 fn command_line_flags_are_listed_and_checked() {
     let help = nanoservo(&["export", "--help"]);
@@ -676,9 +676,10 @@ fn command_line_flags_are_listed_and_checked() {
     );
     let f = "scenarios/afc_diso.toml";
     for (args, msg) in [
+        // `run` has no --cmsis: clap's one line, pointing at run's own help
         (
             &["run", f, "--cmsis"][..],
-            "--cmsis only applies to `export --format c-module`",
+            "unexpected argument '--cmsis' (try 'nanoservo run --help')",
         ),
         (
             &["export", f, "--format", "c", "--cmsis"][..],

@@ -8,6 +8,7 @@ mod afc_diso_closed_loop;
 mod anti_windup;
 mod c_module;
 mod cli;
+mod cli_help;
 mod dcf;
 mod export_roundtrip;
 mod firmware_reference;
