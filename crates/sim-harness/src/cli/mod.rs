@@ -175,11 +175,8 @@ where
         Ok(cli) => invocation(cli),
         Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
             // clap stops at --help wherever it is: a --json anywhere would go unnoticed
-            let options = args.iter().take_while(|a| *a != "--");
-            if options
-                .into_iter()
-                .any(|a| a == "--json" || a.starts_with("--json="))
-            {
+            let mut options = args.iter().take_while(|a| *a != "--");
+            if options.any(|a| a == "--json" || a.starts_with("--json=")) {
                 return err("--json does not apply to --help or --version (they print text)");
             }
             Ok(Invocation {
