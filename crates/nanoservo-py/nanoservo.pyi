@@ -243,6 +243,23 @@ class AfcBank:
     @property
     def dtype(self) -> np.dtype: ...
 
+class AfcChannel:
+    """One AFC channel (AFC-DISO paper, eqs. (12)/(13)) at freq_hz (Hz, a whole harmonic of
+    a period at fs_hz), step size lambda_ (> 0), phase theta_deg (degrees); learn, then
+    output. LTI equivalent, eq. (14): λ (cos θ − cos(ωT + θ) z^-1) / (1 − 2 cos ωT z^-1 + z^-2)."""
+
+    def __init__(
+        self, freq_hz: float, fs_hz: float, lambda_: float, theta_deg: float, dtype: _DType = None
+    ) -> None: ...
+    def process(self, e: _Signal) -> np.ndarray:
+        """One tick per error sample; the channel's output u in the block's dtype."""
+    def reset(self) -> None: ...
+    @property
+    def harmonic_of_period(self) -> Tuple[int, int]:
+        """(h, M): the channel runs at h·fs/M Hz."""
+    @property
+    def dtype(self) -> np.dtype: ...
+
 class DcfDesign:
     """The DCF paper's 2-DOF design of the dual-stage actuator (Section III-B): plant
     G₁ = k₁/s² (LM), G₂ = k₂/(s² + a s + b) (PA), y = y₁ + y₂ (µm; inputs V); block

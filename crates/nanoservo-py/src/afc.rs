@@ -2,6 +2,7 @@
 //! numpy arrays: channels designed by `diso_plant::afc::bank_hz`, run by `afc_core::AfcBank`.
 
 use crate::arrays::{map_samples, parse_dtype, value_error, vec_f64, Float};
+use afc_core::afc::{AfcChannel as Channel, AfcChannelState};
 use afc_core::{AfcBank as Bank, AfcBankState};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
@@ -195,6 +196,105 @@ impl AfcBank {
         };
         let (p, q): (Vec<f64>, Vec<f64>) = pq.into_iter().unzip();
         (p.into_pyarray(py), q.into_pyarray(py))
+    }
+
+    /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.
+    #[getter]
+    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("numpy")?
+            .getattr("dtype")?
+            .call1((self.float.name(),))
+    }
+}
+
+/// One AFC channel (eqs. (12)/(13) of the AFC-DISO paper) at `freq_hz` (Hz, inside
+/// (0, fs/2), a whole harmonic of a period of at most 2^28 samples at `fs_hz`), step size
+/// `lambda_` (> 0) and phase `theta_deg` (degrees): it learns `p`, `q` from the error and
+/// outputs `p cos ωk + q sin ωk` (learn, then output). LTI equivalent, eq. (14):
+/// `λ (cos θ − cos(ωT + θ) z^-1) / (1 − 2 cos ωT z^-1 + z^-2)`. Leakage 0, no amplitude
+/// limit; the phase is an integer count (exact period). `dtype` as `AfcBank`'s.
+///
+/// Raises ValueError with the library's message for a bad frequency, λ or θ.
+#[pyclass(module = "nanoservo")]
+pub struct AfcChannel {
+    run: ChannelRun,
+    float: Float,
+}
+
+enum ChannelRun {
+    F32(Channel<f32>, AfcChannelState<f32>),
+    F64(Channel<f64>, AfcChannelState<f64>),
+}
+
+#[pymethods]
+impl AfcChannel {
+    #[new]
+    #[pyo3(signature = (freq_hz, fs_hz, lambda_, theta_deg, dtype = None))]
+    fn new(
+        py: Python<'_>,
+        freq_hz: f64,
+        fs_hz: f64,
+        lambda_: f64,
+        theta_deg: f64,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let float = parse_dtype(py, dtype)?;
+        let bank =
+            diso_plant::afc::bank_hz::<1>(&[freq_hz], fs_hz, &[lambda_], &[theta_deg.to_radians()])
+                .map_err(value_error)?;
+        let ch = bank
+            .channel(0)
+            .ok_or_else(|| PyValueError::new_err("AFC channel: no channel designed"))?;
+        let run = match float {
+            Float::F64 => ChannelRun::F64(ch, AfcChannelState::new()),
+            Float::F32 => ChannelRun::F32(
+                ch.cast()
+                    .ok_or_else(|| PyValueError::new_err("a channel constant does not fit f32"))?,
+                AfcChannelState::new(),
+            ),
+        };
+        Ok(Self { run, float })
+    }
+
+    /// One tick per sample of the error `e` (1-D, converted to the block's dtype): returns
+    /// the channel's output `u` (the block's dtype). Learning and phase carry over between
+    /// calls. A NaN/inf error counts as 0.
+    fn process<'py>(
+        &mut self,
+        py: Python<'py>,
+        e: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match &mut self.run {
+            ChannelRun::F32(c, s) => map_samples::<f32>(py, e, |e, u| {
+                for (u, &e) in u.iter_mut().zip(e) {
+                    *u = c.tick(s, e);
+                }
+            })?
+            .into_any(),
+            ChannelRun::F64(c, s) => map_samples::<f64>(py, e, |e, u| {
+                for (u, &e) in u.iter_mut().zip(e) {
+                    *u = c.tick(s, e);
+                }
+            })?
+            .into_any(),
+        })
+    }
+
+    /// Learned coefficients and phase back to zero.
+    fn reset(&mut self) {
+        match &mut self.run {
+            ChannelRun::F32(_, s) => *s = AfcChannelState::new(),
+            ChannelRun::F64(_, s) => *s = AfcChannelState::new(),
+        }
+    }
+
+    /// `(harmonic h, period M)`: the channel runs at `h·fs/M` Hz.
+    #[getter]
+    fn harmonic_of_period(&self) -> (u32, u32) {
+        match &self.run {
+            ChannelRun::F32(c, _) => (c.oscillator().harmonic(), c.oscillator().period()),
+            ChannelRun::F64(c, _) => (c.oscillator().harmonic(), c.oscillator().period()),
+        }
     }
 
     /// The arithmetic, `numpy.dtype('float32')` or `numpy.dtype('float64')`.

@@ -37,6 +37,7 @@ fn nanoservo_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<hysteresis::HysteresisCompensator>()?;
     m.add_class::<controller::MisoController>()?;
     m.add_class::<afc::AfcBank>()?;
+    m.add_class::<afc::AfcChannel>()?;
     m.add_function(wrap_pyfunction!(design::design_notch, m)?)?;
     m.add_function(wrap_pyfunction!(design::c2d, m)?)?;
     m.add_function(wrap_pyfunction!(design::freqresp, m)?)?;

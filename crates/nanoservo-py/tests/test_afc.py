@@ -69,3 +69,25 @@ def test_bad_banks_raise_value_error():
         ns.AfcBank([1000.0], FS, [1e-3], [0.0])  # at Nyquist
     with pytest.raises(ValueError):
         ns.AfcBank([10.0], FS, [0.0], [0.0])  # λ must be > 0
+
+
+@pytest.mark.parametrize("f_hz, lam, theta", [(10.0, 2.5e-3, -11.23), (137.5, 1e-2, 60.0)])
+def test_single_channel_equals_its_lti_equivalent(f_hz, lam, theta):
+    # The same bound as the bank's: |Δu| ≤ n · 16 ε · λ · Σ|e|.
+    e = np.random.default_rng(7).standard_normal(3000)
+    ch = ns.AfcChannel(f_hz, FS, lam, theta)
+    h, m = ch.harmonic_of_period
+    assert h * FS / m == pytest.approx(f_hz, rel=1e-12)
+    u = ch.process(e)
+    ref = ss.lfilter(*lti_equivalent(f_hz, lam, theta), e)
+    bound = len(e) * 16 * np.finfo(float).eps * lam * np.abs(e).sum()
+    assert np.max(np.abs(u - ref)) <= bound
+    # f32: the firmware's arithmetic, within its rounding of the f64 channel
+    u32 = ns.AfcChannel(f_hz, FS, lam, theta, dtype=np.float32).process(e)
+    assert u32.dtype == np.float32
+    assert np.max(np.abs(u32 - u)) <= len(e) * 16 * np.finfo(np.float32).eps * lam * np.abs(e).sum()
+    # state persists between calls and reset() clears it
+    ch.reset()
+    np.testing.assert_array_equal(np.r_[ch.process(e[:1000]), ch.process(e[1000:])], u)
+    with pytest.raises(ValueError, match="AFC"):
+        ns.AfcChannel(1500.0, FS, lam, theta)

@@ -86,3 +86,18 @@ def test_errors_are_value_errors():
         ns.closed_loop_stability([1.0], [0.0, 1.0], FS)
     with pytest.raises(ValueError):
         ns.closed_loop_stability([-1.0], [1.0], FS)  # 1 + L(∞) = 0: algebraic loop
+
+
+@pytest.mark.parametrize("delay", [1, 10, 16, 25])
+@pytest.mark.parametrize("gain", [0.5, 0.95, 1.2])
+def test_pure_delay_loop_poles_all_on_one_circle(delay, gain):
+    """L = gain z^-delay: every closed-loop pole on |z| = gain^(1/delay) (the case where the
+    QR iteration stalls without a shift); stable below gain 1, unstable above."""
+    num = np.r_[np.zeros(delay), gain]
+    r = ns.closed_loop_stability(num, [1.0], FS)
+    expected = gain ** (1.0 / delay)
+    assert r["max_pole_magnitude"] == pytest.approx(expected, rel=1e-9)
+    assert r["verdict"] == ("stable" if gain < 1.0 else "unstable")
+    np.testing.assert_allclose(
+        np.sort(np.abs(r["eigenvalues"])), np.full(delay, expected), rtol=1e-9
+    )
