@@ -12,7 +12,9 @@ pub mod progress;
 pub mod report;
 pub mod run;
 pub mod run_report;
-pub mod scenario_file;
+/// The scenario-file schema and its `--set` overrides: the `scenario-file` crate, below this
+/// one (re-exported under the module name the rest of this crate and its users know).
+pub use scenario_file;
 pub mod scenarios;
 pub mod sections;
 pub mod sim;

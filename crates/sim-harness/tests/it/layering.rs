@@ -2,8 +2,9 @@
 //! can be split along these seams). Reads the sources and fails if a module names a module
 //! above it — in a `use`, a path or a doc link alike (`crate::X` anywhere in the file).
 //!
-//! The layers, bottom up: the schema (`scenario_file`), the paper-independent stages
-//! (`stages`), the export writers (`export`), `run`/`export` of a section (`sections`), the
+//! The layers, bottom up: the schema (`scenario_file`, since it imports nothing of this crate
+//! its own crate `scenario-file` below it, where cargo keeps the edge pointing down), the
+//! paper-independent stages (`stages`), the export writers (`export`), `run`/`export` of a section (`sections`), the
 //! papers' reproductions (`scenarios`), the command line (`commands`, `cli`). The simulations
 //! of `run` and `sweep` return data; `run_report` and `sweep_report` render it.
 
@@ -12,17 +13,6 @@ use std::path::{Path, PathBuf};
 
 /// `(files under src/ whose path starts with this, modules they must not name)`.
 const RULES: &[(&str, &[&str])] = &[
-    (
-        "scenario_file",
-        &[
-            "stages",
-            "scenarios",
-            "sections",
-            "export",
-            "commands",
-            "cli",
-        ],
-    ),
     (
         "stages",
         &["scenarios", "sections", "export", "commands", "cli"],

@@ -8,7 +8,7 @@
 //! its true decoupler `D_x = P_xy/P_xx = κ (s/ω_z + 1)/(s/ω_p + 1) · Π (s + z̄)/(z − s)`, the
 //! product over the right-half-plane zeros `z` of the direct path (for eq. (24) the single
 //! all-pass `(a + s)/(a − s)`), so the model-based decoupler is unstable — the case the FIR
-//! decoupler is for ([`diso_plant::presets::miic::Coupling`]).
+//! decoupler is for (`diso_plant::presets::miic::Coupling`).
 //!
 //! The common top-level keys in a `[coupled]` file: `sample_rate_hz` (Hz), `duration_s` (the
 //! settling time of every trial before its two recorded periods, s; 0 = design and analysis

@@ -1,4 +1,6 @@
-//! The scenario-file schema (TOML) read by `nanoservo run` and `nanoservo export`.
+//! The scenario-file schema (TOML) read by `nanoservo run` and `nanoservo export`, and its
+//! `--set PATH=VALUE` overrides ([`overrides`]): the types every section of a file
+//! deserializes into, validated as far as a value alone can be, with each error at its line.
 //!
 //! A scenario describes a stage: the sample rate, one or more actuators (plant, main
 //! controller, notch cascade, command limit, optional AFC bank) whose displacements **add**
@@ -126,7 +128,7 @@ pub struct Plant {
     pub modes: Option<Vec<ModeEntry>>,
     /// `modal`: added mass as a ratio μ of the modal mass (≥ 0, default 0): every modal
     /// frequency scales by `1/√(1+μ)`, DC gain and ζ unchanged
-    /// ([`diso_plant::ModalSum::mass_loaded`]; the AFC-DISO paper's robustness test). The
+    /// (`diso_plant::ModalSum::mass_loaded`; the AFC-DISO paper's robustness test). The
     /// parameter `nanoservo sweep --param actuator[i].plant.added_mass_ratio` varies.
     pub added_mass_ratio: Option<f64>,
     /// `tf`: numerator, descending powers of `s`.
@@ -234,7 +236,7 @@ pub struct AfcSpec {
     /// Optional period `M` of the reference in samples: every harmonic must then be an exact
     /// multiple `h · fs / M` and its oscillator steps `h` counts out of `M` (exactly periodic,
     /// [`afc_core::AfcChannel::from_period`]); without it, the smallest period holding every
-    /// harmonic ([`diso_plant::afc::period_of`]).
+    /// harmonic (`diso_plant::afc::period_of`).
     pub period_samples: Option<u32>,
 }
 

@@ -17,9 +17,9 @@
 //! [`validate`] checks everything (parameter sets with
 //! [`afc_core::hysteresis_compensator::check_ch_params`], names, ranges) and returns the typed
 //! [`Setup`]; every problem is a [`SetupError`] located in the file
-//! ([`crate::scenario_file::located`]).
+//! ([`crate::located`]).
 
-use crate::scenario_file::{located, Scenario, ScenarioError};
+use crate::{located, Scenario, ScenarioError};
 use afc_core::hysteresis_compensator::ChParamError;
 use core::fmt;
 use hysteresis::ChParams;
