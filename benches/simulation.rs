@@ -26,7 +26,7 @@ mod coefficients;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use diso_plant::presets::afc_diso as preset;
 use diso_plant::ModalZohPlant;
-use sim_harness::scenarios::afc_diso::closed_loop as reproduction;
+use papers::afc_diso::closed_loop as reproduction;
 use std::hint::black_box;
 
 /// Ticks per iteration: 4 s at 2 kHz.
@@ -60,8 +60,7 @@ fn simulation(c: &mut Criterion) {
     // What `nanoservo run` / `reproduce afc-diso` run: the simulator's controller type
     // (`SimController<f64>`, capacities for any scenario file, unused sections as identity),
     // `ControllerLoop` and `sim::simulate` with the trace recorded.
-    let setup =
-        sim_harness::scenarios::afc_diso::setup::Setup::paper().expect("scenarios/afc_diso.toml");
+    let setup = papers::afc_diso::setup::Setup::paper().expect("scenarios/afc_diso.toml");
     let sim_ctl = setup
         .controller(reproduction::Scheme::Previous)
         .expect("previous");

@@ -1,13 +1,13 @@
 //! Shared by the benches: the deterministic excitation and the AFC-DISO controllers of the
 //! reproduction — the `f64` design `nanoservo run scenarios/afc_diso.toml` simulates
-//! (`sim_harness::scenarios::afc_diso::closed_loop::controller`), cast to float `F` at the
+//! (`papers::afc_diso::closed_loop::controller`), cast to float `F` at the
 //! firmware's fixed capacities (2 actuators, 2 controller sections, 4 notches, the banks'
 //! lengths), i.e. the `afc_core::miso::MisoController` the Cortex-M4F firmware links.
 #![allow(dead_code)]
 
 use afc_core::miso::MisoController;
 use num_traits::Float;
-use sim_harness::scenarios::afc_diso::closed_loop::{controller, Scheme};
+use papers::afc_diso::closed_loop::{controller, Scheme};
 
 /// Ticks per benchmark iteration.
 pub const BLOCK: usize = 1024;

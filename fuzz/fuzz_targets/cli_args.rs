@@ -5,7 +5,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &str| {
     let args: Vec<String> = data.split('\0').map(str::to_string).collect();
-    if let Err(e) = sim_harness::cli::parse(args) {
+    if let Err(e) = nanoservo_cli::cli::parse(args) {
         assert_eq!(e.to_string().lines().count(), 1);
     }
 });

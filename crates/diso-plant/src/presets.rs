@@ -12,7 +12,7 @@
 /// **generated** from it (`presets/afc_diso_data.rs`, by `sim-harness`'s `sourcegen::afc_diso`;
 /// a test fails when they are out of date), and so is afc-core's test copy
 /// (`afc-core/src/testing/afc_diso_paper_data.rs`). Edit the scenario file, then run
-/// `UPDATE_GENERATED=1 cargo test -p sim-harness --test sourcegen_afc_diso`. The paper's
+/// `cargo run -p papers --bin sourcegen`. The paper's
 /// printed *results* kept for comparison (Tables 3b/4b, eq. (6) as printed) are hand-written
 /// here.
 ///

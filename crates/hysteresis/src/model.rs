@@ -103,8 +103,8 @@ impl TableISet {
 }
 
 // `TABLE_I`: generated from `scenarios/hysteresis.toml` (its `[[hysteresis.set]]` entries) by
-// `sim-harness` (`src/sourcegen/hysteresis.rs`); `UPDATE_GENERATED=1 cargo test -p sim-harness
-// --test sourcegen_hysteresis` rewrites it, and that test fails when it is out of date.
+// the `papers` crate (`src/sourcegen/hysteresis.rs`); `cargo run -p papers --bin sourcegen`
+// rewrites it, and the test `sourcegen_hysteresis` fails when it is out of date.
 include!("table_i.rs");
 
 /// The plant of eq. (1) (with `x = w`, eq. (9)): state `w` (µm) and the last input `u` (V).

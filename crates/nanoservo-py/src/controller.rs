@@ -65,7 +65,7 @@ impl MisoController {
         let name = path_arg(path)?;
         let sets = set_pairs(overrides)?;
         let design = py.detach(|| {
-            let (sc, src) = sim_harness::commands::load_scenario(Path::new(&name), &sets)
+            let (sc, src) = nanoservo_cli::commands::load_scenario(Path::new(&name), &sets)
                 .map_err(|e| e.to_string())?;
             if sc.actuator.as_ref().is_none_or(|a| a.get_ref().is_empty()) {
                 return Err(format!(

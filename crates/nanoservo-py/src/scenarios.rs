@@ -1,6 +1,6 @@
 //! Scenario files and paper reproductions: the `nanoservo run / reproduce / export` commands
 //! run in-process through the command line's own entry point
-//! (`sim_harness::commands::run_args`), so the JSON is the very string the CLI prints.
+//! (`nanoservo_cli::commands::run_args`), so the JSON is the very string the CLI prints.
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -10,7 +10,7 @@ use std::path::PathBuf;
 /// A command's error as the CLI reports it: `ValueError` for bad arguments, models and
 /// scenario files (exit code 2), `RuntimeError` for a failed run (exit code 1); the message
 /// is the CLI's one line (without the `nanoservo: error: ` prefix).
-fn run_error(e: sim_harness::commands::RunError) -> PyErr {
+fn run_error(e: nanoservo_cli::commands::RunError) -> PyErr {
     if e.exit_code() == 1 {
         PyRuntimeError::new_err(e.to_string())
     } else {
@@ -21,7 +21,7 @@ fn run_error(e: sim_harness::commands::RunError) -> PyErr {
 /// Runs the command line `args` (after the program name) with the GIL released and returns
 /// its standard output.
 pub fn cli_text(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
-    py.detach(|| sim_harness::commands::run_args(args))
+    py.detach(|| nanoservo_cli::commands::run_args(args))
         .map_err(run_error)
 }
 
@@ -147,10 +147,7 @@ pub fn reproduce<'py>(
 /// The names `reproduce` accepts (besides `"all"`), in the CLI's order.
 #[pyfunction]
 pub fn reproduction_names() -> Vec<&'static str> {
-    sim_harness::scenarios::REGISTRY
-        .iter()
-        .map(|r| r.name)
-        .collect()
+    papers::REGISTRY.iter().map(|r| r.name).collect()
 }
 
 /// `nanoservo export FILE --format F --convention C [--set PATH=VALUE]...`: every designed

@@ -3,7 +3,7 @@
 The CLI is built once per session with cargo (release, as the README's commands run it), so
 the comparisons run the binary of the same checkout the module was built from. `.ci/run`
 sets NANOSERVO_BIN to the binary its test step has just built from the same checkout (a
-`cargo build -p sim-harness` there would rebuild it with other features).
+`cargo build -p nanoservo-cli` there would rebuild it with other features).
 """
 
 import json
@@ -32,9 +32,9 @@ def cli():
 
 
 def build_cli():
-    """`cargo build --release -p sim-harness --bin nanoservo`; the binary's path."""
+    """`cargo build --release -p nanoservo-cli --bin nanoservo`; the binary's path."""
     subprocess.run(
-        ["cargo", "build", "--release", "-p", "sim-harness", "--bin", "nanoservo"],
+        ["cargo", "build", "--release", "-p", "nanoservo-cli", "--bin", "nanoservo"],
         cwd=ROOT,
         check=True,
     )

@@ -134,7 +134,7 @@ def test_eq15_with_the_continuous_plant_matches_table5_to_3_degrees():
     rms = np.sqrt(np.mean(wrap_deg(got - np.asarray(TABLE5_DEG)) ** 2))
     print(f"eq. (15), continuous plant, vs Table 5: {rms:.2f} deg rms")
     assert rms < 4.0
-    golden = json.loads((ROOT / "crates/sim-harness/tests/data/reproduce_all.json").read_text())
+    golden = json.loads((ROOT / "crates/nanoservo-cli/tests/data/reproduce_all.json").read_text())
     recorded = golden["afc-diso"]["closed_loop"]["theta_eq15_deg"]
     assert np.max(np.abs(wrap_deg(got - np.asarray(recorded)))) <= 1e-6
 
@@ -158,7 +158,7 @@ def test_eq15_on_the_papers_loop_against_numpy_and_table5():
     # and it is the loop of `nanoservo reproduce afc-diso` (its ZOH θ, recorded in the golden
     # snapshot of the reproductions): both are exact per-mode ZOH, computed by different code
     # (scipy's expm vs diso_plant's modal ZOH), ~1e-12; 1e-6°.
-    golden = json.loads((ROOT / "crates/sim-harness/tests/data/reproduce_all.json").read_text())
+    golden = json.loads((ROOT / "crates/nanoservo-cli/tests/data/reproduce_all.json").read_text())
     recorded = golden["afc-diso"]["closed_loop"]["theta_eq15_zoh_deg"]
     assert np.max(np.abs(wrap_deg(got - np.asarray(recorded)))) <= 1e-6
 
@@ -189,7 +189,7 @@ def test_eq20_21_on_the_papers_loop_is_the_recorded_reproduction():
         cn = h_at(np.asarray(c[0]), np.asarray(c[1]), w) * np.prod([h_at(b, a, w) for b, a in n], axis=0)
         refs += list(-np.degrees(np.angle(p / (1 + cn * p))))
     assert np.max(np.abs(wrap_deg(np.asarray(got) - refs))) <= 1e-9
-    golden = json.loads((ROOT / "crates/sim-harness/tests/data/reproduce_all.json").read_text())
+    golden = json.loads((ROOT / "crates/nanoservo-cli/tests/data/reproduce_all.json").read_text())
     recorded = golden["afc-diso"]["closed_loop"]["theta_eq20_21_deg"]
     assert np.max(np.abs(wrap_deg(np.asarray(got) - recorded))) <= 1e-6
 

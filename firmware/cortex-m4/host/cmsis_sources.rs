@@ -2,7 +2,7 @@
 //! ([`VERSION`], pinned by its SHA-256), downloaded with `pip download` into a cache folder
 //! (never committed) and unpacked there; later calls reuse it. Shared by the firmware's build
 //! script (`host/cmsis_dsp.rs`, the peer benchmarks) and the C-module test of `sim-harness`
-//! (`crates/sim-harness/tests/it/c_module.rs`, which includes this file by path).
+//! (`crates/nanoservo-cli/tests/it/c_module.rs`, which includes this file by path).
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -26,7 +26,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex;
 
 /// The paper's numbers, generated from `scenarios/miic.toml` by
-/// `sim-harness/src/sourcegen/miic.rs` (the scenario file is their single source).
+/// `papers/src/sourcegen/miic.rs` (the scenario file is their single source).
 mod data {
     use super::Coupling;
     include!("miic_data.rs");

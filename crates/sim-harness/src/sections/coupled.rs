@@ -28,17 +28,17 @@
 use super::SectionOutput;
 use crate::export::{self as ex, Convention, Format};
 use crate::progress::Progress;
-use crate::report::{num, Table};
 use crate::scenario_file::coupled::CoupledSection;
 use crate::scenario_file::{unlocated, Scenario, ScenarioError};
 use crate::stages::coupled::{
     axis_loop_analysis, configs_of, design_dfdc, run_config, trajectory, trials_of, ConfigRun,
     DfdcResult, Setup, Trajectory,
 };
-use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::Iir;
 use diso_plant::DiscreteSs;
 use nalgebra::DMatrix;
+use report::svg::{Axis, Figure, Panel, Series};
+use report::table::{num, Table};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::fmt::Write as _;

@@ -30,11 +30,9 @@
 
 use super::SectionOutput;
 use crate::export::{Convention, Format};
-use crate::report::{num, opt_num, Table};
 use crate::scenario_file::dual_stage::{DualStageSection, DualStageSetup, StageKind};
 use crate::scenario_file::{located, Scenario, ScenarioError};
 use crate::sim::{simulate, Controller, Plant, Trace};
-use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::Complex;
 use dcf::design::{
     jw, DisoPlant, ExactPlant, HalfSineShock, ShockFilter, TwoDofDesign, PAPER_PLANT_SUBSTEPS,
@@ -42,6 +40,8 @@ use dcf::design::{
 };
 use dcf::{DsaController, DsaState, Mode, RawCoefficients};
 use nalgebra::DMatrix;
+use report::svg::{Axis, Figure, Panel, Series};
+use report::table::{num, opt_num, Table};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use toml::Spanned;

@@ -24,15 +24,15 @@
 
 use super::SectionOutput;
 use crate::export::{self as ex, Convention, Format};
-use crate::report::{num, Table};
 use crate::scenario_file::hysteresis::{validate, HysteresisSection, Setup};
 use crate::scenario_file::{located, Scenario, ScenarioError};
 use crate::stages::hysteresis::trace::{csv, last_period};
 use crate::stages::hysteresis::{design_stage, simulate_stage, Feedforward, Periodic, StageDesign};
-use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::hysteresis_compensator::ChCoefficients;
 use afc_core::Biquad;
 use hysteresis::FirstOrderLowpass;
+use report::svg::{Axis, Figure, Panel, Series};
+use report::table::{num, Table};
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
 

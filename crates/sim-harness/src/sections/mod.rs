@@ -20,21 +20,9 @@ pub struct SectionOutput {
     pub json: serde_json::Value,
     /// The human-readable summary.
     pub text: String,
-    /// Files for `--out DIR` (name, bytes): figures, CSV traces, `report.json`.
+    /// Files for `--out DIR` (name, bytes): figures, CSV traces, `report.json`; the command
+    /// line writes them.
     pub files: Vec<(String, Vec<u8>)>,
-}
-
-impl SectionOutput {
-    /// Writes [`Self::files`] into `dir`, all or nothing ([`crate::staging`]).
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
-        crate::staging::write_staged(dir, |tmp| {
-            for (name, bytes) in &self.files {
-                std::fs::write(tmp.join(name), bytes)
-                    .map_err(|e| format!("cannot write {name}: {e}"))?;
-            }
-            Ok(())
-        })
-    }
 }
 
 fn sections_present(s: &Scenario) -> usize {

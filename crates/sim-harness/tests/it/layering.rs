@@ -1,50 +1,23 @@
-//! The module layering of `sim-harness` (issue 15 §1: imports point down only, so the crate
-//! can be split along these seams). Reads the sources and fails if a module names a module
-//! above it — in a `use`, a path or a doc link alike (`crate::X` anywhere in the file).
+//! The module layering inside `sim-harness` (issue 15 §1: imports point down only). Between
+//! crates cargo keeps every edge pointing down (`scenario-file`, `report` ← `sim-harness` ←
+//! `papers` ← `nanoservo-cli`); inside this crate this test does: it reads the sources and
+//! fails if a module names a module above it — in a `use`, a path or a doc link alike
+//! (`crate::X` anywhere in the file).
 //!
-//! The layers, bottom up: the schema (`scenario_file`, since it imports nothing of this crate
-//! its own crate `scenario-file` below it, where cargo keeps the edge pointing down), the
-//! paper-independent stages (`stages`), the export writers (`export`), `run`/`export` of a section (`sections`), the
-//! papers' reproductions (`scenarios`), the command line (`commands`, `cli`). The simulations
-//! of `run` and `sweep` return data; `run_report` and `sweep_report` render it.
+//! The layers, bottom up: the paper-independent stages (`stages`), the export writers
+//! (`export`), `run`/`export` of a section (`sections`). The simulations of `run` and `sweep`
+//! return data; their text and files are the command line's (`nanoservo-cli`).
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// `(files under src/ whose path starts with this, modules they must not name)`.
 const RULES: &[(&str, &[&str])] = &[
-    (
-        "stages",
-        &["scenarios", "sections", "export", "commands", "cli"],
-    ),
-    ("export", &["scenarios", "sections", "commands", "cli"]),
-    ("sections", &["scenarios", "commands", "cli"]),
-    ("scenarios", &["commands", "cli"]),
-    // the simulations return data; their text, figures and files are the report modules' job
-    (
-        "run",
-        &[
-            "run_report",
-            "report",
-            "svg",
-            "staging",
-            "sections",
-            "scenarios",
-            "commands",
-            "cli",
-        ],
-    ),
-    (
-        "sweep",
-        &[
-            "sweep_report",
-            "report",
-            "svg",
-            "staging",
-            "commands",
-            "cli",
-        ],
-    ),
+    ("stages", &["sections", "export", "sweep"]),
+    ("export", &["sections", "sweep"]),
+    ("sections", &["sweep"]),
+    ("run", &["sections", "sweep", "stages"]),
+    ("sweep", &["sections"]),
 ];
 
 /// Every `.rs` file under `dir`, recursively.
