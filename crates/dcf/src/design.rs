@@ -306,6 +306,36 @@ pub struct TwoDofDesign {
     d_coef: [[f64; 2]; 2],
 }
 
+/// Rejects `η ≤ 0` s, `β ∉ [0, 1]`, `γ ∉ [0, 1]` and plant gains `k₁`, `k₂` that are not > 0.
+fn check_design_parameters(
+    plant: &DisoPlant,
+    eta: f64,
+    beta: f64,
+    gamma: f64,
+) -> Result<(), DcfError> {
+    param("eta > 0", eta, eta > 0.0)?;
+    param("beta in [0, 1]", beta, (0.0..=1.0).contains(&beta))?;
+    param("gamma in [0, 1]", gamma, (0.0..=1.0).contains(&gamma))?;
+    for (what, v) in [("k1 > 0", plant.k1), ("k2 > 0", plant.k2)] {
+        param(what, v, v > 0.0)?;
+    }
+    Ok(())
+}
+
+/// `F = diag(F₁, F₂)` (2×4, eq. (20)).
+fn block_diagonal_gain(f1: [f64; 2], f2: [f64; 2]) -> DMatrix<f64> {
+    DMatrix::from_row_slice(2, 4, &[f1[0], f1[1], 0.0, 0.0, 0.0, 0.0, f2[0], f2[1]])
+}
+
+/// `[p1_i, p0_i]` of `d_i(s) = s² + p1_i s + p0_i = det(sI − A_i + B_i F_i)` per block:
+/// `d₁ = s² + k₁F₁[1] s + k₁F₁[0]`, `d₂ = s² + (a + k₂F₂[1]) s + (b + k₂F₂[0])`.
+fn closed_loop_block_coefficients(plant: &DisoPlant, f1: [f64; 2], f2: [f64; 2]) -> [[f64; 2]; 2] {
+    [
+        [plant.k1 * f1[1], plant.k1 * f1[0]],
+        [plant.a + plant.k2 * f2[1], plant.b + plant.k2 * f2[0]],
+    ]
+}
+
 // The paper's setup (plant, gains, η, β, γ, limits, thresholds, shock, Section IV values),
 // generated from `scenarios/dcf.toml` by `sim-harness` (`src/sourcegen/dcf.rs`).
 include!("paper_data.rs");
@@ -348,22 +378,11 @@ impl TwoDofDesign {
         beta: f64,
         gamma: f64,
     ) -> Result<Self, DcfError> {
-        param("eta > 0", eta, eta > 0.0)?;
-        param("beta in [0, 1]", beta, (0.0..=1.0).contains(&beta))?;
-        param("gamma in [0, 1]", gamma, (0.0..=1.0).contains(&gamma))?;
-        for (what, v) in [("k1 > 0", plant.k1), ("k2 > 0", plant.k2)] {
-            param(what, v, v > 0.0)?;
-        }
-        let f_mat =
-            DMatrix::from_row_slice(2, 4, &[f1[0], f1[1], 0.0, 0.0, 0.0, 0.0, f2[0], f2[1]]);
+        check_design_parameters(&plant, eta, beta, gamma)?;
+        let f_mat = block_diagonal_gain(f1, f2);
         let l_mat = DMatrix::from_column_slice(4, 1, &l);
-        let ss = plant.state_space()?;
-        let dcf = Dcf::new(&ss, &f_mat, &l_mat)?;
-        // d_1 = s² + k1 F1[1] s + k1 F1[0];  d_2 = s² + (a + k2 F2[1]) s + (b + k2 F2[0])
-        let d_coef = [
-            [plant.k1 * f1[1], plant.k1 * f1[0]],
-            [plant.a + plant.k2 * f2[1], plant.b + plant.k2 * f2[0]],
-        ];
+        let dcf = Dcf::new(&plant.state_space()?, &f_mat, &l_mat)?;
+        let d_coef = closed_loop_block_coefficients(&plant, f1, f2);
         Ok(Self {
             plant,
             f_mat,

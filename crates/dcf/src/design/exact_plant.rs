@@ -111,6 +111,27 @@ impl HalfSineShock {
     }
 }
 
+/// The 5-state plant `[y₁, ẏ₁, y₂, ẏ₂, w]` with inputs `[u₁, u₂, d]` and outputs `[y₁, y₂]`:
+/// [`DisoPlant::state_space`] with the shock filter `w' = (gain d − w)/τ` feeding the LM.
+fn plant_with_shock_filter(p: &DisoPlant, w: ShockFilter) -> Result<StateSpace, DcfError> {
+    let tau = w.tau_s;
+    let mut a = DMatrix::zeros(5, 5);
+    a[(0, 1)] = 1.0;
+    a[(1, 4)] = p.k1;
+    a[(2, 3)] = 1.0;
+    a[(3, 2)] = -p.b;
+    a[(3, 3)] = -p.a;
+    a[(4, 4)] = -1.0 / tau;
+    let mut b = DMatrix::zeros(5, 3);
+    b[(1, 0)] = p.k1;
+    b[(3, 1)] = p.k2;
+    b[(4, 2)] = w.gain / tau;
+    let mut c = DMatrix::zeros(2, 5);
+    c[(0, 0)] = 1.0;
+    c[(1, 2)] = 1.0;
+    Ok(StateSpace::new(a, b, c, DMatrix::zeros(2, 3))?)
+}
+
 impl ExactPlant {
     /// The plant `p` from rest at `t = 0`.
     ///
@@ -135,61 +156,7 @@ impl ExactPlant {
     ) -> Result<Self, DcfError> {
         param("ts > 0", ts, ts > 0.0)?;
         param("substeps >= 1", substeps as f64, substeps >= 1)?;
-        let tau = w.tau_s;
-        let a = DMatrix::from_row_slice(
-            5,
-            5,
-            &[
-                0.0,
-                1.0,
-                0.0,
-                0.0,
-                0.0, //
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                p.k1, //
-                0.0,
-                0.0,
-                0.0,
-                1.0,
-                0.0, //
-                0.0,
-                0.0,
-                -p.b,
-                -p.a,
-                0.0, //
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                -1.0 / tau,
-            ],
-        );
-        let b = DMatrix::from_row_slice(
-            5,
-            3,
-            &[
-                0.0,
-                0.0,
-                0.0, //
-                p.k1,
-                0.0,
-                0.0, //
-                0.0,
-                0.0,
-                0.0, //
-                0.0,
-                p.k2,
-                0.0, //
-                0.0,
-                0.0,
-                w.gain / tau,
-            ],
-        );
-        let c = DMatrix::from_row_slice(2, 5, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
-        let ss = StateSpace::new(a, b, c, DMatrix::zeros(2, 3))?;
+        let ss = plant_with_shock_filter(p, w)?;
         let h = ts / substeps as f64;
         let gd = c2d::zoh(&ss, h)?;
         Ok(Self {

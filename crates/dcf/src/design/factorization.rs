@@ -45,6 +45,40 @@ fn to_c(m: &DMatrix<f64>) -> CMat {
     m.map(|v| Complex::new(v, 0.0))
 }
 
+/// Rejects gains `F` (m×n), `L` (n×p) of the wrong shape for `plant` or with a non-finite
+/// entry.
+fn check_gains(plant: &StateSpace, f: &DMatrix<f64>, l: &DMatrix<f64>) -> Result<(), DcfError> {
+    let (n, m, p) = (plant.order(), plant.inputs(), plant.outputs());
+    for (what, mat, shape) in [("F", f, (m, n)), ("L", l, (n, p))] {
+        if mat.shape() != shape {
+            return Err(DcfError::DimensionMismatch {
+                what,
+                expected: shape,
+                found: mat.shape(),
+            });
+        }
+        if let Some(v) = mat.iter().find(|v| !v.is_finite()) {
+            return Err(DcfError::InvalidParameter {
+                what: "gain entries must be finite",
+                value: *v,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Rejects a plant with a nonzero `D` (eq. (7) is for a strictly proper `G`).
+fn check_strictly_proper(plant: &StateSpace) -> Result<(), DcfError> {
+    match plant.d().iter().find(|v| **v != 0.0) {
+        Some(v) => Err(DcfError::InvalidParameter {
+            what: "plant D = 0 (eq. 7 is for a strictly proper G)",
+            value: *v,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The eigenvalue of `m` of largest real part if that real part is `≥ 0` (or NaN).
 fn first_unstable(m: &DMatrix<f64>) -> Option<Complex<f64>> {
     diso_plant::ss::eigenvalues(m)
         .into_iter()
@@ -69,28 +103,8 @@ impl Dcf {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn new(plant: &StateSpace, f: &DMatrix<f64>, l: &DMatrix<f64>) -> Result<Self, DcfError> {
-        let (n, m, p) = (plant.order(), plant.inputs(), plant.outputs());
-        for (what, mat, shape) in [("F", f, (m, n)), ("L", l, (n, p))] {
-            if mat.shape() != shape {
-                return Err(DcfError::DimensionMismatch {
-                    what,
-                    expected: shape,
-                    found: mat.shape(),
-                });
-            }
-            if let Some(v) = mat.iter().find(|v| !v.is_finite()) {
-                return Err(DcfError::InvalidParameter {
-                    what: "gain entries must be finite",
-                    value: *v,
-                });
-            }
-        }
-        if let Some(v) = plant.d().iter().find(|v| **v != 0.0) {
-            return Err(DcfError::InvalidParameter {
-                what: "plant D = 0 (eq. 7 is for a strictly proper G)",
-                value: *v,
-            });
-        }
+        check_gains(plant, f, l)?;
+        check_strictly_proper(plant)?;
         let (a, b, c) = (plant.a().clone(), plant.b().clone(), plant.c().clone());
         let af = &a - &b * f;
         let al = &a - l * &c;

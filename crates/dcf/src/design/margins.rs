@@ -52,8 +52,8 @@ impl TwoDofDesign {
         let (k1, k2) = (self.plant.k1, self.plant.k2);
         let f1 = [self.f_mat[(0, 0)], self.f_mat[(0, 1)]];
         let f2 = [self.f_mat[(1, 2)], self.f_mat[(1, 3)]];
-        let q1 = 1.0 / self.n_dc(0);
-        let g2 = self.gamma / self.n_dc(1);
+        let q1 = self.q1_gain();
+        let g2 = self.q2_gain();
         let a1 = af.view((0, 0), (2, 2)).into_owned();
         let a2 = af.view((2, 2), (2, 2)).into_owned();
         let mut a = DMatrix::zeros(6, 6);
@@ -109,10 +109,7 @@ impl TwoDofDesign {
         u2_max: f64,
         step_um: f64,
     ) -> Result<Option<f64>, DcfError> {
-        let feasible = |g: f64| -> Result<bool, DcfError> {
-            let d = self.with_gamma(g)?;
-            Ok(d.tyr_peak().0 <= tyr_max && d.u2_step_peak(step_um)? <= u2_max)
-        };
+        let feasible = |g: f64| self.gamma_feasible(g, tyr_max, u2_max, step_um);
         if !feasible(0.0)? {
             return Ok(None);
         }
@@ -122,19 +119,23 @@ impl TwoDofDesign {
             if feasible(g)? {
                 lo = g;
             } else {
-                let mut hi = g;
-                while hi - lo > 1e-4 {
-                    let mid = 0.5 * (lo + hi);
-                    if feasible(mid)? {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                return Ok(Some(lo));
+                return last_feasible(lo, g, feasible).map(Some);
             }
         }
         Ok(Some(lo))
+    }
+
+    /// Whether `γ = g` meets eq. (36) (`‖T_yr‖∞ ≤ tyr_max`) and eq. (37) (peak `|u₂| ≤
+    /// u2_max` V for a step of `step_um` µm).
+    fn gamma_feasible(
+        &self,
+        g: f64,
+        tyr_max: f64,
+        u2_max: f64,
+        step_um: f64,
+    ) -> Result<bool, DcfError> {
+        let d = self.with_gamma(g)?;
+        Ok(d.tyr_peak().0 <= tyr_max && d.u2_step_peak(step_um)? <= u2_max)
     }
 
     /// Discrete loop `L_d = −G_zoh(e^{jωT}) K₂(j (2/T) tan(ωT/2))` at `f_hz`: the plant by
@@ -167,6 +168,40 @@ pub fn peak_abs(
     let decades = (hi / lo).log10();
     let n = ((decades * per_decade as f64).ceil() as usize).max(2);
     let f = |i: usize| lo * 10f64.powf(decades * i as f64 / n as f64);
+    let (bi, bv) = grid_max(&h, f, n);
+    if bi == 0 || bi == n {
+        return (bv, f(bi));
+    }
+    let off = parabola_vertex_offset(h(f(bi - 1)).norm(), bv, h(f(bi + 1)).norm());
+    let fx = lo * 10f64.powf(decades * (bi as f64 + off) / n as f64);
+    let vx = h(fx).norm();
+    if vx > bv {
+        (vx, fx)
+    } else {
+        (bv, f(bi))
+    }
+}
+
+/// Bisects `[lo, hi]` (`lo` feasible, `hi` not) to a width of 1e-4: the largest feasible
+/// point found.
+fn last_feasible(
+    mut lo: f64,
+    mut hi: f64,
+    feasible: impl Fn(f64) -> Result<bool, DcfError>,
+) -> Result<f64, DcfError> {
+    while hi - lo > 1e-4 {
+        let mid = 0.5 * (lo + hi);
+        if feasible(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// The index `i ∈ 0..=n` of the largest `|h(f(i))|` (the first one on ties) and that value.
+fn grid_max(h: impl Fn(f64) -> Complex<f64>, f: impl Fn(usize) -> f64, n: usize) -> (usize, f64) {
     let (mut bi, mut bv) = (0, f64::NEG_INFINITY);
     for i in 0..=n {
         let v = h(f(i)).norm();
@@ -175,21 +210,16 @@ pub fn peak_abs(
             bi = i;
         }
     }
-    if bi == 0 || bi == n {
-        return (bv, f(bi));
-    }
-    let (y0, y1, y2) = (h(f(bi - 1)).norm(), bv, h(f(bi + 1)).norm());
+    (bi, bv)
+}
+
+/// The vertex of the parabola through `(−1, y0)`, `(0, y1)`, `(1, y2)` as an offset from 0, in
+/// grid steps (0 if the parabola does not open downwards).
+fn parabola_vertex_offset(y0: f64, y1: f64, y2: f64) -> f64 {
     let den = y0 - 2.0 * y1 + y2;
-    let off = if den < 0.0 {
+    if den < 0.0 {
         0.5 * (y0 - y2) / den
     } else {
         0.0
-    };
-    let fx = lo * 10f64.powf(decades * (bi as f64 + off) / n as f64);
-    let vx = h(fx).norm();
-    if vx > bv {
-        (vx, fx)
-    } else {
-        (bv, f(bi))
     }
 }
