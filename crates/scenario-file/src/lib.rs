@@ -1,6 +1,10 @@
-//! The scenario-file schema (TOML) read by `nanoservo run` and `nanoservo export`, and its
-//! `--set PATH=VALUE` overrides ([`overrides`]): the types every section of a file
-//! deserializes into, validated as far as a value alone can be, with each error at its line.
+//! A scenario file before any simulation: the schema (TOML) read by `nanoservo run` and
+//! `nanoservo export`, its `--set PATH=VALUE` overrides ([`overrides`]), the design of its
+//! `[[actuator]]` stage, θ `auto` included ([`design`]: the run-time controller that
+//! firmware links and `nanoservo run` simulates), and the export of designed coefficients as
+//! C, Rust, JSON or a C module ([`export`]). The schema's types are what every section of a
+//! file deserializes into, validated as far as a value alone can be, with each error at its
+//! line.
 //!
 //! A scenario describes a stage: the sample rate, one or more actuators (plant, main
 //! controller, notch cascade, command limit, optional AFC bank) whose displacements **add**
@@ -14,7 +18,9 @@
 //! silently).
 
 pub mod coupled;
+pub mod design;
 pub mod dual_stage;
+pub mod export;
 pub mod hysteresis;
 pub mod overrides;
 pub mod spans;

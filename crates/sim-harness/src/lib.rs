@@ -2,7 +2,9 @@
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
-pub mod export;
+/// `nanoservo export`: the `scenario-file` crate's export of designed coefficients (C, Rust,
+/// JSON, the C module), re-exported under the module name this crate's users know.
+pub use scenario_file::export;
 pub mod metrics;
 pub mod progress;
 pub mod run;

@@ -24,19 +24,19 @@
 //! `G_i = P_i N_i / (1 + L_base)` ([`diso_plant::miso::afc_path`], the before-notch form of
 //! eqs. (20)/(21)).
 
-mod design;
 mod reference;
 mod report;
 mod simulate;
 
-pub use design::{
-    design, ActuatorDesign, Design, DiscretePlant, FloatType, SimBank, SimChain, SimController,
-    SimState, BANK_CAPACITY, CONTROLLER_CAPACITY, MAX_ACTUATORS, NOTCH_CAPACITY,
-};
 pub use reference::{blended_triangle, check_reference_keys, reference_samples};
 pub use report::{
     bank_frequencies_hz, loop_report, warnings, ActuatorSummary, BankReport, LoopReport,
     PoleCounts, RunReport, SimSummary, StabilityCheck, UNSTABLE_CONTROLLER_POLE,
+};
+/// The design `run` simulates: the `scenario-file` crate's ([`scenario_file::design`]).
+pub use scenario_file::design::{
+    design, ActuatorDesign, Design, DiscretePlant, FloatType, SimBank, SimChain, SimController,
+    SimState, BANK_CAPACITY, CONTROLLER_CAPACITY, MAX_ACTUATORS, NOTCH_CAPACITY,
 };
 pub use simulate::{ControllerLoop, Rng, SsPlant};
 

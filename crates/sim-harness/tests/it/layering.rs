@@ -4,8 +4,8 @@
 //! fails if a module names a module above it — in a `use`, a path or a doc link alike
 //! (`crate::X` anywhere in the file).
 //!
-//! The layers, bottom up: the paper-independent stages (`stages`), the export writers
-//! (`export`), `run`/`export` of a section (`sections`). The simulations of `run` and `sweep`
+//! The layers, bottom up: the paper-independent stages (`stages`), `run`/`export` of a
+//! section (`sections`). The simulations of `run` and `sweep`
 //! return data; their text and files are the command line's (`nanoservo-cli`).
 
 use std::collections::BTreeSet;
@@ -13,8 +13,7 @@ use std::path::{Path, PathBuf};
 
 /// `(files under src/ whose path starts with this, modules they must not name)`.
 const RULES: &[(&str, &[&str])] = &[
-    ("stages", &["sections", "export", "sweep"]),
-    ("export", &["sections", "sweep"]),
+    ("stages", &["sections", "sweep"]),
     ("sections", &["sweep"]),
     ("run", &["sections", "sweep", "stages"]),
     ("sweep", &["sections"]),

@@ -1,9 +1,7 @@
 //! The `auto` design of a scenario: each actuator's plant, controller, notches and command
 //! limit, the AFC banks, and the run-time controller that runs them.
 
-use crate::scenario_file::{
-    self as sf, located, OneOrMany, PlantKind, Scenario, ScenarioError, Theta,
-};
+use crate::{self as sf, located, OneOrMany, PlantKind, Scenario, ScenarioError, Theta};
 use afc_core::frequency::FnResponse;
 use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoState};
 use afc_core::{AfcBank, Biquad, Complex, FrequencyResponse, Iir, Saturation, SosCascade};

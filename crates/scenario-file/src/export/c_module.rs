@@ -3,7 +3,7 @@
 //! and `DIR/P.c`.
 //!
 //! The module is the run-time [`afc_core::miso::MisoController`] that `nanoservo run FILE
-//! --float f32` simulates ([`crate::run::run_scenario`]: the `f64` design cast to `f32`), with
+//! --float f32` simulates (`sim_harness::run::run_scenario`: the `f64` design cast to `f32`), with
 //! the very same `f32` coefficients: the cascades' sections with their gains folded in, the
 //! AFC banks' learning constants and integer-phase oscillator plans, the command limits. The
 //! C code performs the Rust `f32` tick's operations in the same order, so compiled with
@@ -20,8 +20,8 @@ pub mod helpers;
 pub mod model;
 pub mod source;
 
-use crate::run::{self, Design, SimController};
-use crate::scenario_file::{Scenario, ScenarioError};
+use crate::design::{self, Design, SimController};
+use crate::{Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
 
 /// What `--format c-module` is given besides the scenario.
@@ -266,7 +266,7 @@ pub fn export(
     };
     check_prefix(&opts.prefix).map_err(fail)?;
     check_supported(s, &name)?;
-    let d = run::design(s, &name, src)?;
+    let d = design::design(s, &name, src)?;
     let title = if s.name.is_empty() {
         file.file_stem()
             .map_or("scenario".into(), |x| x.to_string_lossy().into_owned())

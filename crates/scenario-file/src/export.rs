@@ -29,7 +29,7 @@
 
 pub mod c_module;
 
-use crate::run::{Design, SimBank, CONTROLLER_CAPACITY};
+use crate::design::{Design, SimBank, CONTROLLER_CAPACITY};
 use afc_core::{Biquad, Iir, Saturation};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
