@@ -135,7 +135,7 @@ const KEYWORDS: &[&str] = &[
 /// that is not a C/C++ keyword; the error is one line naming the rule.
 ///
 /// ```
-/// use sim_harness::export::c_module::check_prefix;
+/// use scenario_file::export::c_module::check_prefix;
 /// assert!(check_prefix("servo_a").is_ok());
 /// assert!(check_prefix("2servo").unwrap_err().contains("not a C identifier"));
 /// ```
