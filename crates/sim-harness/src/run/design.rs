@@ -245,9 +245,80 @@ fn discretize(
 ) -> Result<(DiscretePlant, DiscreteSs, DiscreteSs), ScenarioError> {
     let span = p.span();
     let pl = p.get_ref();
-    let fail =
-        |e: diso_plant::PlantError| located(ctx.file, ctx.src, span.clone(), format!("plant: {e}"));
-    // a modal plant's errors about one value, at that value (`at` = `actuator[i]`)
+    reject_keys_of_other_kinds(ctx, at, pl, span.clone())?;
+    match pl.kind {
+        PlantKind::Modal => modal_plant(ctx, at, pl, span, ts),
+        kind => written_plant(ctx, at, pl, kind, span, ts),
+    }
+}
+
+/// A plant key of another form than the plant's `kind` (`num` on a modal plant, …) is an
+/// error at that key, never ignored.
+fn reject_keys_of_other_kinds(
+    ctx: &Ctx<'_>,
+    at: &str,
+    pl: &sf::Plant,
+    span: core::ops::Range<usize>,
+) -> Result<(), ScenarioError> {
+    let given = [
+        ("modes", pl.modes.is_some(), "modal"),
+        ("num", pl.num.is_some(), "tf"),
+        ("den", pl.den.is_some(), "tf"),
+        ("zeros", pl.zeros.is_some(), "zpk"),
+        ("poles", pl.poles.is_some(), "zpk"),
+        ("gain", pl.gain.is_some(), "zpk"),
+        ("a", pl.a.is_some(), "ss"),
+        ("b", pl.b.is_some(), "ss"),
+        ("c", pl.c.is_some(), "ss"),
+        ("d", pl.d.is_some(), "ss"),
+    ];
+    let kind_name = format!("{:?}", pl.kind).to_lowercase();
+    match given.iter().find(|(_, g, f)| *g && *f != kind_name) {
+        Some((key, _, form)) => Err(located(
+            ctx.file,
+            ctx.src,
+            ctx.value_span(&format!("{at}.plant.{key}"), span),
+            format!("plant of kind \"{kind_name}\": `{key}` applies to kind = \"{form}\""),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// A plant-model error `e` at the plant (`span`).
+fn plant_error(
+    ctx: &Ctx<'_>,
+    span: core::ops::Range<usize>,
+    e: diso_plant::PlantError,
+) -> ScenarioError {
+    located(ctx.file, ctx.src, span, format!("plant: {e}"))
+}
+
+/// The plant of kind `kind` lacks the key `what`.
+fn missing_plant_key(
+    ctx: &Ctx<'_>,
+    span: core::ops::Range<usize>,
+    kind: PlantKind,
+    what: &str,
+) -> ScenarioError {
+    located(
+        ctx.file,
+        ctx.src,
+        span,
+        format!("plant of kind {kind:?} needs `{what}`"),
+    )
+}
+
+/// A modal plant (`at` = `actuator[i]`) and its ZOH discretization (one state space serves
+/// as both the plant and its check). An error about one value is located at that value.
+fn modal_plant(
+    ctx: &Ctx<'_>,
+    at: &str,
+    pl: &sf::Plant,
+    span: core::ops::Range<usize>,
+    ts: f64,
+) -> Result<(DiscretePlant, DiscreteSs, DiscreteSs), ScenarioError> {
+    let fail = |e| plant_error(ctx, span.clone(), e);
+    // a modal plant's errors about one value, at that value
     let modal_fail = |e: diso_plant::PlantError| match e {
         diso_plant::PlantError::NonPositiveDamping { index, zeta } => located(
             ctx.file,
@@ -263,157 +334,183 @@ fn discretize(
         ),
         e => fail(e),
     };
-    let need = |what: &str| {
-        located(
+    let modes = pl
+        .modes
+        .as_ref()
+        .ok_or_else(|| missing_plant_key(ctx, span.clone(), pl.kind, "modes"))?;
+    let g = ModalSum::new(
+        modes
+            .iter()
+            .map(|m| Mode::from_hz(m.alpha, m.zeta, m.f0_hz))
+            .collect(),
+    )
+    .map_err(modal_fail)?;
+    let g = match pl.added_mass_ratio {
+        Some(mu) => g.mass_loaded(mu).map_err(modal_fail)?,
+        None => g,
+    };
+    let ss = g.c2d_zoh(ts).map_err(fail)?;
+    let modes = g.c2d_zoh_modes(ts).map_err(fail)?;
+    Ok((DiscretePlant::Modal { model: g, modes }, ss.clone(), ss))
+}
+
+/// A `tf`, `zpk` or `ss` plant (`at` = `actuator[i]`): its ZOH discretization by partial
+/// fractions (the balanced form as written if its poles cluster) and, as the independent
+/// check, the balanced form as written.
+fn written_plant(
+    ctx: &Ctx<'_>,
+    at: &str,
+    pl: &sf::Plant,
+    kind: PlantKind,
+    span: core::ops::Range<usize>,
+    ts: f64,
+) -> Result<(DiscretePlant, DiscreteSs, DiscreteSs), ScenarioError> {
+    let fail = |e| plant_error(ctx, span.clone(), e);
+    if pl.added_mass_ratio.is_some() {
+        return Err(located(
             ctx.file,
             ctx.src,
             span.clone(),
-            format!("plant of kind {:?} needs `{what}`", pl.kind),
-        )
+            format!("plant of kind {kind:?}: `added_mass_ratio` applies to kind = \"modal\""),
+        ));
+    }
+    let (cont, pf) = continuous_form(ctx, pl, kind, span.clone())?;
+    reject_feedthrough(ctx, at, kind, &cont, span.clone())?;
+    let check = diso_plant::c2d::zoh_balanced(&cont, ts).map_err(fail)?;
+    let ss = match pf {
+        Ok(pf) => diso_plant::c2d::zoh_partial_fractions(&pf, ts).map_err(fail)?,
+        Err(diso_plant::PlantError::ClusteredPoles { .. }) => check.clone(),
+        Err(e) => return Err(fail(e)),
     };
+    let tf = ss.to_tf().map_err(fail)?;
+    Ok((DiscretePlant::Ss(tf), ss, check))
+}
+
+/// The form as written (its state space) and its partial fractions.
+fn continuous_form(
+    ctx: &Ctx<'_>,
+    pl: &sf::Plant,
+    kind: PlantKind,
+    span: core::ops::Range<usize>,
+) -> Result<
+    (
+        StateSpace,
+        Result<diso_plant::PartialFractions, diso_plant::PlantError>,
+    ),
+    ScenarioError,
+> {
+    let fail = |e| plant_error(ctx, span.clone(), e);
+    let need = |what: &str| missing_plant_key(ctx, span.clone(), pl.kind, what);
     let cx = |v: &[[f64; 2]]| {
         v.iter()
             .map(|z| Complex::new(z[0], z[1]))
             .collect::<Vec<_>>()
     };
-    let mat = |m: &Vec<Vec<f64>>, what: &str| -> Result<nalgebra::DMatrix<f64>, ScenarioError> {
-        let rows = m.len();
-        let cols = m.first().map_or(0, Vec::len);
-        if m.iter().any(|r| r.len() != cols) {
-            return Err(located(
-                ctx.file,
-                ctx.src,
-                span.clone(),
-                format!("plant `{what}`: rows of unequal length"),
-            ));
+    Ok(match kind {
+        PlantKind::Tf => {
+            let g = Tf::new(
+                pl.num.clone().ok_or_else(|| need("num"))?,
+                pl.den.clone().ok_or_else(|| need("den"))?,
+            )
+            .map_err(fail)?;
+            (g.to_state_space(), g.partial_fractions())
         }
-        Ok(nalgebra::DMatrix::from_fn(rows, cols, |i, j| m[i][j]))
+        PlantKind::Zpk => {
+            let g = Zpk::new(
+                cx(pl.zeros.as_deref().unwrap_or(&[])),
+                cx(pl.poles.as_deref().ok_or_else(|| need("poles"))?),
+                pl.gain.ok_or_else(|| need("gain"))?,
+            )
+            .map_err(fail)?;
+            (
+                g.to_tf().map_err(fail)?.to_state_space(),
+                g.partial_fractions(),
+            )
+        }
+        _ => {
+            let g = ss_form(ctx, pl, span)?;
+            let pf = g.partial_fractions();
+            (g, pf)
+        }
+    })
+}
+
+/// The `ss` plant as written: `a`, `b`, `c` and `d` (default 0), SISO.
+fn ss_form(
+    ctx: &Ctx<'_>,
+    pl: &sf::Plant,
+    span: core::ops::Range<usize>,
+) -> Result<StateSpace, ScenarioError> {
+    let need = |what: &str| missing_plant_key(ctx, span.clone(), pl.kind, what);
+    let mat = |m: &Vec<Vec<f64>>, what: &str| plant_matrix(ctx, span.clone(), m, what);
+    let a = mat(pl.a.as_ref().ok_or_else(|| need("a"))?, "a")?;
+    let b = mat(pl.b.as_ref().ok_or_else(|| need("b"))?, "b")?;
+    let c = mat(pl.c.as_ref().ok_or_else(|| need("c"))?, "c")?;
+    let d = match &pl.d {
+        Some(d) => mat(d, "d")?,
+        None => nalgebra::DMatrix::zeros(1, 1),
     };
-    // a key of another form is an error, never ignored
-    let given = [
-        ("modes", pl.modes.is_some(), "modal"),
-        ("num", pl.num.is_some(), "tf"),
-        ("den", pl.den.is_some(), "tf"),
-        ("zeros", pl.zeros.is_some(), "zpk"),
-        ("poles", pl.poles.is_some(), "zpk"),
-        ("gain", pl.gain.is_some(), "zpk"),
-        ("a", pl.a.is_some(), "ss"),
-        ("b", pl.b.is_some(), "ss"),
-        ("c", pl.c.is_some(), "ss"),
-        ("d", pl.d.is_some(), "ss"),
-    ];
-    let kind_name = format!("{:?}", pl.kind).to_lowercase();
-    if let Some((key, _, form)) = given.iter().find(|(_, g, f)| *g && *f != kind_name) {
+    let g = StateSpace::new(a, b, c, d).map_err(|e| plant_error(ctx, span.clone(), e))?;
+    if g.inputs() != 1 || g.outputs() != 1 {
         return Err(located(
             ctx.file,
             ctx.src,
-            ctx.value_span(&format!("{at}.plant.{key}"), span.clone()),
-            format!("plant of kind \"{kind_name}\": `{key}` applies to kind = \"{form}\""),
+            span,
+            "plant: must be SISO (one input, one output)",
         ));
     }
-    match pl.kind {
-        PlantKind::Modal => {
-            let modes = pl.modes.as_ref().ok_or_else(|| need("modes"))?;
-            let g = ModalSum::new(
-                modes
-                    .iter()
-                    .map(|m| Mode::from_hz(m.alpha, m.zeta, m.f0_hz))
-                    .collect(),
-            )
-            .map_err(modal_fail)?;
-            let g = match pl.added_mass_ratio {
-                Some(mu) => g.mass_loaded(mu).map_err(modal_fail)?,
-                None => g,
-            };
-            let ss = g.c2d_zoh(ts).map_err(fail)?;
-            let modes = g.c2d_zoh_modes(ts).map_err(fail)?;
-            Ok((DiscretePlant::Modal { model: g, modes }, ss.clone(), ss))
-        }
-        kind => {
-            if pl.added_mass_ratio.is_some() {
-                return Err(located(
-                    ctx.file,
-                    ctx.src,
-                    span.clone(),
-                    format!(
-                        "plant of kind {kind:?}: `added_mass_ratio` applies to kind = \"modal\""
-                    ),
-                ));
-            }
-            // the form as written (its state space) and its partial fractions
-            let (cont, pf): (StateSpace, _) = match kind {
-                PlantKind::Tf => {
-                    let g = Tf::new(
-                        pl.num.clone().ok_or_else(|| need("num"))?,
-                        pl.den.clone().ok_or_else(|| need("den"))?,
-                    )
-                    .map_err(fail)?;
-                    (g.to_state_space(), g.partial_fractions())
-                }
-                PlantKind::Zpk => {
-                    let g = Zpk::new(
-                        cx(pl.zeros.as_deref().unwrap_or(&[])),
-                        cx(pl.poles.as_deref().ok_or_else(|| need("poles"))?),
-                        pl.gain.ok_or_else(|| need("gain"))?,
-                    )
-                    .map_err(fail)?;
-                    (
-                        g.to_tf().map_err(fail)?.to_state_space(),
-                        g.partial_fractions(),
-                    )
-                }
-                _ => {
-                    let a = mat(pl.a.as_ref().ok_or_else(|| need("a"))?, "a")?;
-                    let b = mat(pl.b.as_ref().ok_or_else(|| need("b"))?, "b")?;
-                    let c = mat(pl.c.as_ref().ok_or_else(|| need("c"))?, "c")?;
-                    let d = match &pl.d {
-                        Some(d) => mat(d, "d")?,
-                        None => nalgebra::DMatrix::zeros(1, 1),
-                    };
-                    let g = StateSpace::new(a, b, c, d).map_err(fail)?;
-                    if g.inputs() != 1 || g.outputs() != 1 {
-                        return Err(located(
-                            ctx.file,
-                            ctx.src,
-                            span.clone(),
-                            "plant: must be SISO (one input, one output)",
-                        ));
-                    }
-                    let pf = g.partial_fractions();
-                    (g, pf)
-                }
-            };
-            // A direct feedthrough is rejected, not ignored: the analysis' loop gain would
-            // contain it, while the sampled loop measures y(k) before it computes u(k), so the
-            // simulation cannot feed u(k) through to the y(k) it was computed from.
-            let direct = cont.d().get((0, 0)).copied().unwrap_or(0.0);
-            if direct != 0.0 {
-                let (key, form) = match kind {
-                    PlantKind::Ss => ("d", "`d`"),
-                    PlantKind::Tf => ("num", "a numerator of the denominator's degree"),
-                    _ => ("zeros", "as many zeros as poles"),
-                };
-                return Err(located(
-                    ctx.file,
-                    ctx.src,
-                    ctx.value_span(&format!("{at}.plant.{key}"), span.clone()),
-                    format!(
-                        "plant: direct feedthrough D = {direct} ({form}) is not supported: the \
-                         sampled loop measures y(k) before it computes u(k), so u(k) cannot \
-                         reach that y(k); give a strictly proper plant (D = 0)"
-                    ),
-                ));
-            }
-            let check = diso_plant::c2d::zoh_balanced(&cont, ts).map_err(fail)?;
-            let ss = match pf {
-                Ok(pf) => diso_plant::c2d::zoh_partial_fractions(&pf, ts).map_err(fail)?,
-                Err(diso_plant::PlantError::ClusteredPoles { .. }) => check.clone(),
-                Err(e) => return Err(fail(e)),
-            };
-            let tf = ss.to_tf().map_err(fail)?;
-            Ok((DiscretePlant::Ss(tf), ss, check))
-        }
+    Ok(g)
+}
+
+/// The matrix `what` of an `ss` plant from its rows (all of one length).
+fn plant_matrix(
+    ctx: &Ctx<'_>,
+    span: core::ops::Range<usize>,
+    m: &[Vec<f64>],
+    what: &str,
+) -> Result<nalgebra::DMatrix<f64>, ScenarioError> {
+    let rows = m.len();
+    let cols = m.first().map_or(0, Vec::len);
+    if m.iter().any(|r| r.len() != cols) {
+        return Err(located(
+            ctx.file,
+            ctx.src,
+            span,
+            format!("plant `{what}`: rows of unequal length"),
+        ));
     }
+    Ok(nalgebra::DMatrix::from_fn(rows, cols, |i, j| m[i][j]))
+}
+
+/// A direct feedthrough is rejected, not ignored: the analysis' loop gain would contain it,
+/// while the sampled loop measures y(k) before it computes u(k), so the simulation cannot
+/// feed u(k) through to the y(k) it was computed from.
+fn reject_feedthrough(
+    ctx: &Ctx<'_>,
+    at: &str,
+    kind: PlantKind,
+    cont: &StateSpace,
+    span: core::ops::Range<usize>,
+) -> Result<(), ScenarioError> {
+    let direct = cont.d().get((0, 0)).copied().unwrap_or(0.0);
+    if direct == 0.0 {
+        return Ok(());
+    }
+    let (key, form) = match kind {
+        PlantKind::Ss => ("d", "`d`"),
+        PlantKind::Tf => ("num", "a numerator of the denominator's degree"),
+        _ => ("zeros", "as many zeros as poles"),
+    };
+    Err(located(
+        ctx.file,
+        ctx.src,
+        ctx.value_span(&format!("{at}.plant.{key}"), span),
+        format!(
+            "plant: direct feedthrough D = {direct} ({form}) is not supported: the \
+             sampled loop measures y(k) before it computes u(k), so u(k) cannot \
+             reach that y(k); give a strictly proper plant (D = 0)"
+        ),
+    ))
 }
 
 fn per_channel(
@@ -478,28 +575,7 @@ fn bank(
     let auto = given.is_none();
     let at = |m: String| located(ctx.file, ctx.src, span.clone(), m);
     // the period: as given, or the smallest one holding every frequency as a harmonic
-    let (period, harmonics) = match s.period_samples {
-        Some(m) => {
-            let mut hs = Vec::with_capacity(n);
-            for &f in &s.harmonics_hz {
-                let h = f * f64::from(m) / fs;
-                if (h - h.round()).abs() > 1e-9 * h.abs().max(1.0) || h.round() < 1.0 {
-                    return Err(at(format!(
-                        "afc: harmonic {f} Hz is not a multiple of fs/period_samples = {} Hz",
-                        fs / f64::from(m)
-                    )));
-                }
-                hs.push(h.round() as u32);
-            }
-            (m, hs)
-        }
-        None => diso_plant::afc::period_of(&s.harmonics_hz, fs).map_err(|e| {
-            at(format!(
-                "afc: harmonics_hz {:?}: {e} (give period_samples)",
-                s.harmonics_hz
-            ))
-        })?,
-    };
+    let (period, harmonics) = period_and_harmonics(s, fs, at)?;
     // channels in ascending harmonic order (the bank's rotation plan), each with its own λ, θ
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by_key(|&i| harmonics.get(i).copied().unwrap_or(0));
@@ -517,6 +593,38 @@ fn bank(
     }
     let bank = AfcBank::new(&channels).map_err(|e| at(format!("afc: {e}")))?;
     Ok((bank, auto))
+}
+
+/// The bank's period in samples and each frequency's harmonic number in it: `period_samples`
+/// as given (every frequency must be a harmonic of `fs/period_samples`), or the smallest
+/// period holding every frequency as a harmonic; `at` locates an error.
+fn period_and_harmonics(
+    s: &sf::AfcSpec,
+    fs: f64,
+    at: impl Fn(String) -> ScenarioError,
+) -> Result<(u32, Vec<u32>), ScenarioError> {
+    match s.period_samples {
+        Some(m) => {
+            let mut hs = Vec::with_capacity(s.harmonics_hz.len());
+            for &f in &s.harmonics_hz {
+                let h = f * f64::from(m) / fs;
+                if (h - h.round()).abs() > 1e-9 * h.abs().max(1.0) || h.round() < 1.0 {
+                    return Err(at(format!(
+                        "afc: harmonic {f} Hz is not a multiple of fs/period_samples = {} Hz",
+                        fs / f64::from(m)
+                    )));
+                }
+                hs.push(h.round() as u32);
+            }
+            Ok((m, hs))
+        }
+        None => diso_plant::afc::period_of(&s.harmonics_hz, fs).map_err(|e| {
+            at(format!(
+                "afc: harmonics_hz {:?}: {e} (give period_samples)",
+                s.harmonics_hz
+            ))
+        }),
+    }
 }
 
 /// Designs every coefficient of a parsed scenario (`src` and `file` for error locations):
@@ -741,24 +849,7 @@ fn command_limit(
                     ),
                 )
             }
-            (None, true, Some(stroke)) => {
-                let dc = match plant {
-                    DiscretePlant::Modal { model, .. } => model.dc_gain(),
-                    DiscretePlant::Ss(tf) => tf.freq_response(0.0).re,
-                };
-                let v = 0.5 * stroke / dc.abs();
-                Some(Saturation::new(-v, v).map_err(|e| {
-                    located(
-                        file,
-                        src,
-                        at_value("stroke"),
-                        format!(
-                            "command limit of `{}` from stroke {stroke} and DC gain {dc}: {e}",
-                            a.name
-                        ),
-                    )
-                })?)
-            }
+            (None, true, Some(stroke)) => Some(limit_from_stroke(ctx, a, plant, stroke, at_value)?),
             (Some([lo, hi]), false, _) => Some(Saturation::new(lo, hi).map_err(|e| {
                 located(
                     file,
@@ -770,6 +861,33 @@ fn command_limit(
             (None, false, _) => None,
         },
     )
+}
+
+/// `±stroke / (2 |DC gain|)` of the discretized `plant` of actuator `a` (`stroke_span`
+/// locates an error at its `stroke`).
+fn limit_from_stroke(
+    ctx: &Ctx<'_>,
+    a: &sf::Actuator,
+    plant: &DiscretePlant,
+    stroke: f64,
+    stroke_span: impl Fn(&str) -> core::ops::Range<usize>,
+) -> Result<Saturation<f64>, ScenarioError> {
+    let dc = match plant {
+        DiscretePlant::Modal { model, .. } => model.dc_gain(),
+        DiscretePlant::Ss(tf) => tf.freq_response(0.0).re,
+    };
+    let v = 0.5 * stroke / dc.abs();
+    Saturation::new(-v, v).map_err(|e| {
+        located(
+            ctx.file,
+            ctx.src,
+            stroke_span("stroke"),
+            format!(
+                "command limit of `{}` from stroke {stroke} and DC gain {dc}: {e}",
+                a.name
+            ),
+        )
+    })
 }
 
 /// The banks that `afc_scheme` selects: `(shared, per actuator)`.

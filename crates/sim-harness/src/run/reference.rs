@@ -60,21 +60,8 @@ pub fn reference_samples(
     let span = spec.span();
     let r = spec.get_ref();
     let fs = *s.sample_rate_hz.get_ref();
-    let periodic = matches!(
-        r.kind,
-        ReferenceKind::Square | ReferenceKind::Triangle | ReferenceKind::Sine
-    );
-    if periodic && !(r.frequency_hz > 0.0 && r.frequency_hz < fs / 2.0) {
-        return Err(located(
-            file,
-            src,
-            span,
-            format!(
-                "reference: frequency_hz = {}: expected 0 < f < fs/2",
-                r.frequency_hz
-            ),
-        ));
-    }
+    let fail = |m: String| located(file, src, span.clone(), m);
+    check_periodic_frequency(r, fs, fail)?;
     let phase = |k: usize| (k as f64 * r.frequency_hz / fs).fract();
     let out = match r.kind {
         ReferenceKind::Zero => vec![0.0; n],
@@ -92,92 +79,105 @@ pub fn reference_samples(
             .collect(),
         ReferenceKind::Triangle => {
             if !(0.0..1.0).contains(&r.blend) {
-                return Err(located(
-                    file,
-                    src,
-                    span,
-                    format!("reference: blend = {}: expected 0 ≤ blend < 1", r.blend),
-                ));
+                return Err(fail(format!(
+                    "reference: blend = {}: expected 0 ≤ blend < 1",
+                    r.blend
+                )));
             }
             (0..n)
                 .map(|k| r.amplitude * blended_triangle(phase(k), r.blend))
                 .collect()
         }
-        ReferenceKind::Prbs => {
-            let hold = r.hold_samples.unwrap_or(1).max(1);
-            let mut lfsr: u16 = r.seed.map_or(1, |s| (s as u16).max(1));
-            let mut v = Vec::with_capacity(n);
-            let mut level = r.amplitude;
-            for k in 0..n {
-                if k % hold == 0 {
-                    // x^16 + x^14 + x^13 + x^11 + 1 (maximal length, period 65535)
-                    let bit = (lfsr ^ (lfsr >> 2) ^ (lfsr >> 3) ^ (lfsr >> 5)) & 1;
-                    lfsr = (lfsr >> 1) | (bit << 15);
-                    level = if lfsr & 1 == 1 {
-                        r.amplitude
-                    } else {
-                        -r.amplitude
-                    };
-                }
-                v.push(level);
-            }
-            v
-        }
+        ReferenceKind::Prbs => prbs(r, n),
         ReferenceKind::Raster | ReferenceKind::Star => {
-            return Err(located(
-                file,
-                src,
-                span,
+            return Err(fail(
                 "reference: kind = \"raster\" / \"star\" is a 2-axis (x, y) reference; \
-                 expected a [coupled] stage (an [[actuator]] stage has one output)",
+                 expected a [coupled] stage (an [[actuator]] stage has one output)"
+                    .into(),
             ))
         }
-        ReferenceKind::Csv => {
-            let Some(p) = &r.path else {
-                return Err(located(
-                    file,
-                    src,
-                    span,
-                    "reference: kind = \"csv\" needs `path`",
-                ));
-            };
-            let path = s.base_dir.join(p);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                located(
-                    file,
-                    src,
-                    span.clone(),
-                    format!("reference: cannot read {}: {e}", path.display()),
-                )
-            })?;
-            let col = r.column.unwrap_or(0);
-            let mut v = Vec::new();
-            for (i, line) in text.lines().enumerate() {
-                let cell = line.split(',').nth(col).unwrap_or("").trim();
-                match cell.parse::<f64>() {
-                    Ok(x) => v.push(x),
-                    Err(_) if i == 0 => {} // header
-                    Err(_) => {
-                        return Err(located(
-                            file,
-                            src,
-                            span,
-                            format!(
-                                "reference: {}:{}: column {col} is not a number",
-                                path.display(),
-                                i + 1
-                            ),
-                        ))
-                    }
-                }
-            }
-            let last = v.last().copied().unwrap_or(0.0);
-            v.resize(n.max(v.len()), last);
-            v.truncate(n);
-            v
-        }
+        ReferenceKind::Csv => csv_samples(s, r, n, fail)?,
     };
     Ok(out.into_iter().map(|x| x + r.offset).collect())
+}
+
+/// A square, triangle or sine reference needs `0 < frequency_hz < fs/2`.
+fn check_periodic_frequency(
+    r: &sf::Reference,
+    fs: f64,
+    fail: impl Fn(String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let periodic = matches!(
+        r.kind,
+        ReferenceKind::Square | ReferenceKind::Triangle | ReferenceKind::Sine
+    );
+    if periodic && !(r.frequency_hz > 0.0 && r.frequency_hz < fs / 2.0) {
+        return Err(fail(format!(
+            "reference: frequency_hz = {}: expected 0 < f < fs/2",
+            r.frequency_hz
+        )));
+    }
+    Ok(())
+}
+
+/// `n` samples of `±amplitude` from a 16-bit maximal-length LFSR (seed `seed`, default 1),
+/// each level held `hold_samples` (default 1) samples.
+fn prbs(r: &sf::Reference, n: usize) -> Vec<f64> {
+    let hold = r.hold_samples.unwrap_or(1).max(1);
+    let mut lfsr: u16 = r.seed.map_or(1, |s| (s as u16).max(1));
+    let mut v = Vec::with_capacity(n);
+    let mut level = r.amplitude;
+    for k in 0..n {
+        if k % hold == 0 {
+            // x^16 + x^14 + x^13 + x^11 + 1 (maximal length, period 65535)
+            let bit = (lfsr ^ (lfsr >> 2) ^ (lfsr >> 3) ^ (lfsr >> 5)) & 1;
+            lfsr = (lfsr >> 1) | (bit << 15);
+            level = if lfsr & 1 == 1 {
+                r.amplitude
+            } else {
+                -r.amplitude
+            };
+        }
+        v.push(level);
+    }
+    v
+}
+
+/// `n` samples of column `column` (default 0) of the CSV file `path` (relative to the
+/// scenario file; a header line is skipped), the last value held to `n` samples; `fail`
+/// locates an error.
+fn csv_samples(
+    s: &Scenario,
+    r: &sf::Reference,
+    n: usize,
+    fail: impl Fn(String) -> ScenarioError,
+) -> Result<Vec<f64>, ScenarioError> {
+    let Some(p) = &r.path else {
+        return Err(fail("reference: kind = \"csv\" needs `path`".into()));
+    };
+    let path = s.base_dir.join(p);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| fail(format!("reference: cannot read {}: {e}", path.display())))?;
+    let col = r.column.unwrap_or(0);
+    let mut v = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let cell = line.split(',').nth(col).unwrap_or("").trim();
+        match cell.parse::<f64>() {
+            Ok(x) => v.push(x),
+            Err(_) if i == 0 => {} // header
+            Err(_) => {
+                return Err(fail(format!(
+                    "reference: {}:{}: column {col} is not a number",
+                    path.display(),
+                    i + 1
+                )))
+            }
+        }
+    }
+    let last = v.last().copied().unwrap_or(0.0);
+    v.resize(n.max(v.len()), last);
+    v.truncate(n);
+    Ok(v)
 }
 
 /// A unit triangle (`+1` at phase 0.25, `−1` at 0.75, 0 at 0) whose corners are parabolic

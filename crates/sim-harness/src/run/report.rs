@@ -351,6 +351,25 @@ pub(super) fn sim_summary(
     let e = tr.e.first().map_or(&[][..], |v| &v[start..]);
     let error_rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
     let error_max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let harmonic_residuals = residual_frequencies_hz(s, d)
+        .iter()
+        .map(|&f| [f, metrics::harmonic_amplitude(e, f, fs)])
+        .collect();
+    let actuators = actuator_summaries(d, tr, saturated);
+    SimSummary {
+        controller_float: float,
+        duration_s: n as f64 / fs,
+        evaluated_from_s: start as f64 / fs,
+        error_rms,
+        error_max,
+        harmonic_residuals,
+        actuators,
+    }
+}
+
+/// Every bank frequency and disturbance frequency of the design (Hz), ascending, each once.
+fn residual_frequencies_hz(s: &Scenario, d: &Design) -> Vec<f64> {
+    let fs = d.fs_hz;
     let mut freqs: Vec<f64> = std::iter::once(&d.shared_afc)
         .chain(d.actuators.iter().map(|a| &a.afc))
         .flat_map(|b| bank_frequencies_hz(b, fs))
@@ -358,12 +377,14 @@ pub(super) fn sim_summary(
         .collect();
     freqs.sort_by(f64::total_cmp);
     freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    let harmonic_residuals = freqs
-        .iter()
-        .map(|&f| [f, metrics::harmonic_amplitude(e, f, fs)])
-        .collect();
-    let actuators = d
-        .actuators
+    freqs
+}
+
+/// Per actuator over the whole trace: its output and command peaks, its stroke and command
+/// limit, and the fraction of ticks its command was clipped (`saturated` counts).
+fn actuator_summaries(d: &Design, tr: &Trace, saturated: &[usize]) -> Vec<ActuatorSummary> {
+    let n = tr.len();
+    d.actuators
         .iter()
         .enumerate()
         .map(|(i, a)| {
@@ -381,14 +402,5 @@ pub(super) fn sim_summary(
                 saturated_fraction: saturated.get(i).copied().unwrap_or(0) as f64 / n as f64,
             }
         })
-        .collect();
-    SimSummary {
-        controller_float: float,
-        duration_s: n as f64 / fs,
-        evaluated_from_s: start as f64 / fs,
-        error_rms,
-        error_max,
-        harmonic_residuals,
-        actuators,
-    }
+        .collect()
 }
