@@ -46,6 +46,7 @@ mod figures;
 use super::ReproductionOutput;
 use crate::progress::Progress;
 use crate::report::{num, Table};
+use crate::scenario_file::coupled::PaperExperiments;
 use crate::scenario_file::{located, unlocated, Scenario, ScenarioError};
 use crate::stages::coupled::{
     bandwidth_and_margin, configs_of, design_dfdc, run_config, trajectory, trials_of, Config,
@@ -153,6 +154,39 @@ pub fn reproduce_with(overrides: &[(String, toml::Value)]) -> Result<Results, St
 /// The reproduction of a `[coupled]` scenario with a `[coupled.paper]` section.
 pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results, ScenarioError> {
     let setup = Setup::from_scenario(s, file, src)?;
+    let paper = paper_experiments(s, file, src)?;
+    if setup.settle_s <= 0.0 {
+        return Err(unlocated(
+            file,
+            "duration_s = 0: the reproduction simulates; expected the settling time (s)",
+        ));
+    }
+    let fail = |m: String| unlocated(file, m);
+    let (bandwidth_hz, phase_margin_deg) = bandwidth_and_margin(&setup).map_err(fail)?;
+    let dfdc = design_dfdc(&setup, setup.seed).map_err(fail)?;
+    let t1 = paper.table1.get_ref();
+    // every trajectory first (errors before the long part), then the runs
+    let plan = plan_cases(s, &setup, paper, file, src)?;
+    let [table1, raster, star] = run_cases(&setup, plan, &dfdc.design, file)?;
+    Ok(Results {
+        setup,
+        bandwidth_hz,
+        phase_margin_deg,
+        dfdc,
+        table1,
+        table1_error_axis: 1 - t1.drive_axis.index(),
+        table1_pp: 2.0 * t1.reference.get_ref().amplitude,
+        raster,
+        star,
+    })
+}
+
+/// The `[coupled.paper]` section of a `[coupled]` scenario.
+fn paper_experiments<'s>(
+    s: &'s Scenario,
+    file: &str,
+    src: &str,
+) -> Result<&'s PaperExperiments, ScenarioError> {
     let section = s
         .coupled
         .as_ref()
@@ -165,23 +199,27 @@ pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results
             "reproduce needs [coupled.paper] (table1, raster, star)",
         )
     })?;
-    if setup.settle_s <= 0.0 {
-        return Err(unlocated(
-            file,
-            "duration_s = 0: the reproduction simulates; expected the settling time (s)",
-        ));
-    }
-    let paper = paper.get_ref();
-    let fail = |m: String| unlocated(file, m);
-    let (bandwidth_hz, phase_margin_deg) = bandwidth_and_margin(&setup).map_err(fail)?;
-    let dfdc = design_dfdc(&setup, setup.seed).map_err(fail)?;
+    Ok(paper.get_ref())
+}
+
+/// One case to run: its table (0 = Table 1, 1 = raster, 2 = star), key, trajectory,
+/// configurations and seed tag.
+type PlannedCase = (usize, String, Trajectory, Vec<Config>, u64);
+
+/// Every case of Tables 1–3 with its trajectory, in table order.
+fn plan_cases(
+    s: &Scenario,
+    setup: &Setup,
+    paper: &PaperExperiments,
+    file: &str,
+    src: &str,
+) -> Result<Vec<PlannedCase>, ScenarioError> {
     let t1 = paper.table1.get_ref();
     let sweeps = [paper.raster.get_ref(), paper.star.get_ref()];
-    // every trajectory first (errors before the long part), then the runs
-    let mut plan: Vec<(usize, String, Trajectory, Vec<Config>, u64)> = Vec::new();
+    let mut plan: Vec<PlannedCase> = Vec::new();
     for (i, f) in t1.frequencies_hz.iter().enumerate() {
         let traj = trajectory(
-            &setup,
+            setup,
             &t1.reference,
             Some(1.0 / f),
             Some(t1.drive_axis),
@@ -207,7 +245,7 @@ pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results
                 )),
             };
         for (i, t) in sw.periods_s.iter().enumerate() {
-            let traj = trajectory(&setup, template, Some(*t), None, file, src)?;
+            let traj = trajectory(setup, template, Some(*t), None, file, src)?;
             let tag = 100 * (table as u64 + 2) + i as u64;
             plan.push((
                 table + 1,
@@ -218,30 +256,30 @@ pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results
             ));
         }
     }
+    Ok(plan)
+}
+
+/// Runs the planned cases (one progress bar over every trial), grouped by table.
+fn run_cases(
+    setup: &Setup,
+    plan: Vec<PlannedCase>,
+    dfdc: &DfdcDesign,
+    file: &str,
+) -> Result<[Vec<Case>; 3], ScenarioError> {
     let total: usize = plan
         .iter()
-        .map(|(_, _, _, cs, _)| cs.iter().map(|&c| trials_of(&setup, c)).sum::<usize>())
+        .map(|(_, _, _, cs, _)| cs.iter().map(|&c| trials_of(setup, c)).sum::<usize>())
         .sum();
     let progress = Progress::new(total as u64, "reproduce miic: MIIC trials");
     let mut tables: [Vec<Case>; 3] = Default::default();
     for (table, key, traj, configs, tag) in plan {
         tables[table].push(
-            run_case(&setup, key, traj, &configs, &dfdc.design, tag, &progress).map_err(fail)?,
+            run_case(setup, key, traj, &configs, dfdc, tag, &progress)
+                .map_err(|m| unlocated(file, m))?,
         );
     }
     progress.finish();
-    let [table1, raster, star] = tables;
-    Ok(Results {
-        setup,
-        bandwidth_hz,
-        phase_margin_deg,
-        dfdc,
-        table1,
-        table1_error_axis: 1 - t1.drive_axis.index(),
-        table1_pp: 2.0 * t1.reference.get_ref().amplitude,
-        raster,
-        star,
-    })
+    Ok(tables)
 }
 
 /// Paper Table 1 (x-axis cross-coupling error, nm): `[config][freq] = (rms, max)`.
@@ -455,9 +493,35 @@ fn paper_ours_table(
     t.render()
 }
 
-/// The human-readable report.
+/// The human-readable report: the loop and DFDC table, Tables 1–3 (paper / ours) and the
+/// notes.
 pub fn render(r: &Results) -> String {
     let mut s = String::new();
+    for table in [loop_and_dfdc_table(r), table1(r)] {
+        s.push_str(&table);
+        s.push('\n');
+    }
+    let sweeps = [
+        ("Table 2: raster", &r.raster, &PAPER_TABLE2),
+        ("Table 3: XY star", &r.star, &PAPER_TABLE3),
+    ];
+    for (title, cases, paper) in sweeps {
+        for (axis, name) in [(0, "x"), (1, "y")] {
+            s.push_str(&paper_ours_table(
+                &format!("{title}, {name} axis error, nm"),
+                cases,
+                axis,
+                &paper[axis],
+            ));
+            s.push('\n');
+        }
+    }
+    s.push_str(&notes(r));
+    s
+}
+
+/// The loop (bandwidth, phase margin), the DFDC fit and MIIC's convergence, paper beside ours.
+fn loop_and_dfdc_table(r: &Results) -> String {
     let mut t = Table::new(["quantity", "paper", "ours"]).title(format!(
         "MIIC paper: loop and DFDC ({} coupling preset)",
         r.setup.coupling_name
@@ -507,8 +571,11 @@ pub fn render(r: &Results) -> String {
             |n| n.to_string(),
         ),
     ]);
-    s.push_str(&t.render());
-    s.push('\n');
+    t.render()
+}
+
+/// Table 1: the cross-coupling error on the undriven axis, paper / ours per frequency.
+fn table1(r: &Results) -> String {
     let mut headers = vec!["config".to_string()];
     for c in &r.table1 {
         headers.push(format!("{} RMS paper/ours", c.key));
@@ -539,27 +606,13 @@ pub fn render(r: &Results) -> String {
         }
         t.row(row);
     }
-    s.push_str(&t.render());
-    s.push('\n');
-    for (axis, name) in [(0, "x"), (1, "y")] {
-        s.push_str(&paper_ours_table(
-            &format!("Table 2: raster, {name} axis error, nm"),
-            &r.raster,
-            axis,
-            &PAPER_TABLE2[axis],
-        ));
-        s.push('\n');
-    }
-    for (axis, name) in [(0, "x"), (1, "y")] {
-        s.push_str(&paper_ours_table(
-            &format!("Table 3: XY star, {name} axis error, nm"),
-            &r.star,
-            axis,
-            &PAPER_TABLE3[axis],
-        ));
-        s.push('\n');
-    }
-    s.push_str(&crate::report::wrap(
+    t.render()
+}
+
+/// The notes below the tables (the model, the coupling preset, the noise), wrapped to
+/// [`crate::report::TEXT_WIDTH`].
+fn notes(r: &Results) -> String {
+    crate::report::wrap(
         &format!(
         "Notes: simulated linear plant of eqs. (24)-(25) (no hysteresis), coupling preset '{}' \
              (the paper gives no P_xy, P_yx), {} nm rms sensor noise. C1 is DC-calibrated open \
@@ -570,8 +623,7 @@ pub fn render(r: &Results) -> String {
         ),
         crate::report::TEXT_WIDTH,
         "",
-    ));
-    s
+    )
 }
 
 /// `reproduce miic`: runs, renders, and with `out` writes figures and convergence data.
