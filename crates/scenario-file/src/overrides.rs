@@ -17,7 +17,96 @@ enum Step {
     Index(usize),
 }
 
-fn steps(path: &str) -> Result<Vec<Step>, String> {
+/// Why an override's path or value cannot be applied to a document ([`set_value`]); each
+/// message starts with the path in backticks.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OverrideError {
+    /// A dotted part with no key (`a..b`, `.a`, `[0]`).
+    #[error("`{path}`: empty key")]
+    EmptyKey {
+        /// The path as given.
+        path: String,
+    },
+    /// A `[` without its `]`, or text after `]` that is not another `[index]`.
+    #[error("`{path}`: expected `[index]`")]
+    ExpectedIndex {
+        /// The path as given.
+        path: String,
+    },
+    /// `[text]` where `text` is not a non-negative integer.
+    #[error("`{path}`: `{text}` is not an index")]
+    NotAnIndex {
+        /// The path as given.
+        path: String,
+        /// What stands between the brackets.
+        text: String,
+    },
+    /// A path with no step.
+    #[error("`{path}`: empty path")]
+    EmptyPath {
+        /// The path as given.
+        path: String,
+    },
+    /// A path whose first step is an index (the document is a table).
+    #[error("`{path}`: starts with an index")]
+    StartsWithIndex {
+        /// The path as given.
+        path: String,
+    },
+    /// The path's first key is not in the document (a typo is never a new key).
+    #[error("`{path}`: no such key")]
+    NoSuchKey {
+        /// The path as given.
+        path: String,
+    },
+    /// A key below the first is not in its table.
+    #[error("`{path}`: no key `{key}`")]
+    NoKey {
+        /// The path as given.
+        path: String,
+        /// The missing key.
+        key: String,
+    },
+    /// A key below a value that is not a table.
+    #[error("`{path}`: `{key}` is below a value that is not a table")]
+    BelowNonTable {
+        /// The path as given.
+        path: String,
+        /// The key.
+        key: String,
+    },
+    /// An index past the end of its array.
+    #[error("`{path}`: index {index} out of 0..{len}")]
+    IndexOutOfRange {
+        /// The path as given.
+        path: String,
+        /// The index.
+        index: usize,
+        /// The array's length.
+        len: usize,
+    },
+    /// An index of a value that is not an array.
+    #[error("`{path}`: [{index}] of a value that is not an array")]
+    IndexOfNonArray {
+        /// The path as given.
+        path: String,
+        /// The index.
+        index: usize,
+    },
+    /// The value cannot be written as TOML (toml_edit's message).
+    #[error("`{path}`: value `{text}`: {message}")]
+    BadValue {
+        /// The path as given.
+        path: String,
+        /// The value as TOML text.
+        text: String,
+        /// Why toml_edit refuses it.
+        message: String,
+    },
+}
+
+fn steps(path: &str) -> Result<Vec<Step>, OverrideError> {
     let mut out = Vec::new();
     for part in path.split('.') {
         let (key, mut rest) = match part.find('[') {
@@ -25,17 +114,20 @@ fn steps(path: &str) -> Result<Vec<Step>, String> {
             None => (part, ""),
         };
         if key.is_empty() {
-            return Err(format!("`{path}`: empty key"));
+            return Err(OverrideError::EmptyKey { path: path.into() });
         }
         out.push(Step::Key(key.to_string()));
         while !rest.is_empty() {
             let close = rest
                 .find(']')
                 .filter(|_| rest.starts_with('['))
-                .ok_or_else(|| format!("`{path}`: expected `[index]`"))?;
+                .ok_or_else(|| OverrideError::ExpectedIndex { path: path.into() })?;
             let idx = rest[1..close]
                 .parse::<usize>()
-                .map_err(|_| format!("`{path}`: `{}` is not an index", &rest[1..close]))?;
+                .map_err(|_| OverrideError::NotAnIndex {
+                    path: path.into(),
+                    text: rest[1..close].into(),
+                })?;
             out.push(Step::Index(idx));
             rest = &rest[close + 1..];
         }
@@ -73,46 +165,55 @@ impl<'a> Cursor<'a> {
 
 /// Sets `path` to `value` in `doc`, in place: the value's surrounding spaces and comments, and
 /// every other line of the document, are kept.
-pub fn set_value(doc: &mut DocumentMut, path: &str, value: Value) -> Result<(), String> {
+pub fn set_value(doc: &mut DocumentMut, path: &str, value: Value) -> Result<(), OverrideError> {
     let steps = steps(path)?;
     let (last, init) = steps
         .split_last()
-        .ok_or_else(|| format!("`{path}`: empty path"))?;
+        .ok_or_else(|| OverrideError::EmptyPath { path: path.into() })?;
     if let (Some(Step::Index(_)), _) | (None, Step::Index(_)) = (init.first(), last) {
-        return Err(format!("`{path}`: starts with an index"));
+        return Err(OverrideError::StartsWithIndex { path: path.into() });
     }
-    let value = edit_value(&value).map_err(|m| format!("`{path}`: {m}"))?;
+    let value = edit_value(&value, path)?;
     let mut cur = Cursor::Table(doc.as_table_mut());
     for (n, s) in init.iter().enumerate() {
         cur = match (s, cur) {
             (Step::Key(k), Cursor::Table(t)) => Cursor::of_item(t.get_mut(k).ok_or_else(|| {
                 if n == 0 {
-                    format!("`{path}`: no such key")
+                    OverrideError::NoSuchKey { path: path.into() }
                 } else {
-                    format!("`{path}`: no key `{k}`")
+                    OverrideError::NoKey {
+                        path: path.into(),
+                        key: k.clone(),
+                    }
                 }
             })?),
             (Step::Key(k), _) => {
-                return Err(format!(
-                    "`{path}`: `{k}` is below a value that is not a table"
-                ))
+                return Err(OverrideError::BelowNonTable {
+                    path: path.into(),
+                    key: k.clone(),
+                })
             }
             (Step::Index(i), Cursor::Array(a)) => {
                 let len = a.len();
-                Cursor::of_value(
-                    a.get_mut(*i)
-                        .ok_or_else(|| format!("`{path}`: index {i} out of 0..{len}"))?,
-                )
+                Cursor::of_value(a.get_mut(*i).ok_or(OverrideError::IndexOutOfRange {
+                    path: path.into(),
+                    index: *i,
+                    len,
+                })?)
             }
             (Step::Index(i), Cursor::Tables(a)) => {
                 let len = a.len();
-                Cursor::Table(
-                    a.get_mut(*i)
-                        .ok_or_else(|| format!("`{path}`: index {i} out of 0..{len}"))?,
-                )
+                Cursor::Table(a.get_mut(*i).ok_or(OverrideError::IndexOutOfRange {
+                    path: path.into(),
+                    index: *i,
+                    len,
+                })?)
             }
             (Step::Index(i), _) => {
-                return Err(format!("`{path}`: [{i}] of a value that is not an array"))
+                return Err(OverrideError::IndexOfNonArray {
+                    path: path.into(),
+                    index: *i,
+                })
             }
         };
     }
@@ -129,47 +230,59 @@ pub fn set_value(doc: &mut DocumentMut, path: &str, value: Value) -> Result<(), 
             }
         },
         (Step::Key(k), _) => {
-            return Err(format!(
-                "`{path}`: `{k}` is below a value that is not a table"
-            ))
+            return Err(OverrideError::BelowNonTable {
+                path: path.into(),
+                key: k.clone(),
+            })
         }
         (Step::Index(i), Cursor::Array(a)) => {
             let len = a.len();
             if *i >= len {
-                return Err(format!("`{path}`: index {i} out of 0..{len}"));
+                return Err(OverrideError::IndexOutOfRange {
+                    path: path.into(),
+                    index: *i,
+                    len,
+                });
             }
             a.replace(*i, value);
         }
         (Step::Index(i), _) => {
-            return Err(format!("`{path}`: [{i}] of a value that is not an array"))
+            return Err(OverrideError::IndexOfNonArray {
+                path: path.into(),
+                index: *i,
+            })
         }
     }
     Ok(())
 }
 
-/// `v` as an editable TOML value (a table becomes an inline table).
-fn edit_value(v: &Value) -> Result<toml_edit::Value, String> {
+/// `v` as an editable TOML value (a table becomes an inline table); `path` is for the error.
+fn edit_value(v: &Value, path: &str) -> Result<toml_edit::Value, OverrideError> {
     let text = match v {
         Value::Table(t) => {
             let fields: Vec<String> = t
                 .iter()
-                .map(|(k, x)| edit_value(x).map(|x| format!("{k} = {x}")))
+                .map(|(k, x)| edit_value(x, path).map(|x| format!("{k} = {x}")))
                 .collect::<Result<_, _>>()?;
             format!("{{ {} }}", fields.join(", "))
         }
         Value::Array(a) => {
             let items: Vec<String> = a
                 .iter()
-                .map(|x| edit_value(x).map(|x| x.to_string()))
+                .map(|x| edit_value(x, path).map(|x| x.to_string()))
                 .collect::<Result<_, _>>()?;
             format!("[{}]", items.join(", "))
         }
         other => other.to_string(),
     };
-    let mut parsed: toml_edit::Value = text
-        .trim()
-        .parse()
-        .map_err(|e: toml_edit::TomlError| format!("value `{text}`: {}", e.message()))?;
+    let mut parsed: toml_edit::Value =
+        text.trim()
+            .parse()
+            .map_err(|e: toml_edit::TomlError| OverrideError::BadValue {
+                path: path.into(),
+                text: text.clone(),
+                message: e.message().to_string(),
+            })?;
     parsed.decor_mut().clear();
     Ok(parsed)
 }
