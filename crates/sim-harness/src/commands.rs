@@ -5,7 +5,8 @@ use crate::cli::{self, C2dMethod, Command, Invocation, ModeSpec, UsageError};
 use crate::export::SectionCoefficients;
 use crate::report::{num, Table};
 use crate::scenario_file::{self as sf, overrides, Scenario, ScenarioError};
-use crate::scenarios;
+use crate::scenarios::{self, ReproductionError};
+use crate::staging::OutputError;
 use core::fmt;
 use diso_plant::analysis::bode;
 use diso_plant::{ModalSum, Mode, PlantError};
@@ -20,19 +21,29 @@ pub enum RunError {
     /// The arguments are well formed but define a model that cannot be built, e.g. a notch
     /// above Nyquist (exit code 2).
     BadModel(PlantError),
-    /// A reproduction failed (exit code 1).
-    Failed(String),
     /// A scenario file is malformed or describes an invalid stage (exit code 2): file, line,
     /// column, what was expected.
     Scenario(crate::scenario_file::ScenarioError),
+    /// A reproduction failed (exit code 1).
+    Reproduction {
+        /// The reproduction's name (`afc-diso`, …), the start of the message.
+        name: &'static str,
+        /// Why it failed.
+        source: ReproductionError,
+    },
+    /// An output folder or file could not be written (exit code 1).
+    Output(OutputError),
+    /// The JSON output could not be serialized (exit code 1).
+    Json(serde_json::Error),
 }
 
 impl RunError {
-    /// 2 for bad arguments ([`RunError::Usage`], [`RunError::BadModel`]), 1 otherwise.
+    /// 2 for bad arguments ([`RunError::Usage`], [`RunError::BadModel`],
+    /// [`RunError::Scenario`]), 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Usage(_) | Self::BadModel(_) | Self::Scenario(_) => 2,
-            Self::Failed(_) => 1,
+            Self::Reproduction { .. } | Self::Output(_) | Self::Json(_) => 1,
         }
     }
 }
@@ -43,14 +54,39 @@ impl fmt::Display for RunError {
         let s = match self {
             Self::Usage(e) => e.to_string(),
             Self::BadModel(e) => format!("invalid model: {e}"),
-            Self::Failed(e) => e.clone(),
             Self::Scenario(e) => e.to_string(),
+            Self::Reproduction { name, source } => format!("{name}: {source}"),
+            Self::Output(e) => e.to_string(),
+            Self::Json(e) => format!("JSON serialization failed: {e}"),
         };
         f.write_str(&s.replace('\n', " "))
     }
 }
 
-impl std::error::Error for RunError {}
+impl std::error::Error for RunError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Usage(e) => Some(e),
+            Self::BadModel(e) => Some(e),
+            Self::Scenario(e) => Some(e),
+            Self::Reproduction { source, .. } => Some(source),
+            Self::Output(e) => Some(e),
+            Self::Json(e) => Some(e),
+        }
+    }
+}
+
+impl From<OutputError> for RunError {
+    fn from(e: OutputError) -> Self {
+        Self::Output(e)
+    }
+}
+
+impl From<serde_json::Error> for RunError {
+    fn from(e: serde_json::Error) -> Self {
+        Self::Json(e)
+    }
+}
 
 impl From<UsageError> for RunError {
     fn from(e: UsageError) -> Self {
@@ -163,9 +199,7 @@ pub fn analyze_c2d(
 }
 
 fn to_json<T: Serialize>(v: &T) -> Result<String, RunError> {
-    serde_json::to_string_pretty(v)
-        .map(|s| s + "\n")
-        .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")))
+    Ok(serde_json::to_string_pretty(v)? + "\n")
 }
 
 /// The `--set PATH=VALUE` overrides as TOML values ([`overrides::parse_value`]).
@@ -257,9 +291,7 @@ fn dispatch(
         } => {
             let n = design_notch(*fs_hz, *f0_hz, *zeta_num, *zeta_den)?;
             if inv.json {
-                return serde_json::to_string(&n)
-                    .map(|s| s + "\n")
-                    .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")));
+                return Ok(serde_json::to_string(&n)? + "\n");
             }
             let mut t = Table::new(["coefficient", "value"]).title(format!(
                 "matched-z notch, fs = {fs_hz} Hz, f0 = {f0_hz} Hz, zeta_num = {zeta_num}, \
@@ -283,9 +315,7 @@ fn dispatch(
             let r = analyze_c2d(*fs_hz, *method, modes, freqs_hz)?;
             warnings.extend(r.warnings.iter().cloned());
             if inv.json {
-                return serde_json::to_string(&r)
-                    .map(|s| s + "\n")
-                    .map_err(|e| RunError::Failed(format!("JSON serialization failed: {e}")));
+                return Ok(serde_json::to_string(&r)? + "\n");
             }
             let mut t = Table::new(["freq [Hz]", "mag [dB]", "phase [deg]"])
                 .align(0, crate::report::Align::Right)
@@ -312,7 +342,7 @@ fn dispatch(
             if let Some(r) = crate::sections::run(&sc, &name, src) {
                 let r = r.map_err(at_user)?;
                 if let Some(dir) = out {
-                    r.write(dir).map_err(RunError::Failed)?;
+                    r.write(dir)?;
                 }
                 if inv.json {
                     return to_json(&r.json);
@@ -326,13 +356,8 @@ fn dispatch(
                 *exit_code = EXIT_UNSTABLE;
             }
             if let Some(dir) = out {
-                crate::run_report::write_outputs(&r, dir).map_err(|m| {
-                    RunError::Scenario(ScenarioError {
-                        file: name.clone(),
-                        at: None,
-                        message: m,
-                    })
-                })?;
+                crate::run_report::write_outputs(&r, dir)
+                    .map_err(|e| RunError::Scenario(sf::unlocated(&name, e.to_string())))?;
             }
             if inv.json {
                 return to_json(&r.report);
@@ -369,13 +394,7 @@ fn dispatch(
                 *format,
                 *convention,
             )
-            .map_err(|m| {
-                RunError::Scenario(ScenarioError {
-                    file: name,
-                    at: None,
-                    message: m,
-                })
-            })
+            .map_err(|e| RunError::Scenario(sf::unlocated(&name, e.to_string())))
         }
         Command::ExportCModule {
             file,
@@ -398,13 +417,8 @@ fn dispatch(
             let r = crate::sweep::sweep(&src, &name, &dir, &set_values(sets), spec, true)
                 .map_err(RunError::Scenario)?;
             if let Some(d) = out {
-                crate::sweep_report::write_outputs(&r, spec.spacing, d).map_err(|m| {
-                    RunError::Scenario(ScenarioError {
-                        file: name.clone(),
-                        at: None,
-                        message: m,
-                    })
-                })?;
+                crate::sweep_report::write_outputs(&r, spec.spacing, d)
+                    .map_err(|e| RunError::Scenario(sf::unlocated(&name, e.to_string())))?;
             }
             if inv.json {
                 return to_json(&r);
@@ -465,8 +479,12 @@ fn dispatch(
                 let bar = crate::progress::Progress::new(selected.len() as u64, "reproduce");
                 for r in &selected {
                     let folder = dir.map(|d| r.folder(d));
-                    let o = (r.run)(&overrides, folder.as_deref())
-                        .map_err(|e| RunError::Failed(format!("{}: {e}", r.name)))?;
+                    let o = (r.run)(&overrides, folder.as_deref()).map_err(|source| {
+                        RunError::Reproduction {
+                            name: r.name,
+                            source,
+                        }
+                    })?;
                     if let (true, Some(d)) = (all, &folder) {
                         sections.push(crate::html::Section {
                             name: r.name.to_string(),
@@ -487,23 +505,13 @@ fn dispatch(
                 }
                 bar.finish();
                 if let (true, Some(d)) = (all, dir) {
-                    crate::html::write_index(d, &sections).map_err(RunError::Failed)?;
+                    crate::html::write_index(d, &sections)?;
                 }
                 Ok(())
             };
             match out.as_deref() {
                 // All or nothing: a failure part-way leaves DIR as it was (crate::staging).
-                Some(dir) => {
-                    let mut failure = None;
-                    crate::staging::write_staged(dir, |tmp| {
-                        reproduce_into(Some(tmp)).map_err(|e| {
-                            let line = e.to_string();
-                            failure = Some(e);
-                            line
-                        })
-                    })
-                    .map_err(|line| failure.take().unwrap_or(RunError::Failed(line)))?;
-                }
+                Some(dir) => crate::staging::write_staged(dir, |tmp| reproduce_into(Some(tmp)))?,
                 None => reproduce_into(None)?,
             }
             if inv.json && !all {

@@ -235,6 +235,49 @@ fn tables(e: &Exported, c: Convention) -> Vec<(String, Vec<Vec<f64>>, String)> {
     t
 }
 
+/// Why an export could not be rendered or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExportError {
+    /// `--format json --convention cmsis`: the JSON is the run-time structs, always in the
+    /// papers convention.
+    #[error(
+        "--convention cmsis applies to c and rust; JSON is the run-time structs (papers convention)"
+    )]
+    CmsisJson,
+    /// [`render_tables`] called for JSON.
+    #[error("render_tables writes c and rust; JSON is render_json")]
+    TablesAsJson,
+    /// The export struct could not be serialized.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// `--prefix` is not a C identifier.
+    #[error(
+        "--prefix '{0}' is not a C identifier (ASCII letters, digits and '_', not starting with a digit)"
+    )]
+    PrefixNotIdentifier(String),
+    /// `--prefix` is a C/C++ keyword.
+    #[error("--prefix '{0}' is a C/C++ keyword")]
+    PrefixKeyword(String),
+    /// The C module runs the `f32` controller; a coefficient does not fit.
+    #[error(transparent)]
+    NotF32(#[from] crate::run::DoesNotFitF32),
+    /// A bank channel with leakage or an amplitude limit (the C module implements the plain
+    /// learning step only).
+    #[error(
+        "{bank}: channel {channel} has leakage or an amplitude limit, which --format c-module does not implement"
+    )]
+    NotPlainLearning {
+        /// Which bank (`the shared bank`, ``the bank of `lower` ``).
+        bank: String,
+        /// The channel's index in it.
+        channel: usize,
+    },
+    /// The module's files could not be written.
+    #[error(transparent)]
+    Output(#[from] crate::staging::OutputError),
+}
+
 /// One exported table: `(identifier, rows of numbers, comment)`.
 pub type ExportTable = (String, Vec<Vec<f64>>, String);
 
@@ -244,7 +287,7 @@ pub fn render(
     scenario: &str,
     format: Format,
     c: Convention,
-) -> Result<String, String> {
+) -> Result<String, ExportError> {
     if format == Format::Json {
         return render_json(e, c);
     }
@@ -253,13 +296,11 @@ pub fn render(
 
 /// `--format json` of any export struct: pretty JSON of the `f64` run-time structs, which are
 /// always in the papers convention (`--convention cmsis` is an error).
-pub fn render_json<T: Serialize>(e: &T, c: Convention) -> Result<String, String> {
+pub fn render_json<T: Serialize>(e: &T, c: Convention) -> Result<String, ExportError> {
     if c == Convention::Cmsis {
-        return Err("--convention cmsis applies to c and rust; JSON is the run-time structs (papers convention)".into());
+        return Err(ExportError::CmsisJson);
     }
-    serde_json::to_string_pretty(e)
-        .map(|s| s + "\n")
-        .map_err(|x| x.to_string())
+    Ok(serde_json::to_string_pretty(e)? + "\n")
 }
 
 /// `--format c|rust` of `tables` (a C header of `static const float` arrays or a Rust module
@@ -272,7 +313,7 @@ pub fn render_tables(
     tables: &[ExportTable],
     format: Format,
     c: Convention,
-) -> Result<String, String> {
+) -> Result<String, ExportError> {
     let conv = match c {
         Convention::Papers => PAPERS_CONVENTION,
         Convention::Cmsis => CMSIS_CONVENTION,
@@ -280,7 +321,7 @@ pub fn render_tables(
     let mut o = String::new();
     match format {
         Format::Json => {
-            return Err("render_tables writes c and rust; JSON is render_json".into());
+            return Err(ExportError::TablesAsJson);
         }
         Format::C => {
             let guard = format!("NANOSERVO_{}_H", ident(scenario).to_ascii_uppercase());

@@ -4,6 +4,7 @@
 //! ([`crate::scenarios::Reproduction::folder`]), inlined, each captioned with a link to its
 //! file (`afc-diso/fig05_base_loop.svg`).
 
+use crate::staging::OutputError;
 use std::path::{Path, PathBuf};
 
 /// The page title (also checked by the headless-browser test).
@@ -92,11 +93,20 @@ pub fn render(sections: &[Section]) -> String {
 
 /// Writes `dir/index.html` (through a temporary file and a rename, so a reader never sees
 /// half a page).
-pub fn write_index(dir: &Path, sections: &[Section]) -> Result<PathBuf, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+pub fn write_index(dir: &Path, sections: &[Section]) -> Result<PathBuf, OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateOut {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let tmp = dir.join(format!(".index.html.tmp-{}", std::process::id()));
     let dst = dir.join("index.html");
-    std::fs::write(&tmp, render(sections)).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &dst).map_err(|e| format!("{}: {e}", dst.display()))?;
+    std::fs::write(&tmp, render(sections)).map_err(|source| OutputError::Io {
+        path: tmp.clone(),
+        source,
+    })?;
+    std::fs::rename(&tmp, &dst).map_err(|source| OutputError::Io {
+        path: dst.clone(),
+        source,
+    })?;
     Ok(dst)
 }

@@ -43,13 +43,18 @@ pub const PAPER_FILES: &[PaperFile] = &[
     },
 ];
 
+/// A paper file name that is not compiled in.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("no paper scenario file `scenarios/{0}`")]
+pub struct UnknownPaperFile(pub String);
+
 /// The scenario file `scenarios/{file}` (e.g. `"afc_diso.toml"`).
-pub fn paper_file(file: &str) -> Result<PaperFile, String> {
+pub fn paper_file(file: &str) -> Result<PaperFile, UnknownPaperFile> {
     PAPER_FILES
         .iter()
         .copied()
         .find(|p| p.file == file)
-        .ok_or_else(|| format!("no paper scenario file `scenarios/{file}`"))
+        .ok_or_else(|| UnknownPaperFile(file.to_string()))
 }
 
 /// Parses `scenarios/{file}` with `overrides` applied (dotted paths, see
@@ -59,10 +64,10 @@ pub fn load(
     file: &str,
     overrides: &[(String, toml::Value)],
 ) -> Result<(Scenario, String), ScenarioError> {
-    let p = paper_file(file).map_err(|m| ScenarioError {
+    let p = paper_file(file).map_err(|e| ScenarioError {
         file: file.to_string(),
         at: None,
-        message: m,
+        message: e.to_string(),
     })?;
     let name = format!("scenarios/{}", p.file);
     let text = overrides::rewrite(p.src, &name, overrides, "--set")?;

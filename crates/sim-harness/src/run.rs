@@ -30,12 +30,14 @@ use crate::scenario_file::{
 };
 use crate::sim::{self, ModalPlant, Trace};
 use afc_core::frequency::FnResponse;
-use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoState};
+use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoError, MisoState};
 use afc_core::{AfcBank, Biquad, Complex, FrequencyResponse, Iir, Saturation, SosCascade};
 use diso_plant::analysis::{margins, sensitivity_peak};
 use diso_plant::miso::{self as miso_analysis, BankRef};
 use diso_plant::stability::{self, ClosedLoopStability, PoleCount, Verdict};
-use diso_plant::{DiscreteSs, DiscreteTf, ModalSum, ModalZohPlant, Mode, StateSpace, Tf, Zpk};
+use diso_plant::{
+    DiscreteSs, DiscreteTf, ModalSum, ModalZohPlant, Mode, PlantError, StateSpace, Tf, Zpk,
+};
 use num_traits::Float;
 use serde::Serialize;
 
@@ -195,15 +197,14 @@ impl Design {
         self.actuators.iter().map(|a| a.plant_ss.clone()).collect()
     }
     /// Closed-loop state space `L/(1 + L)` (with the banks when `with_afc`).
-    pub fn closed_loop(&self, with_afc: bool) -> Result<DiscreteSs, String> {
+    pub fn closed_loop(&self, with_afc: bool) -> Result<DiscreteSs, PlantError> {
         miso_analysis::closed_loop_ss(&self.controller, &self.plant_states(), with_afc)
-            .map_err(|e| e.to_string())
     }
     /// Closed-loop stability (with the banks when `with_afc`) by both criteria: the
     /// eigenvalues of [`Design::closed_loop`] and the argument principle on the
     /// characteristic function with the independently discretized plants
     /// ([`ActuatorDesign::plant_check`]).
-    pub fn stability(&self, with_afc: bool) -> Result<ClosedLoopStability, String> {
+    pub fn stability(&self, with_afc: bool) -> Result<ClosedLoopStability, PlantError> {
         let check: Vec<DiscreteSs> = self
             .actuators
             .iter()
@@ -215,7 +216,6 @@ impl Design {
             &check,
             with_afc,
         )
-        .map_err(|e| e.to_string())
     }
     /// The run-time controller of `chains` (each with its bank and injection) and a shared
     /// bank at the controller inputs: how the reproductions build their schemes from the
@@ -223,11 +223,26 @@ impl Design {
     pub fn controller_of(
         chains: &[SimChain<f64>],
         shared: &SimBank,
-    ) -> Result<Box<SimController<f64>>, String> {
-        SimController::new(chains, *shared, Injection::ControllerInput)
-            .map(Box::new)
-            .map_err(|e| e.to_string())
+    ) -> Result<Box<SimController<f64>>, MisoError> {
+        SimController::new(chains, *shared, Injection::ControllerInput).map(Box::new)
     }
+}
+
+/// A coefficient of the `f64` design does not fit `f32` (`--float f32`, the C module).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("a coefficient of the design does not fit f32 (--float f32)")]
+pub struct DoesNotFitF32;
+
+/// Why a designed loop could not be analysed or simulated.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LoopError {
+    /// A plant's discretization or the closed loop's state space.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// `--float f32` of a design with a coefficient out of `f32` range.
+    #[error(transparent)]
+    NotF32(#[from] DoesNotFitF32),
 }
 
 /// Context for located errors.
@@ -560,7 +575,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         .map(|(i, a)| actuator_design(&ctx, i, a, actuators.span(), fs))
         .collect::<Result<Vec<_>, _>>()?;
     let base_ctl = Design::controller_of(&chains(&acts, false), &AfcBank::empty())
-        .map_err(|m| ctx.plain(m))?;
+        .map_err(|e| ctx.plain(e.to_string()))?;
     let base = Design {
         fs_hz: fs,
         actuators: acts,
@@ -858,7 +873,7 @@ fn add_banks(
         d.shared_afc_auto = au;
     }
     d.controller = Design::controller_of(&chains(&d.actuators, true), &d.shared_afc)
-        .map_err(|m| ctx.plain(m))?;
+        .map_err(|e| ctx.plain(e.to_string()))?;
     Ok(d)
 }
 
@@ -1540,7 +1555,7 @@ pub fn run_scenario(
     let d = design(s, file, src)?;
     check_reference_keys(s, file, src)?;
     let fs = d.fs_hz;
-    let fail = |m: String| sf::unlocated(file, m);
+    let fail = |e: LoopError| sf::unlocated(file, e.to_string());
     let (base_loop, afc_loop) = loop_reports(s, &d).map_err(fail)?;
     let n = (s.duration_s.max(0.0) * fs).round() as usize;
     let (simulation, trace) = if n == 0 {
@@ -1568,7 +1583,7 @@ pub fn run_scenario(
 
 /// The loop reports of the design over the scenario's `analysis.sensitivity_band_hz`: the
 /// base loop, and the loop with the banks' LTI equivalents if it has a bank.
-fn loop_reports(s: &Scenario, d: &Design) -> Result<(LoopReport, Option<LoopReport>), String> {
+fn loop_reports(s: &Scenario, d: &Design) -> Result<(LoopReport, Option<LoopReport>), LoopError> {
     let fs = d.fs_hz;
     let band = s
         .analysis
@@ -1637,16 +1652,16 @@ fn simulate_design(
     d: &Design,
     r: &[f64],
     float: FloatType,
-) -> Result<(Trace, Vec<usize>), String> {
+) -> Result<(Trace, Vec<usize>), LoopError> {
     let fs = d.fs_hz;
     let plants: Vec<Box<dyn sim::Plant>> = d
         .actuators
         .iter()
-        .map(|a| -> Result<Box<dyn sim::Plant>, String> {
+        .map(|a| -> Result<Box<dyn sim::Plant>, PlantError> {
             Ok(match &a.plant {
-                DiscretePlant::Modal { model, .. } => Box::new(ModalPlant::new(
-                    ModalZohPlant::new(model, 1.0 / fs).map_err(|e| e.to_string())?,
-                )),
+                DiscretePlant::Modal { model, .. } => {
+                    Box::new(ModalPlant::new(ModalZohPlant::new(model, 1.0 / fs)?))
+                }
                 DiscretePlant::Ss(_) => Box::new(SsPlant::new(&a.plant_ss)),
             })
         })
@@ -1660,10 +1675,7 @@ fn simulate_design(
             fs,
         ),
         FloatType::F32 => {
-            let c32: SimController<f32> = d
-                .controller
-                .cast()
-                .ok_or("a coefficient of the design does not fit f32 (--float f32)")?;
+            let c32: SimController<f32> = d.controller.cast().ok_or(DoesNotFitF32)?;
             simulate_loop(
                 ControllerLoop::new(Box::new(c32), s.disturbance.clone(), s.noise, fs),
                 &mut plant,

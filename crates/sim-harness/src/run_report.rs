@@ -6,6 +6,7 @@
 
 use crate::report::{num, opt_num, Table};
 use crate::run::{LoopReport, PoleCounts, RunOutput, RunReport};
+use crate::staging::OutputError;
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::Complex;
 use std::path::Path;
@@ -143,13 +144,16 @@ pub fn render(r: &RunReport) -> String {
 /// Writes `trace.csv`, `error.svg`, `outputs.svg` and `sensitivity.svg` of a run into `dir`
 /// (created). The files are first written into a temporary sibling directory, then renamed,
 /// so `dir` never holds a half-written set.
-pub fn write_outputs(out: &RunOutput, dir: &Path) -> Result<(), String> {
+pub fn write_outputs(out: &RunOutput, dir: &Path) -> Result<(), OutputError> {
     crate::staging::write_staged(dir, |tmp| write_into(out, tmp))
 }
 
-fn write_into(out: &RunOutput, dir: &Path) -> Result<(), String> {
+fn write_into(out: &RunOutput, dir: &Path) -> Result<(), OutputError> {
     let w = |name: &str, text: &str| {
-        std::fs::write(dir.join(name), text).map_err(|e| format!("cannot write {name}: {e}"))
+        std::fs::write(dir.join(name), text).map_err(|source| OutputError::Write {
+            name: name.to_string(),
+            source,
+        })
     };
     let fs = out.design.fs_hz;
     let freqs: Vec<f64> = (0..600)
@@ -231,6 +235,6 @@ fn write_into(out: &RunOutput, dir: &Path) -> Result<(), String> {
         }
         w("trace.csv", &csv)?;
     }
-    let json = serde_json::to_string_pretty(&out.report).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&out.report)?;
     w("report.json", &(json + "\n"))
 }

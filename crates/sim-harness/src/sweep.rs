@@ -223,6 +223,25 @@ fn check_param(src: &str, file: &str, path: &str) -> Result<bool, ScenarioError>
     }
 }
 
+/// Why one value of the sweep has no result (its row's `error`, on one line).
+#[derive(Debug, thiserror::Error)]
+enum RowError {
+    /// `--param` names an integer key and the value has a fraction (or is out of range).
+    #[error("{param} is an integer; {value} is not")]
+    NotAnInteger {
+        /// The `--param` path.
+        param: String,
+        /// The grid value.
+        value: f64,
+    },
+    /// The scenario at this value is invalid (located in the user's file or at the override).
+    #[error(transparent)]
+    Scenario(ScenarioError),
+    /// The closed loop's state space could not be formed.
+    #[error(transparent)]
+    Plant(#[from] diso_plant::PlantError),
+}
+
 /// The prepared sweep: the file's text with the `--set` overrides applied.
 struct Ctx<'a> {
     /// The file's text with the `--set` overrides applied ([`Ctx::at_user`]).
@@ -235,11 +254,14 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    /// The scenario at `value` (an error message on one line if it does not parse).
-    fn scenario(&self, value: f64) -> Result<(Scenario, overrides::Rewritten), String> {
+    /// The scenario at `value`.
+    fn scenario(&self, value: f64) -> Result<(Scenario, overrides::Rewritten), RowError> {
         let v = if self.integer {
             if value.fract() != 0.0 || !value.is_finite() || value.abs() > 9.0e15 {
-                return Err(format!("{} is an integer; {value} is not", self.param));
+                return Err(RowError::NotAnInteger {
+                    param: self.param.to_string(),
+                    value,
+                });
             }
             Value::Integer(value as i64)
         } else {
@@ -257,14 +279,14 @@ impl Ctx<'_> {
         Ok((s, row))
     }
 
-    /// `e`, found in the text of one value (`row`, or the `--set` text), as one line located
-    /// in the user's file or at the `--param`/`--set` override it is about.
-    fn at_user(&self, row: Option<&overrides::Rewritten>, e: ScenarioError) -> String {
+    /// `e`, found in the text of one value (`row`, or the `--set` text), located in the
+    /// user's file or at the `--param`/`--set` override it is about.
+    fn at_user(&self, row: Option<&overrides::Rewritten>, e: ScenarioError) -> RowError {
         let e = match row {
             Some(r) => r.relocate(e),
             None => e,
         };
-        self.text.relocate(e).to_string().replace('\n', " ")
+        RowError::Scenario(self.text.relocate(e))
     }
 
     fn row(&self, value: f64, simulate: bool) -> SweepRow {
@@ -287,7 +309,7 @@ impl Ctx<'_> {
                 .map_err(|e| self.at_user(Some(&row), e))
         });
         match out {
-            Err(e) => row.error = Some(e.replace('\n', " ")),
+            Err(e) => row.error = Some(e.to_string().replace('\n', " ")),
             Ok(o) => {
                 let r = o.report;
                 let l = r.afc_loop.as_ref().unwrap_or(&r.base_loop);
@@ -305,7 +327,7 @@ impl Ctx<'_> {
 
     /// Stability at `value` only (the bisection): the design and the verdict that `run`
     /// decides stability with (`"stable"`, `"marginal"`, `"unstable"`, `"unresolved"`).
-    fn stability(&self, value: f64) -> Result<&'static str, String> {
+    fn stability(&self, value: f64) -> Result<&'static str, RowError> {
         let (s, row) = self.scenario(value)?;
         let d = run::design(&s, self.file, &row.text).map_err(|e| self.at_user(Some(&row), e))?;
         Ok(d.stability(d.has_afc())?.verdict().name())

@@ -177,11 +177,19 @@ pub fn svg(r: &SweepReport, spacing: Spacing) -> String {
 }
 
 /// Writes `sweep.csv` and `sweep.svg` into `dir`, all or nothing ([`crate::staging`]).
-pub fn write_outputs(r: &SweepReport, spacing: Spacing, dir: &Path) -> Result<(), String> {
+pub fn write_outputs(
+    r: &SweepReport,
+    spacing: Spacing,
+    dir: &Path,
+) -> Result<(), crate::staging::OutputError> {
     crate::staging::write_staged(dir, |tmp| {
         for (name, text) in [("sweep.csv", csv(r)), ("sweep.svg", svg(r, spacing))] {
-            std::fs::write(tmp.join(name), text)
-                .map_err(|e| format!("cannot write {name}: {e}"))?;
+            std::fs::write(tmp.join(name), text).map_err(|source| {
+                crate::staging::OutputError::Write {
+                    name: name.to_string(),
+                    source,
+                }
+            })?;
         }
         Ok(())
     })

@@ -92,7 +92,7 @@ fn plant<const M: usize>(g: &ModalSum, ts: f64) -> Result<ZohPlant<M>, String> {
 /// The coefficients of the firmware's loop: the previous scheme (Table 5) that `nanoservo run
 /// scenarios/afc_diso.toml --set afc_scheme=shared` runs, nominal plants.
 pub fn loop_coefficients() -> Result<LoopCoefficients, String> {
-    let setup = Setup::paper()?;
+    let setup = Setup::paper().map_err(|e| e.to_string())?;
     if setup.period != PERIOD as usize {
         return Err(format!(
             "the firmware is built for {PERIOD} samples per reference period; \
@@ -107,7 +107,9 @@ pub fn loop_coefficients() -> Result<LoopCoefficients, String> {
             setup.fs_hz
         ));
     }
-    let ctl = setup.controller(Scheme::Previous)?;
+    let ctl = setup
+        .controller(Scheme::Previous)
+        .map_err(|e| e.to_string())?;
     let [lp, up] = ctl.chains() else {
         return Err("the AFC-DISO file must have two actuators".into());
     };
@@ -127,5 +129,7 @@ pub fn loop_coefficients() -> Result<LoopCoefficients, String> {
 
 /// Table 6's banks (the proposed scheme, timed by the firmware).
 pub fn proposed_banks() -> Result<PaperBanks, String> {
-    Setup::paper()?.paper_banks()
+    Setup::paper()
+        .and_then(Setup::paper_banks)
+        .map_err(|e| e.to_string())
 }

@@ -367,43 +367,89 @@ fn reproductions() -> PossibleValuesParser {
     PossibleValuesParser::new(values)
 }
 
+/// Why an option's value is refused (clap shows it after `invalid value 'X' for --opt: `).
+#[derive(Debug, thiserror::Error)]
+enum ValueError {
+    /// A number that is infinite or NaN.
+    #[error("not a finite number")]
+    NotFinite,
+    /// Not a number.
+    #[error("expected a number")]
+    NotANumber,
+    /// A number ≤ 0 where it must be > 0.
+    #[error("must be > 0, got {0}")]
+    NotPositive(f64),
+    /// A number < 0 where it must be ≥ 0.
+    #[error("must be >= 0, got {0}")]
+    Negative(f64),
+    /// `--mode` not of three fields.
+    #[error("expected ALPHA:ZETA:F0_HZ")]
+    ModeFields,
+    /// One field of `--mode` refused.
+    #[error("{field} '{text}': {why}")]
+    ModeField {
+        /// `ALPHA`, `ZETA` or `F0_HZ`.
+        field: &'static str,
+        /// The field as given.
+        text: String,
+        /// Why it is refused.
+        why: Box<ValueError>,
+    },
+    /// `--set` without `=` or with an empty path.
+    #[error("expected PATH=VALUE")]
+    NotPathValue,
+    /// An empty directory name.
+    #[error("needs a directory")]
+    NoDirectory,
+    /// An empty dotted path.
+    #[error("needs a dotted path (e.g. actuator[0].afc.lambda)")]
+    NoPath,
+    /// `--steps` out of range or not an integer.
+    #[error("expected an integer from 2 to 100000")]
+    Steps,
+}
+
 /// A finite number.
-fn number(s: &str) -> Result<f64, String> {
+fn number(s: &str) -> Result<f64, ValueError> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err("not a finite number".into()),
-        Err(_) => Err("expected a number".into()),
+        Ok(_) => Err(ValueError::NotFinite),
+        Err(_) => Err(ValueError::NotANumber),
     }
 }
 
 /// A finite number > 0.
-fn positive(s: &str) -> Result<f64, String> {
+fn positive(s: &str) -> Result<f64, ValueError> {
     let v = number(s)?;
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("must be > 0, got {v}"))
+        Err(ValueError::NotPositive(v))
     }
 }
 
 /// A finite number ≥ 0.
-fn non_negative(s: &str) -> Result<f64, String> {
+fn non_negative(s: &str) -> Result<f64, ValueError> {
     let v = number(s)?;
     if v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("must be >= 0, got {v}"))
+        Err(ValueError::Negative(v))
     }
 }
 
 /// `ALPHA:ZETA:F0_HZ`.
-fn mode(s: &str) -> Result<ModeSpec, String> {
+fn mode(s: &str) -> Result<ModeSpec, ValueError> {
     let fields: Vec<&str> = s.split(':').collect();
     let [alpha, zeta, f0] = fields.as_slice() else {
-        return Err("expected ALPHA:ZETA:F0_HZ".into());
+        return Err(ValueError::ModeFields);
     };
-    let field = |what: &str, f: fn(&str) -> Result<f64, String>, x: &str| {
-        f(x).map_err(|e| format!("{what} '{x}': {e}"))
+    let field = |field: &'static str, f: fn(&str) -> Result<f64, ValueError>, x: &str| {
+        f(x).map_err(|why| ValueError::ModeField {
+            field,
+            text: x.to_string(),
+            why: Box::new(why),
+        })
     };
     Ok(ModeSpec {
         alpha: field("ALPHA", number, alpha)?,
@@ -413,34 +459,34 @@ fn mode(s: &str) -> Result<ModeSpec, String> {
 }
 
 /// `PATH=VALUE`, both trimmed, PATH not empty (VALUE may hold '=').
-fn set(s: &str) -> Result<(String, String), String> {
+fn set(s: &str) -> Result<(String, String), ValueError> {
     match s.split_once('=') {
         Some((p, v)) if !p.trim().is_empty() => Ok((p.trim().to_string(), v.trim().to_string())),
-        _ => Err("expected PATH=VALUE".into()),
+        _ => Err(ValueError::NotPathValue),
     }
 }
 
 /// A directory name (not empty).
-fn directory(s: &str) -> Result<PathBuf, String> {
+fn directory(s: &str) -> Result<PathBuf, ValueError> {
     if s.is_empty() {
-        Err("needs a directory".into())
+        Err(ValueError::NoDirectory)
     } else {
         Ok(PathBuf::from(s))
     }
 }
 
 /// A dotted path (trimmed, not empty).
-fn path(s: &str) -> Result<String, String> {
+fn path(s: &str) -> Result<String, ValueError> {
     match s.trim() {
-        "" => Err("needs a dotted path (e.g. actuator[0].afc.lambda)".into()),
+        "" => Err(ValueError::NoPath),
         p => Ok(p.to_string()),
     }
 }
 
 /// An integer from 2 to 100 000.
-fn steps(s: &str) -> Result<usize, String> {
+fn steps(s: &str) -> Result<usize, ValueError> {
     match s.trim().parse::<usize>() {
         Ok(n) if (2..=100_000).contains(&n) => Ok(n),
-        _ => Err("expected an integer from 2 to 100000".into()),
+        _ => Err(ValueError::Steps),
     }
 }

@@ -323,7 +323,7 @@ fn export_c_module(a: args::ExportArgs) -> Result<Command, UsageError> {
     let Some(prefix) = a.prefix else {
         return err("`export --format c-module` needs --prefix P");
     };
-    crate::export::c_module::check_prefix(&prefix).map_err(UsageError)?;
+    crate::export::c_module::check_prefix(&prefix).map_err(|e| UsageError(e.to_string()))?;
     let Some(out) = a.out else {
         return err("`export --format c-module` needs --out DIR");
     };

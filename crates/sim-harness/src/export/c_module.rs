@@ -20,8 +20,10 @@ pub mod helpers;
 pub mod model;
 pub mod source;
 
-use crate::run::{self, Design, SimController};
+use super::ExportError;
+use crate::run::{self, Design, DoesNotFitF32, SimController};
 use crate::scenario_file::{Scenario, ScenarioError};
+use crate::staging::OutputError;
 use std::path::{Path, PathBuf};
 
 /// What `--format c-module` is given besides the scenario.
@@ -137,9 +139,10 @@ const KEYWORDS: &[&str] = &[
 /// ```
 /// use sim_harness::export::c_module::check_prefix;
 /// assert!(check_prefix("servo_a").is_ok());
-/// assert!(check_prefix("2servo").unwrap_err().contains("not a C identifier"));
+/// let e = check_prefix("2servo").unwrap_err();
+/// assert!(e.to_string().contains("not a C identifier"));
 /// ```
-pub fn check_prefix(prefix: &str) -> Result<(), String> {
+pub fn check_prefix(prefix: &str) -> Result<(), ExportError> {
     let ok = prefix
         .chars()
         .next()
@@ -148,12 +151,10 @@ pub fn check_prefix(prefix: &str) -> Result<(), String> {
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_');
     if !ok {
-        return Err(format!(
-            "--prefix '{prefix}' is not a C identifier (ASCII letters, digits and '_', not starting with a digit)"
-        ));
+        return Err(ExportError::PrefixNotIdentifier(prefix.to_string()));
     }
     if KEYWORDS.contains(&prefix) {
-        return Err(format!("--prefix '{prefix}' is a C/C++ keyword"));
+        return Err(ExportError::PrefixKeyword(prefix.to_string()));
     }
     Ok(())
 }
@@ -190,10 +191,8 @@ pub(crate) fn comment_safe(text: &str) -> String {
 /// The `f32` controller `nanoservo run --float f32` simulates for design `d`.
 ///
 /// Errors: a coefficient that does not fit `f32` (the message of `run --float f32`).
-pub fn f32_controller(d: &Design) -> Result<SimController<f32>, String> {
-    d.controller
-        .cast()
-        .ok_or_else(|| "a coefficient of the design does not fit f32 (--float f32)".to_string())
+pub fn f32_controller(d: &Design) -> Result<SimController<f32>, DoesNotFitF32> {
+    d.controller.cast().ok_or(DoesNotFitF32)
 }
 
 /// The module of design `d` (scenario `scenario`, exported from `file`).
@@ -206,7 +205,7 @@ pub fn render(
     file: &str,
     prefix: &str,
     cmsis: bool,
-) -> Result<CModule, String> {
+) -> Result<CModule, ExportError> {
     check_prefix(prefix)?;
     let ctl = f32_controller(d)?;
     let names: Vec<&str> = d.actuators.iter().map(|a| a.name.as_str()).collect();
@@ -259,10 +258,10 @@ pub fn export(
     opts: &CModuleOptions,
 ) -> Result<[PathBuf; 2], ScenarioError> {
     let name = file.display().to_string();
-    let fail = |message: String| ScenarioError {
+    let fail = |e: ExportError| ScenarioError {
         file: name.clone(),
         at: None,
-        message,
+        message: e.to_string(),
     };
     check_prefix(&opts.prefix).map_err(fail)?;
     check_supported(s, &name)?;
@@ -274,13 +273,27 @@ pub fn export(
         s.name.clone()
     };
     let m = render(&d, &title, &name, &opts.prefix, opts.cmsis).map_err(fail)?;
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| fail(format!("cannot create {}: {e}", opts.out.display())))?;
+    std::fs::create_dir_all(&opts.out).map_err(|source| {
+        fail(
+            OutputError::Create {
+                path: opts.out.clone(),
+                source,
+            }
+            .into(),
+        )
+    })?;
     let h = opts.out.join(format!("{}.h", opts.prefix));
     let c = opts.out.join(format!("{}.c", opts.prefix));
     for (path, text) in [(&h, &m.header), (&c, &m.source)] {
-        std::fs::write(path, text)
-            .map_err(|e| fail(format!("cannot write {}: {e}", path.display())))?;
+        std::fs::write(path, text).map_err(|source| {
+            fail(
+                OutputError::Write {
+                    name: path.display().to_string(),
+                    source,
+                }
+                .into(),
+            )
+        })?;
     }
     Ok([h, c])
 }

@@ -48,7 +48,7 @@ pub mod setup;
 use crate::export::SectionCoefficients;
 use crate::report::{num, opt_num, Table};
 use crate::run::{ActuatorDesign, DiscretePlant, SimBank};
-use crate::scenarios::ReproductionOutput;
+use crate::scenarios::{ReproductionError, ReproductionOutput};
 use afc_core::{Biquad, Complex, FrequencyResponse};
 use diso_plant::analysis::{margins, sensitivity_peak, Crossing};
 use diso_plant::presets::afc_diso as preset;
@@ -119,19 +119,18 @@ pub const KNOWN_TYPOS: [(&str, &str); 1] = [(
 /// Tables 3 (lower piezo) and 4 (upper piezo): the file's notch specifications (3a/4a) beside
 /// the printed coefficients (3b/4b, [`preset::LOWER_NOTCHES_TABLE3B`],
 /// [`preset::UPPER_NOTCHES_TABLE4B`]), in table order.
-pub fn notch_specs(setup: &Setup) -> Result<Vec<NotchSpec>, String> {
+pub fn notch_specs(setup: &Setup) -> Result<Vec<NotchSpec>, ReproductionError> {
     let mut out = Vec::new();
     for (a, prefix, printed) in [
         (&setup.lower, "N_lp", &preset::LOWER_NOTCHES_TABLE3B),
         (&setup.upper, "N_up", &preset::UPPER_NOTCHES_TABLE4B),
     ] {
         if a.notch_specs.len() != printed.len() {
-            return Err(format!(
-                "`{}` has {} notches in the file, the paper prints {}",
-                a.name,
-                a.notch_specs.len(),
-                printed.len()
-            ));
+            return Err(ReproductionError::NotchCount {
+                name: a.name.clone(),
+                in_file: a.notch_specs.len(),
+                printed: printed.len(),
+            });
         }
         for (i, (&(f0_hz, zeta_num, zeta_den), p)) in a.notch_specs.iter().zip(printed).enumerate()
         {
@@ -349,7 +348,7 @@ pub fn printed_unit(paper_value: f64) -> f64 {
 
 /// The eight notches of `setup` ([`crate::run::design`]: matched-z, DC gain 1) against Tables
 /// 3b/4b.
-pub fn notch_comparisons_of(setup: &Setup) -> Result<Vec<NotchComparison>, String> {
+pub fn notch_comparisons_of(setup: &Setup) -> Result<Vec<NotchComparison>, ReproductionError> {
     let specs = notch_specs(setup)?;
     let designed: Vec<Biquad<f64>> = [&setup.lower, &setup.upper]
         .into_iter()
@@ -394,7 +393,7 @@ pub fn notch_comparisons_of(setup: &Setup) -> Result<Vec<NotchComparison>, Strin
 }
 
 /// [`notch_comparisons_of`] the file as written.
-pub fn notch_comparisons() -> Result<Vec<NotchComparison>, String> {
+pub fn notch_comparisons() -> Result<Vec<NotchComparison>, ReproductionError> {
     notch_comparisons_of(Setup::paper()?)
 }
 
@@ -433,17 +432,16 @@ impl FrequencyResponse<f64> for Branch {
 impl Branch {
     /// The branch of one designed actuator ([`crate::run::design`]: its controller as given
     /// for the response, the run-time sections of the same controller for the state space).
-    pub fn from_design(d: &ActuatorDesign) -> Result<Self, String> {
+    pub fn from_design(d: &ActuatorDesign) -> Result<Self, ReproductionError> {
         let DiscretePlant::Modal { modes, .. } = &d.plant else {
-            return Err(format!("`{}`: expected a modal plant", d.name));
+            return Err(ReproductionError::NotModal(d.name.clone()));
         };
         let ts = d.plant_ss.ts();
         Ok(Self {
             plant: d.plant_ss.clone(),
             plant_modes: modes.clone(),
             controller: d.controller_tf.clone(),
-            controller_ss: diso_plant::miso::cascade_ss(&d.controller, ts)
-                .map_err(|e| e.to_string())?,
+            controller_ss: diso_plant::miso::cascade_ss(&d.controller, ts)?,
             notches: d.notches.sections().to_vec(),
         })
     }
@@ -476,12 +474,12 @@ impl FrequencyResponse<f64> for BaseLoop {
 
 impl BaseLoop {
     /// The loop of the file as written, with our readings of the paper (module docs).
-    pub fn new() -> Result<Self, String> {
+    pub fn new() -> Result<Self, ReproductionError> {
         Self::from_setup(Setup::paper()?)
     }
 
     /// The loop of `setup` (its [`crate::run::design`]).
-    pub fn from_setup(setup: &Setup) -> Result<Self, String> {
+    pub fn from_setup(setup: &Setup) -> Result<Self, ReproductionError> {
         let branch = |a: &setup::ActuatorSetup| Branch::from_design(setup.actuator_design(a)?);
         Ok(Self {
             lower: branch(&setup.lower)?,
@@ -503,17 +501,18 @@ impl BaseLoop {
 }
 
 /// Runs the whole reproduction (Sections II–V) on the file as written.
-pub fn reproduce() -> Result<AfcDisoReport, String> {
+pub fn reproduce() -> Result<AfcDisoReport, ReproductionError> {
     Ok(reproduce_with_traces()?.0)
 }
 
 /// Runs the whole reproduction (Sections II–V) on `setup` (e.g. the file with an override).
-pub fn reproduce_from(setup: &Setup) -> Result<AfcDisoReport, String> {
+pub fn reproduce_from(setup: &Setup) -> Result<AfcDisoReport, ReproductionError> {
     Ok(reproduce_with_traces_from(setup)?.0)
 }
 
 /// The whole reproduction and the closed-loop results (traces for `--out`), file as written.
-pub fn reproduce_with_traces() -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), String> {
+pub fn reproduce_with_traces(
+) -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), ReproductionError> {
     reproduce_with_traces_from(Setup::paper()?)
 }
 
@@ -531,17 +530,17 @@ fn bank_theta_deg(table: &setup::BankTable, designed: &SimBank) -> Vec<f64> {
 /// [`reproduce_with_traces`] on `setup`.
 pub fn reproduce_with_traces_from(
     setup: &Setup,
-) -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), String> {
+) -> Result<(AfcDisoReport, closed_loop::ClosedLoopResults), ReproductionError> {
     let mut r = reproduce_base_from(setup)?;
     let c = setup.reproduce_closed_loop()?;
     let t5 = bank_theta_deg(&setup.shared_bank, &setup.design.shared_afc);
     let t6: Vec<f64> = [&setup.lower, &setup.upper]
         .into_iter()
-        .map(|a| -> Result<Vec<f64>, String> {
+        .map(|a| -> Result<Vec<f64>, ReproductionError> {
             let table = a
                 .bank
                 .as_ref()
-                .ok_or_else(|| format!("`{}` has no [actuator.afc] bank", a.name))?;
+                .ok_or_else(|| ReproductionError::NoBank(a.name.clone()))?;
             Ok(bank_theta_deg(table, &setup.actuator_design(a)?.afc))
         })
         .collect::<Result<Vec<_>, _>>()?
@@ -583,13 +582,13 @@ pub fn reproduce_with_traces_from(
 
 /// Sections II–III only (notches, base loop) of the file as written; the closed-loop fields
 /// are empty/NaN.
-pub fn reproduce_base() -> Result<AfcDisoReport, String> {
+pub fn reproduce_base() -> Result<AfcDisoReport, ReproductionError> {
     reproduce_base_from(Setup::paper()?)
 }
 
 /// [`reproduce_base`] on `setup`: `max |S|` over the file's `[analysis] sensitivity_band_hz`
 /// (100–500 Hz, the band of the paper's "< 3 dB").
-pub fn reproduce_base_from(setup: &Setup) -> Result<AfcDisoReport, String> {
+pub fn reproduce_base_from(setup: &Setup) -> Result<AfcDisoReport, ReproductionError> {
     let notches = notch_comparisons_of(setup)?;
     let l = BaseLoop::from_setup(setup)?;
     let fs = setup.fs_hz;
@@ -597,10 +596,12 @@ pub fn reproduce_base_from(setup: &Setup) -> Result<AfcDisoReport, String> {
         .scenario
         .analysis
         .and_then(|a| a.sensitivity_band_hz)
-        .ok_or_else(|| format!("{}: no [analysis] sensitivity_band_hz", setup::FILE))?;
+        .ok_or(ReproductionError::AfcDisoMissing(
+            "[analysis] sensitivity_band_hz",
+        ))?;
     let m = margins(&l, fs);
     let (s_db, s_hz) = sensitivity_peak(&l, fs, lo, hi);
-    let cl = l.closed_loop().map_err(|e| e.to_string())?;
+    let cl = l.closed_loop()?;
     Ok(AfcDisoReport {
         gain_margin_db: m.gain_margin_db,
         gain_crossover_hz: m.gain_crossover_hz,
@@ -937,7 +938,7 @@ pub fn render_closed_loop(r: &AfcDisoReport, setup: &Setup) -> String {
 pub fn run(
     overrides: &[(String, toml::Value)],
     out: Option<&std::path::Path>,
-) -> Result<ReproductionOutput, String> {
+) -> Result<ReproductionOutput, ReproductionError> {
     let loaded;
     let setup = if overrides.is_empty() {
         Setup::paper()?
@@ -946,7 +947,7 @@ pub fn run(
         &loaded
     };
     let (r, c) = reproduce_with_traces_from(setup)?;
-    let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
+    let json = serde_json::to_value(&r)?;
     let mut text = render(&r);
     text.push('\n');
     text.push_str(&render_closed_loop(&r, setup));

@@ -29,12 +29,13 @@
 use crate::report::{num, opt_num, Table};
 use crate::scenario_file::dual_stage::DualStageSetup;
 pub use crate::scenario_file::dual_stage::StageKind as Stage;
-use crate::scenarios::ReproductionOutput;
+use crate::scenarios::{ReproductionError, ReproductionOutput};
 use crate::sections::dual_stage::{self as section, ms, pair_hz, peak};
 pub use crate::sections::dual_stage::{
     cost_j, peak_error_after, settling_time, DsaLoop, DsaPlant, DualStageDesign,
 };
 use crate::sim::Trace;
+use crate::staging::OutputError;
 use crate::svg::{Axis, Figure, Panel, Series};
 use dcf::design::{jw, TwoDofDesign};
 use dcf::Mode;
@@ -80,14 +81,16 @@ pub const CSV_HEADER: &str = "t,r,y,y1,y2,u1,u2";
 
 /// Loads `scenarios/dcf.toml` (with `overrides`, dotted paths) and designs its stage through
 /// [`crate::sections::dual_stage::design`], the path `nanoservo run` uses.
-pub fn load_design(overrides: &[(String, toml::Value)]) -> Result<DualStageDesign, String> {
-    let (s, src) = crate::paper_files::load(PAPER_FILE, overrides).map_err(|e| e.to_string())?;
+pub fn load_design(
+    overrides: &[(String, toml::Value)],
+) -> Result<DualStageDesign, ReproductionError> {
+    let (s, src) = crate::paper_files::load(PAPER_FILE, overrides)?;
     let file = format!("scenarios/{PAPER_FILE}");
     let sec = s
         .dual_stage
         .as_ref()
-        .ok_or_else(|| format!("{file}: expected a [dual_stage] section"))?;
-    section::design(&s, sec, &file, &src).map_err(|e| e.to_string())
+        .ok_or(ReproductionError::DcfExpected("a [dual_stage] section"))?;
+    Ok(section::design(&s, sec, &file, &src)?)
 }
 
 /// One row of the step table (JSON `steps[]`).
@@ -195,28 +198,29 @@ pub struct DcfResults {
 }
 
 /// Runs everything on the paper's file; also returns the traces for `--out`.
-pub fn compute() -> Result<(DcfResults, Vec<(String, Trace)>), String> {
+pub fn compute() -> Result<(DcfResults, Vec<(String, Trace)>), ReproductionError> {
     compute_from(&load_design(&[])?)
 }
 
 /// Runs everything on a designed stage (its `[dual_stage.experiments]`, `gamma_search` and
 /// `payload` are required).
-pub fn compute_from(dd: &DualStageDesign) -> Result<(DcfResults, Vec<(String, Trace)>), String> {
-    let err = |e: dcf::design::DcfError| e.to_string();
+pub fn compute_from(
+    dd: &DualStageDesign,
+) -> Result<(DcfResults, Vec<(String, Trace)>), ReproductionError> {
     let st = &dd.setup;
     let ex = st
         .experiments
         .as_ref()
-        .ok_or("scenarios/dcf.toml: expected [dual_stage.experiments]")?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.experiments]"))?;
     let (tyr_max, search_step) = st
         .gamma_search
-        .ok_or("scenarios/dcf.toml: expected [dual_stage.gamma_search]")?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.gamma_search]"))?;
     let (_, moving_mass) = st
         .payload
-        .ok_or("scenarios/dcf.toml: expected [dual_stage.payload]")?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.payload]"))?;
     let payload = dd
         .payload_plant
-        .ok_or("scenarios/dcf.toml: expected [dual_stage.payload]")?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.payload]"))?;
     let d = &dd.design;
     let plant = dd.plant;
     let sf = pair_hz(&d.dcf().state_feedback_poles());
@@ -226,13 +230,11 @@ pub fn compute_from(dd: &DualStageDesign) -> Result<(DcfResults, Vec<(String, Tr
         .fold(0.0, f64::max);
     let m = d.dsa_margins();
     let gm_above = section::gain_margin_above_crossover(&m);
-    let md = d.discrete_margins(st.ts).map_err(err)?;
+    let md = d.discrete_margins(st.ts)?;
     let lm = d.lm_margins();
     let gm = d.gamma_margins();
-    let gamma_search = d
-        .gamma_search(tyr_max, st.u_max[1], search_step)
-        .map_err(err)?;
-    let u2_design = d.u2_step_peak(search_step).map_err(err)?;
+    let gamma_search = d.gamma_search(tyr_max, st.u_max[1], search_step)?;
+    let u2_design = d.u2_step_peak(search_step)?;
     let (jh, band) = (st.j_horizon_s, st.settle_band_um);
 
     let mut traces = Vec::new();
@@ -593,7 +595,7 @@ fn cumulative_j(tr: &Trace) -> Vec<f64> {
 pub fn write_outputs(
     dir: &std::path::Path,
     traces: &[(String, Trace)],
-) -> Result<Vec<String>, String> {
+) -> Result<Vec<String>, ReproductionError> {
     write_outputs_for(&load_design(&[])?, dir, traces)
 }
 
@@ -602,17 +604,23 @@ pub fn write_outputs_for(
     dd: &DualStageDesign,
     dir: &std::path::Path,
     traces: &[(String, Trace)],
-) -> Result<Vec<String>, String> {
+) -> Result<Vec<String>, ReproductionError> {
     let (etas, betas) = dd
         .setup
         .figures
         .clone()
-        .ok_or("scenarios/dcf.toml: expected [dual_stage.figures]")?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.figures]"))?;
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateOut {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let mut written = Vec::new();
-    let mut put = |name: &str, text: &str| -> Result<(), String> {
+    let mut put = |name: &str, text: &str| -> Result<(), OutputError> {
         let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("writing {}: {e}", p.display()))?;
+        std::fs::write(&p, text).map_err(|source| OutputError::Writing {
+            path: p.clone(),
+            source,
+        })?;
         written.push(p.display().to_string());
         Ok(())
     };
@@ -624,7 +632,6 @@ pub fn write_outputs_for(
     let variant = |eta: f64, beta: f64| {
         TwoDofDesign::new(d.plant(), st.f1, st.f2, st.l, eta, beta, st.gamma)
             .map(|x| x.with_shock_filter(dd.shock_filter))
-            .map_err(|e| e.to_string())
     };
     let f = logf(1.0, 5000.0, 600);
     let ev = |g: &dyn Fn(&dcf::design::Loops) -> afc_core::Complex<f64>,
@@ -709,7 +716,7 @@ pub fn write_outputs_for(
             .iter()
             .find(|(k, _)| k == n)
             .map(|(_, t)| t)
-            .ok_or_else(|| format!("missing trace {n}"))
+            .ok_or_else(|| ReproductionError::MissingTrace(n.to_string()))
     };
     for (num_fig, dsa, single) in [
         (9, "shock_dsa", "shock_single"),
@@ -762,7 +769,7 @@ fn dd_t(d: &TwoDofDesign, s: afc_core::Complex<f64>, i: usize) -> afc_core::Comp
 pub fn run(
     overrides: &[(String, toml::Value)],
     out: Option<&std::path::Path>,
-) -> Result<ReproductionOutput, String> {
+) -> Result<ReproductionOutput, ReproductionError> {
     let dd = load_design(overrides)?;
     let (r, traces) = compute_from(&dd)?;
     let mut text = render(&r, &dd.setup);
@@ -770,6 +777,6 @@ pub fn run(
         let files = write_outputs_for(&dd, dir, traces.as_slice())?;
         let _ = writeln!(text, "\nwrote {} files into {}", files.len(), dir.display());
     }
-    let json = serde_json::to_value(&r).map_err(|e| e.to_string())?;
+    let json = serde_json::to_value(&r)?;
     Ok(ReproductionOutput { json, text })
 }

@@ -60,7 +60,7 @@ pub mod output;
 use crate::report::{num, Table};
 use crate::scenario_file::hysteresis::{self as schema, ParamSet, SetReference, Setup};
 use crate::scenario_file::ScenarioError;
-use crate::scenarios::ReproductionOutput;
+use crate::scenarios::{ReproductionError, ReproductionOutput};
 use crate::sim::{simulate, Trace};
 use crate::stages::hysteresis::{
     compensated_error, identifier, last_max_abs_error, linear_error, ls_gain, param_set, required,
@@ -97,8 +97,8 @@ pub const ID_CRITERION: f64 = 0.01;
 pub const RECOVERY_UM: f64 = 0.01;
 
 /// The paper's setup: `scenarios/hysteresis.toml`, validated.
-pub fn paper_setup() -> Result<Setup, String> {
-    paper_setup_with(&[]).map_err(|e| e.to_string())
+pub fn paper_setup() -> Result<Setup, ScenarioError> {
+    paper_setup_with(&[])
 }
 
 /// The paper's setup with `overrides` (dotted paths, e.g. `hysteresis.triangle.blend`).
@@ -112,9 +112,9 @@ pub fn paper_setup_with(overrides: &[(String, toml::Value)]) -> Result<Setup, Sc
     })?;
     schema::validate(&s, section, file, &src)
 }
-fn index(s: &Setup, name: &str) -> Result<usize, String> {
+fn index(s: &Setup, name: &str) -> Result<usize, ReproductionError> {
     s.index(name)
-        .ok_or_else(|| format!("the scenario has no set named `{name}`"))
+        .ok_or_else(|| ReproductionError::NoSetNamed(name.to_string()))
 }
 
 /// The neighbouring set of set `i` (see the module docs): the other set of the scenario with
@@ -134,10 +134,10 @@ pub fn neighbour(setup: &Setup, i: usize) -> usize {
 
 /// The reference of set `i` of the paper file (`scenarios/hysteresis.toml`) with the triangle
 /// smoothing `blend` instead of the file's.
-pub fn reference(i: usize, blend: f64) -> Result<Periodic, String> {
+pub fn reference(i: usize, blend: f64) -> Result<Periodic, ReproductionError> {
     let mut s = paper_setup()?;
     s.blend = blend;
-    set_reference(&s, i)
+    Ok(set_reference(&s, i)?)
 }
 
 /// The file-name tag of a set's figures and CSV traces: `tri{A}um{f}hz` (`.` as `p`) or
@@ -210,23 +210,20 @@ pub struct KRow {
 /// Eq. (12) online (`[hysteresis.gain_estimator]`): linear feed-forward whose gain is the
 /// running RLS estimate (the paper's "adapting the gain coefficient K") on set `i`. Returns
 /// `K̂` at the end of the run, µm/V.
-pub fn online_gain(setup: &Setup, i: usize) -> Result<f64, String> {
+pub fn online_gain(setup: &Setup, i: usize) -> Result<f64, ReproductionError> {
     let g = required(&setup.gain_estimator, "[hysteresis.gain_estimator]")?;
     let r = set_reference(setup, i)?;
     let mut plant = HysteresisPlant::new(set_params(setup, i)?);
     let mut c = FfController::new(Feedforward::Linear { k: g.k0 });
-    c.gain = Some(
-        GainEstimator::new(
-            g.k0,
-            g.p0,
-            RlsConfig {
-                lambda: g.lambda,
-                r0: g.r0,
-                dt: setup.ts,
-            },
-        )
-        .map_err(|e| e.to_string())?,
-    );
+    c.gain = Some(GainEstimator::new(
+        g.k0,
+        g.p0,
+        RlsConfig {
+            lambda: g.lambda,
+            r0: g.r0,
+            dt: setup.ts,
+        },
+    )?);
     let periods = (g.duration_s * setup.fs_hz / r.len() as f64).ceil() as usize;
     for _ in 0..periods {
         let _ = simulate(
@@ -290,7 +287,7 @@ pub type NamedTraces = Vec<(String, Trace)>;
 pub type ErrorSeries = Vec<(f64, f64)>;
 
 /// Table II (and the traces of the `figure_sets` for the figures).
-pub fn table2(setup: &Setup) -> Result<(Vec<Table2Row>, NamedTraces), String> {
+pub fn table2(setup: &Setup) -> Result<(Vec<Table2Row>, NamedTraces), ReproductionError> {
     let mut rows = Vec::new();
     let mut traces = Vec::new();
     for (i, s) in setup.sets.iter().enumerate() {
@@ -326,7 +323,7 @@ pub fn table2(setup: &Setup) -> Result<(Vec<Table2Row>, NamedTraces), String> {
 }
 
 /// Table III ([`PAPER_TABLE3`]'s cases on the file's sets).
-pub fn table3(setup: &Setup) -> Result<Vec<Table3Row>, String> {
+pub fn table3(setup: &Setup) -> Result<Vec<Table3Row>, ReproductionError> {
     PAPER_TABLE3
         .iter()
         .map(|&(plant, comp, paper)| {
@@ -345,7 +342,7 @@ pub fn table3(setup: &Setup) -> Result<Vec<Table3Row>, String> {
 
 /// Table I gains of the triangle sets: closed form (at the smoothed peak), least squares and
 /// eq. (12) online.
-pub fn k_rows(setup: &Setup) -> Result<Vec<KRow>, String> {
+pub fn k_rows(setup: &Setup) -> Result<Vec<KRow>, ReproductionError> {
     setup
         .sets
         .iter()
@@ -356,7 +353,8 @@ pub fn k_rows(setup: &Setup) -> Result<Vec<KRow>, String> {
         })
         .map(|(i, s, amp)| {
             let peak = amp * (1.0 - 1.5 * setup.blend);
-            let cf = extremal_gain(s.params.coefficients(), peak).ok_or("no closed-form gain")?;
+            let cf = extremal_gain(s.params.coefficients(), peak)
+                .ok_or(ReproductionError::NoClosedFormGain)?;
             let r = set_reference(setup, i)?;
             Ok(KRow {
                 reference: s.name.clone(),
@@ -378,7 +376,7 @@ pub fn identify(
     lambda: f64,
     seconds: f64,
     noise: Option<f64>,
-) -> Result<Vec<(f64, f64, [f64; 3])>, String> {
+) -> Result<Vec<(f64, f64, [f64; 3])>, ReproductionError> {
     let id = required(&setup.identification, "[hysteresis.identification]")?;
     let s = param_set(setup, row)?;
     let p = s.params;
@@ -423,7 +421,7 @@ pub fn settle_time(series: &[(f64, f64)], thr: f64) -> Option<f64> {
 
 /// Identification results of `[hysteresis.identification]` (noise-free, and with its sensor
 /// noise: mean estimate over the last `average_last_s`).
-pub fn identification(setup: &Setup) -> Result<IdentificationResult, String> {
+pub fn identification(setup: &Setup) -> Result<IdentificationResult, ReproductionError> {
     let id = required(&setup.identification, "[hysteresis.identification]")?;
     let clean = identify(setup, id.set, id.lambda, id.duration_s, None)?;
     let series: Vec<(f64, f64)> = clean.iter().map(|(t, e, _)| (*t, *e)).collect();
@@ -451,21 +449,18 @@ pub fn identification(setup: &Setup) -> Result<IdentificationResult, String> {
 /// The adaptive loop of `[hysteresis.adaptive]`: the reference set's triangle, the plant
 /// switching sets at `switch_s`; identification and compensator from `θ̂(0)` of
 /// `[hysteresis.identification]`. Returns the result and the per-period `(t, max |e|)`.
-pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> {
+pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), ReproductionError> {
     let ad = required(&setup.adaptive, "[hysteresis.adaptive]")?;
     let id = required(&setup.identification, "[hysteresis.identification]")?;
     let r = set_reference(setup, ad.reference)?;
     let mut plant = HysteresisPlant::new(set_params(setup, ad.plant)?);
     let [a, b, g] = id.theta0;
-    let start = ChCoefficients::from_ch(a, b, g).map_err(|e| e.to_string())?;
-    let mut c = AdaptiveController::new(
-        AdaptiveCompensator::new(
-            HysteresisCompensator::new(start, 0.0),
-            identifier(id, ad.lambda, setup.ts)?,
-            DEFAULT_PROPOSE_EVERY,
-        )
-        .map_err(|e| e.to_string())?,
-    );
+    let start = ChCoefficients::from_ch(a, b, g)?;
+    let mut c = AdaptiveController::new(AdaptiveCompensator::new(
+        HysteresisCompensator::new(start, 0.0),
+        identifier(id, ad.lambda, setup.ts)?,
+        DEFAULT_PROPOSE_EVERY,
+    )?);
     let per = r.len() as f64 * setup.ts;
     let n_before = (ad.switch_s / per).round() as usize;
     let n_after = (ad.after_s / per).round() as usize;
@@ -503,14 +498,14 @@ pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> 
 /// Realistic mismatch (`[hysteresis.realistic]`): its set with the mechanical mode and sensor
 /// noise, linear feed-forward (least-squares gain) vs compensation with the neighbouring set;
 /// errors on the noise-free displacement (µm).
-pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
+pub fn realistic(setup: &Setup) -> Result<(f64, f64), ReproductionError> {
     let x = required(&setup.realistic, "[hysteresis.realistic]")?;
     let periods = stationary_periods(setup)?;
     let i = x.set;
     let r = set_reference(setup, i)?;
     let s = param_set(setup, i)?;
     let k = ls_gain(setup, s.params, &r, s.k)?;
-    let true_err = |ff: Feedforward| -> Result<f64, String> {
+    let true_err = |ff: Feedforward| -> Result<f64, ReproductionError> {
         Ok(
             simulate_stage(setup, s.params, ff, &r, periods * r.len(), Some(x))?
                 .stationary_error(r.len()),
@@ -526,7 +521,11 @@ pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
 
 /// Plant set `plant` compensated with set `j`: (stationary max error µm, reduction % against
 /// linear feed-forward with the least-squares gain).
-pub fn prbs_with_set(setup: &Setup, plant: usize, j: usize) -> Result<(f64, f64), String> {
+pub fn prbs_with_set(
+    setup: &Setup,
+    plant: usize,
+    j: usize,
+) -> Result<(f64, f64), ReproductionError> {
     let s = param_set(setup, plant)?;
     let r = set_reference(setup, plant)?;
     let (lin, _) = linear_error(setup, s.params, &r, ls_gain(setup, s.params, &r, s.k)?)?;
@@ -535,13 +534,13 @@ pub fn prbs_with_set(setup: &Setup, plant: usize, j: usize) -> Result<(f64, f64)
 }
 
 /// [`PAPER_PRBS_CASE`] on the file's sets: (error µm, reduction %).
-pub fn prbs_case(setup: &Setup) -> Result<(f64, f64), String> {
+pub fn prbs_case(setup: &Setup) -> Result<(f64, f64), ReproductionError> {
     let (plant, comp, _, _) = PAPER_PRBS_CASE;
     prbs_with_set(setup, index(setup, plant)?, index(setup, comp)?)
 }
 
 /// Computes the whole report (and the traces for the figures).
-pub fn reproduce(setup: &Setup) -> Result<(Report, NamedTraces, ErrorSeries), String> {
+pub fn reproduce(setup: &Setup) -> Result<(Report, NamedTraces, ErrorSeries), ReproductionError> {
     let (t2, traces) = table2(setup)?;
     let (adaptive, series) = adaptive(setup)?;
     Ok((
@@ -689,10 +688,10 @@ pub fn render(r: &Report, setup: &Setup) -> String {
 pub fn run_reproduction(
     overrides: &[(String, toml::Value)],
     out: Option<&std::path::Path>,
-) -> Result<ReproductionOutput, String> {
-    let setup = paper_setup_with(overrides).map_err(|e| e.to_string())?;
+) -> Result<ReproductionOutput, ReproductionError> {
+    let setup = paper_setup_with(overrides)?;
     let (r, traces, series) = reproduce(&setup)?;
-    let json = serde_json::to_value(&r).map_err(|e| format!("JSON serialization failed: {e}"))?;
+    let json = serde_json::to_value(&r)?;
     let mut text = render(&r, &setup);
     if let Some(dir) = out {
         let files = output::write(dir, &setup, &traces, &series)?;

@@ -43,7 +43,7 @@
 
 mod figures;
 
-use super::ReproductionOutput;
+use super::{ReproductionError, ReproductionOutput};
 use crate::progress::Progress;
 use crate::report::{num, Table};
 use crate::scenario_file::{located, unlocated, Scenario, ScenarioError};
@@ -51,6 +51,7 @@ use crate::stages::coupled::{
     bandwidth_and_margin, configs_of, design_dfdc, run_config, trajectory, trials_of, Config,
     ConfigRun, DfdcDesign, DfdcResult, Setup, Trajectory,
 };
+use crate::stages::StageError;
 use serde_json::{json, Map, Value};
 
 /// Sample time of the paper file, s (generated: [`diso_plant::presets::miic::TS`]).
@@ -131,7 +132,7 @@ pub fn run_case(
     dfdc: &DfdcDesign,
     tag: u64,
     progress: &Progress,
-) -> Result<Case, String> {
+) -> Result<Case, StageError> {
     let runs = configs
         .iter()
         .map(|&c| run_config(setup, &traj, c, Some(dfdc), tag, progress))
@@ -140,14 +141,14 @@ pub fn run_case(
 }
 
 /// Runs the whole reproduction from `scenarios/miic.toml` (a few seconds in release).
-pub fn reproduce() -> Result<Results, String> {
+pub fn reproduce() -> Result<Results, ScenarioError> {
     reproduce_with(&[])
 }
 
 /// [`reproduce`] with `overrides` (dotted paths) applied to the file.
-pub fn reproduce_with(overrides: &[(String, toml::Value)]) -> Result<Results, String> {
-    let (s, src) = crate::paper_files::load("miic.toml", overrides).map_err(|e| e.to_string())?;
-    reproduce_scenario(&s, "scenarios/miic.toml", &src).map_err(|e| e.to_string())
+pub fn reproduce_with(overrides: &[(String, toml::Value)]) -> Result<Results, ScenarioError> {
+    let (s, src) = crate::paper_files::load("miic.toml", overrides)?;
+    reproduce_scenario(&s, "scenarios/miic.toml", &src)
 }
 
 /// The reproduction of a `[coupled]` scenario with a `[coupled.paper]` section.
@@ -172,7 +173,7 @@ pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results
         ));
     }
     let paper = paper.get_ref();
-    let fail = |m: String| unlocated(file, m);
+    let fail = |e: StageError| unlocated(file, e.to_string());
     let (bandwidth_hz, phase_margin_deg) = bandwidth_and_margin(&setup).map_err(fail)?;
     let dfdc = design_dfdc(&setup, setup.seed).map_err(fail)?;
     let t1 = paper.table1.get_ref();
@@ -578,7 +579,7 @@ pub fn render(r: &Results) -> String {
 pub fn run(
     overrides: &[(String, toml::Value)],
     out: Option<&std::path::Path>,
-) -> Result<ReproductionOutput, String> {
+) -> Result<ReproductionOutput, ReproductionError> {
     let r = reproduce_with(overrides)?;
     let json = to_json(&r);
     let mut text = render(&r);

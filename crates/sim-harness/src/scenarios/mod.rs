@@ -8,6 +8,152 @@ pub mod dcf;
 pub mod hysteresis;
 pub mod miic;
 
+use crate::scenario_file::ScenarioError;
+use crate::sections::dual_stage::DualStageError;
+use crate::stages::StageError;
+use crate::staging::OutputError;
+use afc_diso::setup::FILE as AFC_DISO_FILE;
+
+/// Why a reproduction failed: its paper file (with any `--set`) is invalid, a design or
+/// simulation step refused, or the file lacks what the reproduction reads.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReproductionError {
+    /// The paper's file, or an override of it, is invalid (parse, schema or design error,
+    /// located at its line): the user's mistake, as for `nanoservo run FILE`.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A plant model, discretization or closed-loop state space.
+    #[error(transparent)]
+    Plant(#[from] diso_plant::PlantError),
+    /// A stage's design or simulation ([`crate::stages`]).
+    #[error(transparent)]
+    Stage(#[from] StageError),
+    /// The dual stage's analysis or simulation.
+    #[error(transparent)]
+    DualStage(#[from] DualStageError),
+    /// A DCF design variant (Fig. 4's η, β).
+    #[error(transparent)]
+    Dcf(#[from] ::dcf::design::DcfError),
+    /// The run-time MISO controller refused a scheme's parts.
+    #[error("{0}")]
+    Miso(afc_core::miso::MisoError),
+    /// An AFC bank could not be (re)designed.
+    #[error("{0}")]
+    Afc(afc_core::AfcError),
+    /// Coleman-Hodgdon parameters out of range.
+    #[error("{0}")]
+    ChParams(::hysteresis::ChParamError),
+    /// The RLS gain estimator refused its settings.
+    #[error("{0}")]
+    Rls(::hysteresis::RlsError),
+    /// The adaptive compensator refused its parts.
+    #[error("{0}")]
+    Adaptive(::hysteresis::AdaptiveError),
+    /// A figure or trace could not be written (`--out DIR`).
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The report could not be serialized.
+    #[error("JSON serialization failed: {0}")]
+    Json(#[from] serde_json::Error),
+    /// The AFC-DISO file lacks a table the reproduction reads (`[reference]`, …).
+    #[error("{file}: no {0}", file = AFC_DISO_FILE)]
+    AfcDisoMissing(&'static str),
+    /// The AFC-DISO file has no `[[actuator]]` of this name.
+    #[error("{file}: no [[actuator]] named `{0}`", file = AFC_DISO_FILE)]
+    NoActuatorNamed(String),
+    /// An AFC-DISO actuator's plant is not given by modes.
+    #[error("{file}: `{0}`: expected a modal plant", file = AFC_DISO_FILE)]
+    NotModal(String),
+    /// An AFC-DISO actuator has no `[actuator.controller]`.
+    #[error("{file}: `{0}` has no controller", file = AFC_DISO_FILE)]
+    NoController(String),
+    /// An AFC-DISO notch is given by coefficients, not by `f0_hz`, `zeta_num`, `zeta_den`.
+    #[error("{file}: `{0}`: notches must be given as f0_hz, zeta_num, zeta_den", file = AFC_DISO_FILE)]
+    NotchForm(String),
+    /// The AFC-DISO reference is not a square wave.
+    #[error("{file}: the reproduction needs a square-wave reference", file = AFC_DISO_FILE)]
+    NotSquareWave,
+    /// The sample rate is not an integer multiple of the reference frequency.
+    #[error("{file}: fs / reference frequency is not an integer", file = AFC_DISO_FILE)]
+    PeriodNotInteger,
+    /// An actuator of the setup has no design.
+    #[error("{file}: actuator `{0}` not designed", file = AFC_DISO_FILE)]
+    NotDesigned(String),
+    /// An AFC-DISO actuator has no `[actuator.afc]` bank (Table 6).
+    #[error("{file}: `{0}` has no [actuator.afc] bank", file = AFC_DISO_FILE)]
+    NoBank(String),
+    /// A bank gives another number of λ than of harmonics.
+    #[error("afc: {given} λ values for {harmonics} harmonics")]
+    LambdaCount {
+        /// λ values given.
+        given: usize,
+        /// Harmonics of the bank.
+        harmonics: usize,
+    },
+    /// A bank gives another number of θ than of harmonics.
+    #[error("afc: {given} θ values for {harmonics} harmonics")]
+    ThetaCount {
+        /// θ values given.
+        given: usize,
+        /// Harmonics of the bank.
+        harmonics: usize,
+    },
+    /// An AFC frequency that is not a harmonic of the reference.
+    #[error(transparent)]
+    NotAHarmonic(#[from] afc_diso::setup::NotAHarmonic),
+    /// An actuator has another number of notches than the paper prints.
+    #[error("`{name}` has {in_file} notches in the file, the paper prints {printed}")]
+    NotchCount {
+        /// The actuator.
+        name: String,
+        /// Notches in the file.
+        in_file: usize,
+        /// Notches in the paper's table.
+        printed: usize,
+    },
+    /// The AFC-DISO controller does not have two actuator chains.
+    #[error("the AFC-DISO file must have two actuators")]
+    NotTwoActuators,
+    /// A chain of the AFC-DISO controller is missing.
+    #[error("missing chain")]
+    MissingChain,
+    /// A simulated trace a figure needs is missing.
+    #[error("missing trace {0}")]
+    MissingTrace(String),
+    /// The DCF file lacks a section the reproduction reads.
+    #[error("scenarios/{file}: expected {0}", file = dcf::PAPER_FILE)]
+    DcfExpected(&'static str),
+    /// The hysteresis file has no parameter set of this name.
+    #[error("the scenario has no set named `{0}`")]
+    NoSetNamed(String),
+    /// A set's closed-form stationary gain does not exist.
+    #[error("no closed-form gain")]
+    NoClosedFormGain,
+    /// `figure_sets` names a set past the file's sets.
+    #[error("figure set out of range")]
+    FigureSetOutOfRange,
+}
+
+/// `From` for the run-time crates' error types (they implement `Display` but not
+/// `std::error::Error`, so `#[from]` cannot name them as a source).
+macro_rules! from_displayed {
+    ($($variant:ident($t:ty)),* $(,)?) => {
+        $(impl From<$t> for ReproductionError {
+            fn from(e: $t) -> Self {
+                Self::$variant(e)
+            }
+        })*
+    };
+}
+from_displayed!(
+    Miso(afc_core::miso::MisoError),
+    Afc(afc_core::AfcError),
+    ChParams(::hysteresis::ChParamError),
+    Rls(::hysteresis::RlsError),
+    Adaptive(::hysteresis::AdaptiveError),
+);
+
 /// One override of a paper file: a dotted path and its new value.
 pub type Override = (String, toml::Value);
 
@@ -34,7 +180,8 @@ pub struct Reproduction {
     /// paths, `reproduce NAME --set PATH=VALUE`; none = the paper's setup); with `Some(dir)` it
     /// also writes its files (figures, traces) into `dir` itself. `reproduce … --out DIR`
     /// gives it its own sub-folder, [`Reproduction::folder`].
-    pub run: fn(&[Override], Option<&std::path::Path>) -> Result<ReproductionOutput, String>,
+    pub run:
+        fn(&[Override], Option<&std::path::Path>) -> Result<ReproductionOutput, ReproductionError>,
 }
 
 impl Reproduction {

@@ -35,9 +35,10 @@ use crate::stages::coupled::{
     axis_loop_analysis, configs_of, design_dfdc, run_config, trajectory, trials_of, ConfigRun,
     DfdcResult, Setup, Trajectory,
 };
+use crate::stages::StageError;
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::Iir;
-use diso_plant::DiscreteSs;
+use diso_plant::{DiscreteSs, PlantError};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
@@ -84,7 +85,7 @@ impl CoupledDesign {
 type Row = DMatrix<f64>;
 
 /// A causal FIR `Σ h_i v(k − i)` as a state space with state `[v(k−1), …, v(k−M+1)]`.
-fn fir_ss(h: &[f64], ts: f64) -> Result<DiscreteSs, String> {
+fn fir_ss(h: &[f64], ts: f64) -> Result<DiscreteSs, PlantError> {
     let n = h.len().saturating_sub(1).max(1);
     let mut a = DMatrix::zeros(n, n);
     for i in 1..n {
@@ -97,22 +98,24 @@ fn fir_ss(h: &[f64], ts: f64) -> Result<DiscreteSs, String> {
         c[(0, i - 1)] = h[i];
     }
     let d = DMatrix::from_element(1, 1, h.first().copied().unwrap_or(0.0));
-    DiscreteSs::new(a, b, c, d, ts).map_err(|e| e.to_string())
+    DiscreteSs::new(a, b, c, d, ts)
 }
 
 /// Largest closed-loop pole magnitude of the 2×2 loop `u = v − D_fir v_other`,
 /// `v_i = C (−y_i)`, with the coupled stage (`taps = None`: no decoupler).
-pub fn closed_loop_max_pole(setup: &Setup, taps: Option<(&[f64], &[f64])>) -> Result<f64, String> {
+pub fn closed_loop_max_pole(
+    setup: &Setup,
+    taps: Option<(&[f64], &[f64])>,
+) -> Result<f64, PlantError> {
     let ts = setup.ts;
     let st = &setup.stage;
-    let e = |x: Result<DiscreteSs, diso_plant::PlantError>| x.map_err(|e| e.to_string());
     let plant = [
-        e(st.xx.to_discrete_ss())?,
-        e(st.xy.to_discrete_ss())?,
-        e(st.yx.to_discrete_ss())?,
-        e(st.yy.to_discrete_ss())?,
+        st.xx.to_discrete_ss()?,
+        st.xy.to_discrete_ss()?,
+        st.yx.to_discrete_ss()?,
+        st.yy.to_discrete_ss()?,
     ];
-    let ctl = diso_plant::miso::cascade_ss(&setup.controller, ts).map_err(|e| e.to_string())?;
+    let ctl = diso_plant::miso::cascade_ss(&setup.controller, ts)?;
     let firs = match taps {
         Some((hx, hy)) => Some([fir_ss(hx, ts)?, fir_ss(hy, ts)?]),
         None => None,
@@ -179,8 +182,7 @@ pub fn closed_loop_max_pole(setup: &Setup, taps: Option<(&[f64], &[f64])>) -> Re
         DMatrix::zeros(1, n),
         DMatrix::zeros(1, 1),
         ts,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok(ss.max_pole_magnitude())
 }
 
@@ -192,7 +194,7 @@ pub fn design(
     src: &str,
 ) -> Result<CoupledDesign, ScenarioError> {
     let setup = Setup::from_section(s, section, file, src)?;
-    let fail = |m: String| unlocated(file, m);
+    let fail = |e: StageError| unlocated(file, e.to_string());
     let mut axes = [AxisAnalysis {
         bandwidth_hz: 0.0,
         phase_margin_deg: 0.0,
@@ -208,10 +210,11 @@ pub fn design(
         };
     }
     let dfdc = design_dfdc(&setup, setup.seed).map_err(fail)?;
-    let max_pole_feedback = closed_loop_max_pole(&setup, None).map_err(fail)?;
+    let max_pole_feedback =
+        closed_loop_max_pole(&setup, None).map_err(|e| fail(StageError::Plant(e)))?;
     let max_pole_dfdc_causal =
         closed_loop_max_pole(&setup, Some((&dfdc.design.taps_x, &dfdc.design.taps_y)))
-            .map_err(fail)?;
+            .map_err(|e| fail(StageError::Plant(e)))?;
     Ok(CoupledDesign {
         setup,
         axes,
@@ -270,7 +273,7 @@ pub fn simulate(
     for c in configs {
         runs.push(
             run_config(&d.setup, &traj, c, Some(&d.dfdc.design), RUN_TAG, &progress)
-                .map_err(|m| unlocated(file, m))?,
+                .map_err(|e| unlocated(file, e.to_string()))?,
         );
     }
     progress.finish();
@@ -670,5 +673,5 @@ pub fn export(
             convention,
         ),
     }
-    .map_err(|m| unlocated(file, m))
+    .map_err(|e| unlocated(file, e.to_string()))
 }

@@ -29,17 +29,19 @@
 //! (`f64`, the struct the run-time controller is built from and validated by).
 
 use super::SectionOutput;
-use crate::export::{Convention, Format};
+use crate::export::{Convention, ExportError, Format};
 use crate::report::{num, opt_num, Table};
 use crate::scenario_file::dual_stage::{DualStageSection, DualStageSetup, StageKind};
-use crate::scenario_file::{located, Scenario, ScenarioError};
+use crate::scenario_file::{located, unlocated, Scenario, ScenarioError};
 use crate::sim::{simulate, Controller, Plant, Trace};
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::Complex;
+use dcf::design::DcfError;
 use dcf::design::{
     jw, DisoPlant, ExactPlant, HalfSineShock, ShockFilter, TwoDofDesign, PAPER_PLANT_SUBSTEPS,
     PAPER_TS_S,
 };
+use dcf::runtime::RuntimeError;
 use dcf::{DsaController, DsaState, Mode, RawCoefficients};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -54,11 +56,33 @@ pub struct DsaPlant {
     shock: Option<(HalfSineShock, f64)>,
 }
 
+/// Why a designed dual stage could not be analysed or simulated.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DualStageError {
+    /// The design's analysis (margins, step peaks, Γ search) or the simulated plant.
+    #[error(transparent)]
+    Design(#[from] DcfError),
+    /// The run-time controller refused the exported coefficients.
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+    /// The plant's state space or its ZOH discretization.
+    #[error(transparent)]
+    Plant(#[from] diso_plant::PlantError),
+    /// `I − E_u` of the run-time controller has no inverse (the sampled closed loop is not
+    /// defined).
+    #[error("I - E_u is singular")]
+    SingularFeedthrough,
+    /// The report could not be serialized.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+}
+
 impl DsaPlant {
     /// The plant `p` from rest at the paper's tick and sub-steps (generated from
     /// `scenarios/dcf.toml`), the paper's `W` and half-sine, with a shock at `shock_t0` s if
     /// given.
-    pub fn new(p: &DisoPlant, shock_t0: Option<f64>) -> Result<Self, String> {
+    pub fn new(p: &DisoPlant, shock_t0: Option<f64>) -> Result<Self, DcfError> {
         Self::with(
             p,
             PAPER_TS_S,
@@ -76,9 +100,9 @@ impl DsaPlant {
         substeps: usize,
         w: ShockFilter,
         shock: Option<(HalfSineShock, f64)>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, DcfError> {
         Ok(Self {
-            plant: ExactPlant::with_shock_filter(p, ts, substeps, w).map_err(|e| e.to_string())?,
+            plant: ExactPlant::with_shock_filter(p, ts, substeps, w)?,
             shock,
         })
     }
@@ -261,9 +285,8 @@ pub fn design(
 
 impl DualStageDesign {
     /// The run-time controller (`f64`), single stage (PA off) if `stage` says so.
-    pub fn controller(&self, stage: StageKind) -> Result<DsaController<f64>, String> {
-        let c = DsaController::new(&self.raw, self.setup.enter_um, self.setup.leave_um)
-            .map_err(|e| e.to_string())?;
+    pub fn controller(&self, stage: StageKind) -> Result<DsaController<f64>, RuntimeError> {
+        let c = DsaController::new(&self.raw, self.setup.enter_um, self.setup.leave_um)?;
         Ok(match stage {
             StageKind::Dual => c,
             StageKind::Single => c.single_stage(),
@@ -287,7 +310,7 @@ impl DualStageDesign {
         r: &[f64],
         measurement: Vec<f64>,
         shock_t0: Option<f64>,
-    ) -> Result<(Trace, Vec<Mode>), String> {
+    ) -> Result<(Trace, Vec<Mode>), DualStageError> {
         let st = &self.setup;
         let n = (st.duration_s / st.ts).round() as usize;
         let mut lp = DsaLoop::new(self.controller(stage)?, measurement);
@@ -318,19 +341,15 @@ impl DualStageDesign {
         stage: StageKind,
         step_um: f64,
         shock_t0: Option<f64>,
-    ) -> Result<(Trace, Vec<Mode>), String> {
+    ) -> Result<(Trace, Vec<Mode>), DualStageError> {
         self.simulate(plant, stage, &[step_um], Vec::new(), shock_t0)
     }
 
     /// Largest eigenvalue magnitude of the sampled closed loop in mode b (ZOH plant at `T_s`,
     /// the Tustin controller of [`Self::raw`], no saturation): states `[x_p (4), s (12)]`,
     /// `u = (I − E_u)⁻¹ (C s + E_y y)`, `y = C_p x_p`.
-    pub fn sampled_closed_loop_max_pole(&self) -> Result<f64, String> {
-        let gz = diso_plant::c2d::zoh(
-            &self.plant.state_space().map_err(|e| e.to_string())?,
-            self.setup.ts,
-        )
-        .map_err(|e| e.to_string())?;
+    pub fn sampled_closed_loop_max_pole(&self) -> Result<f64, DualStageError> {
+        let gz = diso_plant::c2d::zoh(&self.plant.state_space()?, self.setup.ts)?;
         let raw = &self.raw;
         let n = dcf::runtime::STATES;
         let phi = DMatrix::from_fn(n, n, |i, j| raw.phi[i][j]);
@@ -341,7 +360,7 @@ impl DualStageDesign {
         let eu = DMatrix::from_fn(2, 2, |i, j| raw.e[i][2 + j]);
         let m = (DMatrix::<f64>::identity(2, 2) - eu)
             .try_inverse()
-            .ok_or("I - E_u is singular")?;
+            .ok_or(DualStageError::SingularFeedthrough)?;
         let (ad, bd, cp) = (gz.a(), gz.b(), gz.c());
         // u = Ku_p x_p + Ku_s s
         let ku_p = &m * &ey * cp;
@@ -515,22 +534,20 @@ pub fn gain_margin_above_crossover(m: &diso_plant::analysis::Margins) -> Option<
         .reduce(f64::min)
 }
 
-fn design_report(d: &DualStageDesign) -> Result<DesignReport, String> {
-    let err = |e: dcf::design::DcfError| e.to_string();
+fn design_report(d: &DualStageDesign) -> Result<DesignReport, DualStageError> {
     let dd = &d.design;
     let m = dd.dsa_margins();
     let lm = dd.lm_margins();
     let gm = dd.gamma_margins();
-    let md = dd.discrete_margins(d.setup.ts).map_err(err)?;
+    let md = dd.discrete_margins(d.setup.ts)?;
     let (tyr, tyr_hz) = dd.tyr_peak();
     let tyd = dcf::design::peak_abs(|f| dd.loops(jw(f)).tyd, 0.1, 1.0e4, 200).0;
     let pole = d.sampled_closed_loop_max_pole()?;
     let ptos = *d.controller(StageKind::Dual)?.ptos();
     let (u2_design, gamma_search) = match d.setup.gamma_search {
         Some((tyr_max, step)) => (
-            Some(dd.u2_step_peak(step).map_err(err)?),
-            dd.gamma_search(tyr_max, d.setup.u_max[1], step)
-                .map_err(err)?,
+            Some(dd.u2_step_peak(step)?),
+            dd.gamma_search(tyr_max, d.setup.u_max[1], step)?,
         ),
         None => (None, None),
     };
@@ -889,11 +906,7 @@ pub fn run(
     src: &str,
 ) -> Result<SectionOutput, ScenarioError> {
     let d = design(s, section, file, src)?;
-    let fail = |m: String| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m,
-    };
+    let fail = |e: DualStageError| unlocated(file, e.to_string());
     let name = scenario_name(s, file);
     let design_rep = design_report(&d).map_err(fail)?;
     let st = &d.setup;
@@ -935,8 +948,8 @@ pub fn run(
         design: design_rep,
         simulation,
     };
-    let json = serde_json::to_value(&report).map_err(|e| fail(e.to_string()))?;
-    let pretty = serde_json::to_string_pretty(&report).map_err(|e| fail(e.to_string()))?;
+    let json = serde_json::to_value(&report).map_err(|e| fail(e.into()))?;
+    let pretty = serde_json::to_string_pretty(&report).map_err(|e| fail(e.into()))?;
     files.push(("report.json".to_string(), (pretty + "\n").into_bytes()));
     Ok(SectionOutput {
         json,
@@ -971,7 +984,7 @@ pub struct DualStageExport {
 
 impl DualStageExport {
     /// The export of a design.
-    pub fn from_design(d: &DualStageDesign) -> Result<Self, String> {
+    pub fn from_design(d: &DualStageDesign) -> Result<Self, RuntimeError> {
         let ptos = *d.controller(StageKind::Dual)?.ptos();
         Ok(Self {
             realization: REALIZATION.to_string(),
@@ -1049,7 +1062,7 @@ pub fn render_export(
     scenario: &str,
     format: Format,
     convention: Convention,
-) -> Result<String, String> {
+) -> Result<String, ExportError> {
     if format == Format::Json {
         return crate::export::render_json(e, convention);
     }
@@ -1066,12 +1079,8 @@ pub fn export(
     format: Format,
     convention: Convention,
 ) -> Result<String, ScenarioError> {
-    let fail = |m: String| ScenarioError {
-        file: file.to_string(),
-        at: None,
-        message: m,
-    };
     let d = design(s, section, file, src)?;
-    let e = DualStageExport::from_design(&d).map_err(fail)?;
-    render_export(&e, &scenario_name(s, file), format, convention).map_err(fail)
+    let e = DualStageExport::from_design(&d).map_err(|e| unlocated(file, e.to_string()))?;
+    render_export(&e, &scenario_name(s, file), format, convention)
+        .map_err(|e| unlocated(file, e.to_string()))
 }

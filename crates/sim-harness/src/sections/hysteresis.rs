@@ -89,7 +89,7 @@ fn setup_and_run(
     let rs = setup.run.ok_or_else(|| {
         at("[hysteresis.run] is missing; `nanoservo run` and `export` need it".into())
     })?;
-    let design = design_stage(&setup, &rs).map_err(at)?;
+    let design = design_stage(&setup, &rs).map_err(|e| at(e.to_string()))?;
     Ok((setup, rs, design))
 }
 
@@ -163,7 +163,7 @@ pub fn run(
             ticks,
             realistic,
         )
-        .map_err(at)?;
+        .map_err(|e| at(e.to_string()))?;
         let tr = &sim.trace;
         let e = &tr.e[0][tr.len().saturating_sub(eval_n)..];
         let n = e.len().max(1) as f64;
@@ -333,7 +333,7 @@ pub struct ExportedHysteresis {
 
 impl ExportedHysteresis {
     /// The export of a designed stage.
-    pub fn from_design(setup: &Setup, design: &StageDesign) -> Result<Self, String> {
+    pub fn from_design(setup: &Setup, design: &StageDesign) -> Result<Self, afc_core::FilterError> {
         let comp = match design.feedforward {
             Feedforward::Compensated(c) => Some(c.coefficients()),
             Feedforward::Linear { .. } => None,
@@ -347,8 +347,7 @@ impl ExportedHysteresis {
                 r0: id.r0,
                 dt: setup.ts,
                 regressor_cutoff_hz: id.regressor_cutoff_hz,
-                regressor_lowpass: FirstOrderLowpass::new(id.regressor_cutoff_hz, setup.ts)
-                    .map_err(|e| e.to_string())?
+                regressor_lowpass: FirstOrderLowpass::new(id.regressor_cutoff_hz, setup.ts)?
                     .section(),
             }),
             None => None,
@@ -440,7 +439,7 @@ pub fn render_export(
     scenario: &str,
     format: Format,
     c: Convention,
-) -> Result<String, String> {
+) -> Result<String, ex::ExportError> {
     if format == Format::Json {
         return ex::render_json(e, c);
     }
@@ -462,7 +461,7 @@ pub fn export(
         at: None,
         message: m,
     };
-    let e = ExportedHysteresis::from_design(&setup, &design).map_err(at)?;
+    let e = ExportedHysteresis::from_design(&setup, &design).map_err(|e| at(e.to_string()))?;
     let name = if setup.name.is_empty() {
         std::path::Path::new(file)
             .file_stem()
@@ -470,5 +469,5 @@ pub fn export(
     } else {
         setup.name.clone()
     };
-    render_export(&e, &name, format, convention).map_err(at)
+    render_export(&e, &name, format, convention).map_err(|e| at(e.to_string()))
 }

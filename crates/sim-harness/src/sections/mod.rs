@@ -11,6 +11,7 @@ pub mod hysteresis;
 
 use crate::export::{Convention, Format};
 use crate::scenario_file::{unlocated, Scenario, ScenarioError};
+use crate::staging::OutputError;
 use std::path::Path;
 
 /// What `run` produced for a section scenario.
@@ -26,11 +27,13 @@ pub struct SectionOutput {
 
 impl SectionOutput {
     /// Writes [`Self::files`] into `dir`, all or nothing ([`crate::staging`]).
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
+    pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
         crate::staging::write_staged(dir, |tmp| {
             for (name, bytes) in &self.files {
-                std::fs::write(tmp.join(name), bytes)
-                    .map_err(|e| format!("cannot write {name}: {e}"))?;
+                std::fs::write(tmp.join(name), bytes).map_err(|source| OutputError::Write {
+                    name: name.clone(),
+                    source,
+                })?;
             }
             Ok(())
         })
@@ -114,5 +117,5 @@ pub fn export_file(path: &Path, format: Format, c: Convention) -> Result<String,
         s.name.clone()
     };
     crate::export::render(&crate::export::Exported::from_design(&d), &name, format, c)
-        .map_err(|m| unlocated(&file, m))
+        .map_err(|e| unlocated(&file, e.to_string()))
 }

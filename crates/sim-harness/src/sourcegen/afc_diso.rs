@@ -15,7 +15,7 @@
 //! ([`crate::scenarios::afc_diso::setup::harmonic_number`]). The paper's printed results
 //! (Tables 3b/4b, eq. (6) as printed) are not setup and stay hand-written in `presets.rs`.
 
-use super::{lit, lit_array, HEADER};
+use super::{lit, lit_array, SourcegenError, HEADER};
 use crate::scenarios::afc_diso::setup::{BankTable, Setup, FILE};
 use std::fmt::Write as _;
 
@@ -44,13 +44,11 @@ fn pairs(xs: &[(u32, f64)]) -> String {
     s
 }
 
-fn table(b: &BankTable, what: &str) -> Result<(Vec<(u32, f64)>, f64), String> {
-    let p = b.pairs().ok_or_else(|| {
-        format!("{FILE}: {what}: θ must be given (not \"auto\") for the constants")
-    })?;
+fn table(b: &BankTable, what: &'static str) -> Result<(Vec<(u32, f64)>, f64), SourcegenError> {
+    let p = b.pairs().ok_or(SourcegenError::ThetaAuto { bank: what })?;
     let l = b
         .common_lambda()
-        .ok_or_else(|| format!("{FILE}: {what}: the constants need one λ for every channel"))?;
+        .ok_or(SourcegenError::LambdaPerChannel { bank: what })?;
     Ok((p, l))
 }
 
@@ -61,7 +59,7 @@ enum Target {
     AfcCore,
 }
 
-fn generate(target: Target) -> Result<String, String> {
+fn generate(target: Target) -> Result<String, SourcegenError> {
     let s = Setup::load(&[])?;
     let (t5, l5) = table(&s.shared_bank, "[afc] (Table 5)")?;
     let (t6l, l6l) = table(s.lower_bank()?, "lower [actuator.afc] (Table 6)")?;
@@ -294,17 +292,17 @@ fn generate(target: Target) -> Result<String, String> {
 }
 
 /// The text of [`PRESETS_DATA`].
-pub fn generate_presets_data() -> Result<String, String> {
+pub fn generate_presets_data() -> Result<String, SourcegenError> {
     generate(Target::Presets)
 }
 
 /// The text of [`AFC_CORE_TEST_DATA`].
-pub fn generate_afc_core_test_data() -> Result<String, String> {
+pub fn generate_afc_core_test_data() -> Result<String, SourcegenError> {
     generate(Target::AfcCore)
 }
 
 /// Every generated file of this paper: `(workspace-relative path, text)`.
-pub fn generated_files() -> Result<Vec<(&'static str, String)>, String> {
+pub fn generated_files() -> Result<Vec<(&'static str, String)>, SourcegenError> {
     Ok(vec![
         (PRESETS_DATA, generate_presets_data()?),
         (AFC_CORE_TEST_DATA, generate_afc_core_test_data()?),

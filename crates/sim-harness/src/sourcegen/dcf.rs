@@ -8,23 +8,24 @@
 //! validated section ([`crate::scenario_file::dual_stage::DualStageSetup`]); the paper's
 //! reported results (Table 1, the margins) are not setup and stay in Rust.
 
-use super::{lit, lit_array, HEADER};
+use super::{lit, lit_array, SourcegenError, HEADER};
 use crate::scenarios::dcf::PAPER_FILE;
+use crate::scenarios::ReproductionError;
 use std::fmt::Write as _;
 
 /// The generated file (workspace-relative path).
 pub const PAPER_DATA: &str = "crates/dcf/src/paper_data.rs";
 
 /// The text of [`PAPER_DATA`].
-pub fn generate_paper_data() -> Result<String, String> {
+pub fn generate_paper_data() -> Result<String, SourcegenError> {
     let st = crate::scenarios::dcf::load_design(&[])?.setup;
     let ex = st
         .experiments
         .as_ref()
-        .ok_or_else(|| format!("scenarios/{PAPER_FILE}: expected [dual_stage.experiments]"))?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.experiments]"))?;
     let (payload, moving_mass) = st
         .payload
-        .ok_or_else(|| format!("scenarios/{PAPER_FILE}: expected [dual_stage.payload]"))?;
+        .ok_or(ReproductionError::DcfExpected("[dual_stage.payload]"))?;
     let mut o = String::from(HEADER);
     let _ = writeln!(
         o,
@@ -173,6 +174,6 @@ pub fn generate_paper_data() -> Result<String, String> {
 }
 
 /// Every generated file of this paper: `(workspace-relative path, text)`.
-pub fn generated_files() -> Result<Vec<(&'static str, String)>, String> {
+pub fn generated_files() -> Result<Vec<(&'static str, String)>, SourcegenError> {
     Ok(vec![(PAPER_DATA, generate_paper_data()?)])
 }

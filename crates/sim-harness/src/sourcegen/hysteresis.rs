@@ -6,7 +6,7 @@
 //!
 //! Checked by `crates/sim-harness/tests/it/sourcegen_hysteresis.rs`.
 
-use super::{lit, lit_array, HEADER};
+use super::{lit, lit_array, SourcegenError, HEADER};
 use crate::scenario_file::hysteresis::{SetReference, Setup};
 use crate::scenarios::hysteresis::paper_setup;
 use std::fmt::Write as _;
@@ -14,8 +14,8 @@ use std::fmt::Write as _;
 /// Path of the generated `TABLE_I`, relative to the workspace root.
 pub const TABLE_I_PATH: &str = "crates/hysteresis/src/table_i.rs";
 
-fn paper() -> Result<Setup, String> {
-    paper_setup()
+fn paper() -> Result<Setup, SourcegenError> {
+    Ok(paper_setup()?)
 }
 
 /// A Rust string literal.
@@ -59,6 +59,6 @@ pub fn table_i_source(setup: &Setup) -> String {
 }
 
 /// `hysteresis::TABLE_I` from the paper file.
-pub fn generate_table_i() -> Result<String, String> {
+pub fn generate_table_i() -> Result<String, SourcegenError> {
     Ok(table_i_source(&paper()?))
 }

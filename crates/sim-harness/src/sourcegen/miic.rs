@@ -8,7 +8,7 @@
 //! and its one right-half-plane zero), eq. (25) (`[coupled.controller]`), and the coupling
 //! presets `PRIMARY`/`STRONG` (`[coupled.couplings.primary]` / `.strong`).
 
-use super::{lit, HEADER};
+use super::{lit, SourcegenError, HEADER};
 use crate::paper_files;
 use crate::scenario_file::coupled::{CouplingTerm, Discretization};
 use crate::scenario_file::PlantKind;
@@ -54,22 +54,21 @@ fn coupling(name: &str, doc: &str, t: &CouplingTerm) -> String {
 /// Errors: the file does not parse, or does not have the preset's form (a ZPK `plant_xx`, no
 /// `plant_yy` (eq. (24) is both axes), exactly one right-half-plane zero, a ZOH controller,
 /// coupling sets `primary` and `strong`).
-pub fn generate() -> Result<String, String> {
-    let (s, _src) = paper_files::load(FILE, &[]).map_err(|e| e.to_string())?;
+pub fn generate() -> Result<String, SourcegenError> {
+    let form = |rule| SourcegenError::MiicPresetForm { rule };
+    let (s, _src) = paper_files::load(FILE, &[])?;
     let c = s
         .coupled
         .as_ref()
-        .ok_or_else(|| format!("{FILE}: expected a [coupled] section"))?
+        .ok_or(form("expected a [coupled] section"))?
         .get_ref();
     let p = c.plant_xx.get_ref();
     let (Some(zeros), Some(poles), Some(gain)) = (&p.zeros, &p.poles, p.gain) else {
-        return Err(format!(
-            "{FILE}: coupled.plant_xx: expected zeros, poles, gain"
-        ));
+        return Err(form("coupled.plant_xx: expected zeros, poles, gain"));
     };
     if p.kind != PlantKind::Zpk || c.plant_yy.is_some() {
-        return Err(format!(
-            "{FILE}: the preset is eq. (24) on both axes: expected a zpk plant_xx and no plant_yy"
+        return Err(form(
+            "the preset is eq. (24) on both axes: expected a zpk plant_xx and no plant_yy",
         ));
     }
     let rhp: Vec<f64> = zeros
@@ -79,28 +78,26 @@ pub fn generate() -> Result<String, String> {
             if z[1] == 0.0 {
                 Ok(z[0])
             } else {
-                Err(format!(
-                    "{FILE}: coupled.plant_xx: the preset's NMP zero must be real"
-                ))
+                Err(form("coupled.plant_xx: the preset's NMP zero must be real"))
             }
         })
         .collect::<Result<_, _>>()?;
     let [nmp] = rhp[..] else {
-        return Err(format!(
-            "{FILE}: coupled.plant_xx: expected exactly one right-half-plane zero (NMP_ZERO)"
+        return Err(form(
+            "coupled.plant_xx: expected exactly one right-half-plane zero (NMP_ZERO)",
         ));
     };
     let ctl = c.controller.get_ref();
     if ctl.discretization != Discretization::Zoh {
-        return Err(format!(
-            "{FILE}: coupled.controller: the preset's C(z) is the ZOH of eq. (25)"
+        return Err(form(
+            "coupled.controller: the preset's C(z) is the ZOH of eq. (25)",
         ));
     }
     let set = |name: &str| {
         c.couplings
             .get(name)
             .map(|s| *s.get_ref())
-            .ok_or_else(|| format!("{FILE}: expected [coupled.couplings.{name}]"))
+            .ok_or_else(|| SourcegenError::NoCoupling(name.to_string()))
     };
     let (primary, strong) = (set("primary")?, set("strong")?);
     let fs = *s.sample_rate_hz.get_ref();
@@ -157,6 +154,6 @@ pub fn generate() -> Result<String, String> {
 }
 
 /// Every file this module generates: `(workspace-relative path, text)`.
-pub fn generated_files() -> Result<Vec<(&'static str, String)>, String> {
+pub fn generated_files() -> Result<Vec<(&'static str, String)>, SourcegenError> {
     Ok(vec![(PRESETS_DATA, generate()?)])
 }

@@ -11,7 +11,59 @@ pub mod dcf;
 pub mod hysteresis;
 pub mod miic;
 
+use crate::scenario_file::ScenarioError;
+use crate::scenarios::ReproductionError;
+use crate::staging::OutputError;
 use std::path::{Path, PathBuf};
+
+/// Why a generated file could not be generated or checked.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SourcegenError {
+    /// The paper's file is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The paper's setup could not be loaded or designed.
+    #[error(transparent)]
+    Reproduction(#[from] ReproductionError),
+    /// An AFC bank of the file has θ `"auto"`: the constants are the printed θ.
+    #[error(
+        "{file}: {bank}: θ must be given (not \"auto\") for the constants",
+        file = crate::scenarios::afc_diso::setup::FILE
+    )]
+    ThetaAuto {
+        /// Which bank (`[afc] (Table 5)`, …).
+        bank: &'static str,
+    },
+    /// An AFC bank of the file has per-channel λ: the constants have one.
+    #[error(
+        "{file}: {bank}: the constants need one λ for every channel",
+        file = crate::scenarios::afc_diso::setup::FILE
+    )]
+    LambdaPerChannel {
+        /// Which bank.
+        bank: &'static str,
+    },
+    /// The MIIC file is not in the form of the preset (eq. (24) on both axes, one real NMP
+    /// zero, the ZOH controller of eq. (25)): `rule` says which part.
+    #[error("{file}: {rule}", file = miic::FILE)]
+    MiicPresetForm {
+        /// What the preset expects, as a sentence.
+        rule: &'static str,
+    },
+    /// The MIIC file lacks a coupling set the preset exports.
+    #[error("{file}: expected [coupled.couplings.{0}]", file = miic::FILE)]
+    NoCoupling(String),
+    /// `UPDATE_GENERATED` is set and the file could not be rewritten.
+    #[error(transparent)]
+    Write(#[from] OutputError),
+    /// The checked-in file differs from what the generator writes.
+    #[error(
+        "{0} is out of date with scenarios/*.toml; run \
+         `UPDATE_GENERATED=1 cargo test -p sim-harness --test 'sourcegen*'`"
+    )]
+    OutOfDate(String),
+}
 
 /// First lines of every generated file.
 pub const HEADER: &str =
@@ -75,19 +127,22 @@ pub fn item(o: &mut String, doc: &[impl AsRef<str>], decl: &str) {
 
 /// Compares `content` with the file at `rel` (relative to the workspace root); rewrites it
 /// when `UPDATE_GENERATED` is set, otherwise returns an error naming the file.
-pub fn ensure(rel: &str, content: &str) -> Result<(), String> {
+pub fn ensure(rel: &str, content: &str) -> Result<(), SourcegenError> {
     let path = workspace_root().join(rel);
     let old = std::fs::read_to_string(&path).unwrap_or_default();
     if old == content {
         return Ok(());
     }
     if std::env::var_os("UPDATE_GENERATED").is_some() {
-        return std::fs::write(&path, content).map_err(|e| format!("{rel}: {e}"));
+        return std::fs::write(&path, content).map_err(|source| {
+            OutputError::Io {
+                path: rel.into(),
+                source,
+            }
+            .into()
+        });
     }
-    Err(format!(
-        "{rel} is out of date with scenarios/*.toml; run \
-         `UPDATE_GENERATED=1 cargo test -p sim-harness --test 'sourcegen*'`"
-    ))
+    Err(SourcegenError::OutOfDate(rel.to_string()))
 }
 
 #[cfg(test)]

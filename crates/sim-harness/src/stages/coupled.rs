@@ -35,6 +35,8 @@ use ilc::design::{dfdc, feedback, miic, prbs};
 use ilc::{CoupledLoop, CoupledLoopState, DecouplerForm};
 use toml::Spanned;
 
+use super::StageError;
+
 /// Longest trajectory period, samples (the capacity of the run-time feed-forward table and
 /// of the decoupler's delay line; the 1 Hz / 1 s cases of the paper).
 pub const MAX_PERIOD: usize = 10_000;
@@ -656,21 +658,22 @@ fn make_loop<const M: usize>(
     taps: [&[f64]; 2],
     form: DecouplerForm,
     ff: [&[f64]; 2],
-) -> Result<Box<dyn RunLoop>, String> {
-    let fir = |t: &[f64]| -> Result<Fir<f64, M>, String> {
-        let t: [f64; M] = t
-            .try_into()
-            .map_err(|_| format!("{} taps, expected {M}", t.len()))?;
-        Fir::new(t).map_err(|e| e.to_string())
+) -> Result<Box<dyn RunLoop>, StageError> {
+    let fir = |t: &[f64]| -> Result<Fir<f64, M>, StageError> {
+        let t: [f64; M] = t.try_into().map_err(|_| StageError::TapCount {
+            len: t.len(),
+            expected: M,
+        })?;
+        Fir::new(t).map_err(StageError::Filter)
     };
-    let table = |v: &[f64]| Table1d::new(v).map_err(|e| e.to_string());
+    let table = |v: &[f64]| Table1d::new(v).map_err(StageError::Playback);
     let ctl = CoupledLoop::new(
         [controller; 2],
         [fir(taps[0])?, fir(taps[1])?],
         form,
         [table(ff[0])?, table(ff[1])?],
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(StageError::CoupledLoop)?;
     Ok(Box::new(Coupled {
         ctl: Box::new(ctl),
         state: Box::default(),
@@ -685,7 +688,7 @@ fn coupled_loop(
     taps: Option<[&[f64]; 2]>,
     form: DecouplerForm,
     ff: [&[f64]; 2],
-) -> Result<Box<dyn RunLoop>, String> {
+) -> Result<Box<dyn RunLoop>, StageError> {
     let Some(taps) = taps else {
         return make_loop::<0>(controller, [&[], &[]], form, ff);
     };
@@ -693,7 +696,7 @@ fn coupled_loop(
         ($($m:literal),*) => {
             match taps[0].len() {
                 $($m => make_loop::<$m>(controller, taps, form, ff),)*
-                n => Err(format!("{n} decoupler taps: expected one of {SUPPORTED_TAPS:?}")),
+                n => Err(StageError::UnsupportedTaps(n)),
             }
         };
     }
@@ -760,19 +763,19 @@ pub fn trial(
     ff: &[Vec<f64>; 2],
     dfdc: Option<&DfdcDesign>,
     seed: u64,
-) -> Result<TrialRecord, String> {
+) -> Result<TrialRecord, StageError> {
     let p = traj.period();
     if p == 0 || p > MAX_PERIOD {
-        return Err(format!("period {p} samples: expected 1 ..= {MAX_PERIOD}"));
+        return Err(StageError::Period(p));
     }
     let n_warm = setup.samples(setup.settle_s).div_ceil(p).max(1);
     let n = (n_warm + 2) * p;
     if config == Config::C1 && !setup.dc_inv.iter().all(|v| v.is_finite()) {
-        return Err("C1 (u = r/P(0)) needs a finite, nonzero plant DC gain".into());
+        return Err(StageError::NoDcGain);
     }
     let taps = match (config, dfdc) {
         (Config::C4 | Config::C4Causal, Some(d)) => Some([&d.taps_x[..], &d.taps_y[..]]),
-        (Config::C4 | Config::C4Causal, None) => return Err("C4 needs a DFDC design".into()),
+        (Config::C4 | Config::C4Causal, None) => return Err(StageError::NoDfdcDesign),
         _ => None,
     };
     let form = if config == Config::C4 {
@@ -858,7 +861,7 @@ pub fn run_config(
     dfdc: Option<&DfdcDesign>,
     tag: u64,
     progress: &Progress,
-) -> Result<ConfigRun, String> {
+) -> Result<ConfigRun, StageError> {
     let cfg = setup.miic;
     let refs = [traj.x.clone(), traj.y.clone()];
     let mut ff = [miic::initial(&cfg, &refs[0]), miic::initial(&cfg, &refs[1])];
@@ -874,9 +877,7 @@ pub fn run_config(
         if it + 1 < trials {
             for i in 0..2 {
                 let u2: Vec<f64> = ff[i].iter().chain(&ff[i]).copied().collect();
-                ff[i] = miic::update(&cfg, &refs[i], &u2, &rec.y2[i])
-                    .map_err(|e| e.to_string())?
-                    .u_ff;
+                ff[i] = miic::update(&cfg, &refs[i], &u2, &rec.y2[i])?.u_ff;
             }
         }
         last = Some(rec);
@@ -895,7 +896,7 @@ pub fn run_config(
     Ok(ConfigRun {
         config,
         history,
-        last: last.ok_or("no trial ran")?,
+        last: last.ok_or(StageError::NoTrial)?,
         u_ff: ff,
         converged_at,
     })
@@ -918,9 +919,9 @@ pub struct DfdcResult {
 
 /// Runs the two-run PRBS experiment on the stage (open loop, noisy measurements) and designs
 /// both `M`-tap decouplers.
-pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
+pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, StageError> {
     let d = setup.dfdc;
-    let s = prbs::mls(d.prbs_bits, d.prbs_amplitude).map_err(|e| e.to_string())?;
+    let s = prbs::mls(d.prbs_bits, d.prbs_amplitude)?;
     let l = s.len();
     let n = (d.settle_periods + d.periods) * l;
     struct Inject<'a> {
@@ -950,17 +951,14 @@ pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
         let mut inj = Inject { s: &s, axis, k: 0 };
         let tr = simulate(&mut plant, &mut inj, 0, |_, _| {}, n, setup.ts);
         let avg = |i: usize| dfdc::synchronous_average(&tr.y[i], l, d.settle_periods, d.periods);
-        outs.push([
-            avg(0).map_err(|e| e.to_string())?,
-            avg(1).map_err(|e| e.to_string())?,
-        ]);
+        outs.push([avg(0)?, avg(1)?]);
     }
     let [x_out1, y_out1] = &outs[0];
     let [x_out2, y_out2] = &outs[1];
-    let dx = dfdc::decoupler_etfe(x_out1, &s, x_out2, &s).map_err(|e| e.to_string())?;
-    let dy = dfdc::decoupler_etfe(y_out2, &s, y_out1, &s).map_err(|e| e.to_string())?;
-    let taps_x = dfdc::windowed_fir_taps(&dx, d.taps).map_err(|e| e.to_string())?;
-    let taps_y = dfdc::windowed_fir_taps(&dy, d.taps).map_err(|e| e.to_string())?;
+    let dx = dfdc::decoupler_etfe(x_out1, &s, x_out2, &s)?;
+    let dy = dfdc::decoupler_etfe(y_out2, &s, y_out1, &s)?;
+    let taps_x = dfdc::windowed_fir_taps(&dx, d.taps)?;
+    let taps_y = dfdc::windowed_fir_taps(&dy, d.taps)?;
     let mut max_error_db = [0.0; 2];
     let mut max_phase_error_deg = [0.0; 2];
     let mut coupling_residual_db = [f64::NEG_INFINITY; 2];
@@ -989,16 +987,16 @@ pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
 
 /// Closed-loop −3 dB bandwidth (Hz), phase margin (deg) and gain margin (dB) of `axis`'s
 /// decoupled loop `P_ii C` (Fig. 7).
-pub fn axis_loop_analysis(setup: &Setup, axis: usize) -> Result<(f64, f64, f64), String> {
+pub fn axis_loop_analysis(setup: &Setup, axis: usize) -> Result<(f64, f64, f64), StageError> {
     let p = setup.direct(axis);
     let l = afc_core::frequency::Series(p, &setup.controller);
     let bw = feedback::bandwidth_hz(&feedback::Complementary(&l), setup.fs)
-        .ok_or("closed loop has no -3 dB point below Nyquist")?;
+        .ok_or(StageError::NoBandwidth)?;
     let m = diso_plant::analysis::margins(&l, setup.fs);
     Ok((bw, m.phase_margin_deg, m.gain_margin_db))
 }
 
 /// Closed-loop bandwidth and phase margin of the x axis (Fig. 7).
-pub fn bandwidth_and_margin(setup: &Setup) -> Result<(f64, f64), String> {
+pub fn bandwidth_and_margin(setup: &Setup) -> Result<(f64, f64), StageError> {
     axis_loop_analysis(setup, 0).map(|(bw, pm, _)| (bw, pm))
 }

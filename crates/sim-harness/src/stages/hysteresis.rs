@@ -14,6 +14,7 @@
 pub mod signals;
 pub mod trace;
 
+use super::StageError;
 use crate::scenario_file::hysteresis::{
     IdentificationSettings, ParamSet, RealisticSettings, RunSettings, SetReference, Setup,
 };
@@ -27,24 +28,22 @@ use hysteresis::{
 use signals::{prbs_period, Gauss, SmoothedTriangle};
 
 /// `v`, or the error that the scenario has no `table` (the run needs it).
-pub fn required<'a, T>(v: &'a Option<T>, table: &str) -> Result<&'a T, String> {
-    v.as_ref()
-        .ok_or_else(|| format!("the scenario has no {table}; the reproduction needs it"))
+pub fn required<'a, T>(v: &'a Option<T>, table: &'static str) -> Result<&'a T, StageError> {
+    v.as_ref().ok_or(StageError::MissingTable { table })
 }
 
 /// `hysteresis.stationary_periods`: reference periods before the measured one.
-pub fn stationary_periods(s: &Setup) -> Result<usize, String> {
-    s.stationary_periods
-        .ok_or_else(|| "the scenario has no hysteresis.stationary_periods".to_string())
+pub fn stationary_periods(s: &Setup) -> Result<usize, StageError> {
+    s.stationary_periods.ok_or(StageError::NoStationaryPeriods)
 }
 
 /// Parameter set `i` of the setup.
-pub fn param_set(s: &Setup, i: usize) -> Result<&ParamSet, String> {
-    s.sets.get(i).ok_or_else(|| format!("no parameter set {i}"))
+pub fn param_set(s: &Setup, i: usize) -> Result<&ParamSet, StageError> {
+    s.sets.get(i).ok_or(StageError::NoParameterSet(i))
 }
 
 /// The Coleman-Hodgdon parameters of set `i`.
-pub fn set_params(s: &Setup, i: usize) -> Result<ChParams<f64>, String> {
+pub fn set_params(s: &Setup, i: usize) -> Result<ChParams<f64>, StageError> {
     Ok(param_set(s, i)?.params)
 }
 
@@ -77,12 +76,15 @@ impl HysteresisPlant {
     }
     /// Adds a mechanical mode of `mode_hz` (Hz) and damping ratio `zeta` with unit DC gain
     /// after the hysteresis, discretized by exact ZOH at sample time `ts` (s).
-    pub fn with_mode(mut self, mode_hz: f64, zeta: f64, ts: f64) -> Result<Self, String> {
+    pub fn with_mode(
+        mut self,
+        mode_hz: f64,
+        zeta: f64,
+        ts: f64,
+    ) -> Result<Self, diso_plant::PlantError> {
         let w = std::f64::consts::TAU * mode_hz;
-        let g = ModalSum::new(vec![Mode::new(w * w, zeta, w)]).map_err(|e| e.to_string())?;
-        self.mode = Some(ModalPlant::new(
-            ModalZohPlant::new(&g, ts).map_err(|e| e.to_string())?,
-        ));
+        let g = ModalSum::new(vec![Mode::new(w * w, zeta, w)])?;
+        self.mode = Some(ModalPlant::new(ModalZohPlant::new(&g, ts)?));
         Ok(self)
     }
     /// Adds white Gaussian sensor noise of `sigma` µm rms.
@@ -149,9 +151,9 @@ pub fn identifier(
     id: &IdentificationSettings,
     lambda: f64,
     ts: f64,
-) -> Result<Identifier<f64>, String> {
+) -> Result<Identifier<f64>, StageError> {
     Ok(Identifier::new(
-        FilteredRegressor::new(id.regressor_cutoff_hz, ts).map_err(|e| e.to_string())?,
+        FilteredRegressor::new(id.regressor_cutoff_hz, ts).map_err(StageError::Filter)?,
         Rls::new(
             id.theta0,
             id.p0,
@@ -161,7 +163,7 @@ pub fn identifier(
                 dt: ts,
             },
         )
-        .map_err(|e| e.to_string())?,
+        .map_err(StageError::Rls)?,
     ))
 }
 
@@ -365,7 +367,7 @@ pub fn simulate_stage(
     reference: &Periodic,
     ticks: usize,
     realistic: Option<&RealisticSettings>,
-) -> Result<StageRun, String> {
+) -> Result<StageRun, StageError> {
     let mut p = HysteresisPlant::new(plant);
     if let Some(x) = realistic {
         p = p
@@ -395,7 +397,7 @@ pub fn ls_gain(
     params: ChParams<f64>,
     reference: &Periodic,
     k0: f64,
-) -> Result<f64, String> {
+) -> Result<f64, StageError> {
     let periods = stationary_periods(setup)?;
     let mut k = k0;
     for _ in 0..6 {
@@ -427,7 +429,7 @@ pub fn linear_error(
     params: ChParams<f64>,
     reference: &Periodic,
     k: f64,
-) -> Result<(f64, Trace), String> {
+) -> Result<(f64, Trace), StageError> {
     let periods = stationary_periods(setup)?;
     let r = simulate_stage(
         setup,
@@ -446,7 +448,7 @@ pub fn compensated_error(
     plant: ChParams<f64>,
     comp_params: ChParams<f64>,
     reference: &Periodic,
-) -> Result<(f64, Trace), String> {
+) -> Result<(f64, Trace), StageError> {
     let periods = stationary_periods(setup)?;
     let comp = HysteresisCompensator::new(comp_params.coefficients(), 0.0);
     let r = simulate_stage(
@@ -461,7 +463,7 @@ pub fn compensated_error(
 }
 
 /// The reference of set `i`: its smoothed triangle (blend of the setup) or the PRBS period.
-pub fn set_reference(setup: &Setup, i: usize) -> Result<Periodic, String> {
+pub fn set_reference(setup: &Setup, i: usize) -> Result<Periodic, StageError> {
     match param_set(setup, i)?.reference {
         SetReference::Triangle {
             amplitude_um,
@@ -500,7 +502,7 @@ pub struct StageDesign {
 
 /// Designs the `[hysteresis.run]` stage: the compensator of its set, or linear feed-forward
 /// with the least-squares gain of the plant on the run's set reference.
-pub fn design_stage(setup: &Setup, run: &RunSettings) -> Result<StageDesign, String> {
+pub fn design_stage(setup: &Setup, run: &RunSettings) -> Result<StageDesign, StageError> {
     let reference = set_reference(setup, run.reference)?;
     let plant = param_set(setup, run.plant)?;
     let (feedforward, linear_gain) = match run.compensator {

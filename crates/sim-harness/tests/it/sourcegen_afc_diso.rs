@@ -87,5 +87,5 @@ fn non_integer_harmonic_is_rejected() {
         ),
     )])
     .unwrap_err();
-    assert!(err.contains("not a multiple"), "{err}");
+    assert!(err.to_string().contains("not a multiple"), "{err}");
 }

@@ -1,6 +1,7 @@
 //! What the C module is made of, read off the run-time `f32` controller: every number is the
 //! `f32` value the Rust tick reads, every plan (rotations, phase steps) the one it follows.
 
+use super::super::ExportError;
 use afc_core::miso::{ActuatorChain, Injection, MisoController};
 use afc_core::{AfcBank, SosCascade};
 
@@ -89,7 +90,7 @@ impl Module {
         ctl: &MisoController<f32, A, C, NN, B, S>,
         names: &[&str],
         fs_hz: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ExportError> {
         let mut fields: Vec<String> = Vec::new();
         let mut chains = Vec::new();
         for (i, ch) in ctl.chains().iter().enumerate() {
@@ -129,7 +130,7 @@ fn chain<const C: usize, const NN: usize, const B: usize>(
     ch: &ActuatorChain<f32, C, NN, B>,
     name: &str,
     field: String,
-) -> Result<Chain, String> {
+) -> Result<Chain, ExportError> {
     let limit = match ch.limit() {
         Some(l) => {
             let (min, max) = l.limits();
@@ -159,14 +160,15 @@ fn chain<const C: usize, const NN: usize, const B: usize>(
     })
 }
 
-fn bank<const N: usize>(b: &AfcBank<f32, N>, what: &str) -> Result<Option<Bank>, String> {
+fn bank<const N: usize>(b: &AfcBank<f32, N>, what: &str) -> Result<Option<Bank>, ExportError> {
     if b.is_empty() {
         return Ok(None);
     }
     if let Some(i) = b.channels_learning().iter().position(|l| !l.is_plain()) {
-        return Err(format!(
-            "{what}: channel {i} has leakage or an amplitude limit, which --format c-module does not implement"
-        ));
+        return Err(ExportError::NotPlainLearning {
+            bank: what.to_string(),
+            channel: i,
+        });
     }
     let plan = b.rotation_plan();
     let period = b.period();

@@ -38,6 +38,7 @@ use super::setup::{BankTable, Setup};
 use super::FS_HZ;
 use crate::metrics;
 use crate::run::{ControllerLoop, Design, SimBank, SimController};
+use crate::scenarios::ReproductionError;
 use crate::sim::{self, Diagonal, ModalPlant, Trace};
 use afc_core::frequency::FnResponse;
 use afc_core::miso::Injection;
@@ -175,8 +176,8 @@ pub const MU_TABLE8: [f64; 4] = [0.0, 0.1, 0.2, 0.3];
 impl Setup {
     /// The file's banks: `[afc]` (Table 5, shared) and the `[actuator.afc]` banks (Table 6,
     /// lower, upper), as designed by [`crate::run::design`].
-    pub fn paper_banks(&self) -> Result<PaperBanks, String> {
-        let own = |a: &super::setup::ActuatorSetup| -> Result<SimBank, String> {
+    pub fn paper_banks(&self) -> Result<PaperBanks, ReproductionError> {
+        let own = |a: &super::setup::ActuatorSetup| -> Result<SimBank, ReproductionError> {
             Ok(self.actuator_design(a)?.afc)
         };
         Ok(PaperBanks {
@@ -188,7 +189,7 @@ impl Setup {
 
     /// The controller of `scheme` with the file's banks (or, for
     /// [`Scheme::ProposedRedesigned`], [`Setup::redesigned_banks`]).
-    pub fn controller(&self, scheme: Scheme) -> Result<Box<Ctl>, String> {
+    pub fn controller(&self, scheme: Scheme) -> Result<Box<Ctl>, ReproductionError> {
         if scheme == Scheme::ProposedRedesigned {
             return self.controller_with(scheme, &self.redesigned_banks()?);
         }
@@ -199,7 +200,11 @@ impl Setup {
     /// polynomials, realized by `diso_plant::iir`), the notch cascade and the command limit
     /// of [`crate::run::design`] (`±(stroke/2)/|P(0)|`); the banks at the scheme's injection
     /// points.
-    pub fn controller_with(&self, scheme: Scheme, banks: &PaperBanks) -> Result<Box<Ctl>, String> {
+    pub fn controller_with(
+        &self,
+        scheme: Scheme,
+        banks: &PaperBanks,
+    ) -> Result<Box<Ctl>, ReproductionError> {
         let (lp, up) = (
             self.actuator_design(&self.lower)?,
             self.actuator_design(&self.upper)?,
@@ -218,7 +223,7 @@ impl Setup {
             }
             Scheme::ProposedControllerInput => (own(Injection::ControllerInput), AfcBank::empty()),
         };
-        Design::controller_of(&chains, &shared)
+        Ok(Design::controller_of(&chains, &shared)?)
     }
 
     /// Our redesign of the proposed banks for injection before the notches (Table 6 is stable
@@ -228,12 +233,15 @@ impl Setup {
     /// ([`diso_plant::miso::optimal_thetas`]), and `λ_i = λ_Table6 / |G(e^{jω_iT})|`, so each
     /// channel's learning rate `λ_i|G_i|/2` equals Table 6's `λ/2` with a unit-gain path (as a
     /// previous-scheme channel at low frequency, where `|T| ≈ 1`).
-    pub fn redesigned_banks(&self) -> Result<PaperBanks, String> {
+    pub fn redesigned_banks(&self) -> Result<PaperBanks, ReproductionError> {
         let paper = self.paper_banks()?;
         let ctl = self.controller_with(Scheme::Proposed, &paper)?;
         let (pl, pu) = self.plant_responses(PlantModel::Zoh, 0.0)?;
         let plants = [FnResponse(&pl), FnResponse(&pu)];
-        let re = |i: usize, table: &BankTable, bank: &SimBank| -> Result<SimBank, String> {
+        let re = |i: usize,
+                  table: &BankTable,
+                  bank: &SimBank|
+         -> Result<SimBank, ReproductionError> {
             let thetas = analysis::optimal_thetas(&ctl, &plants, BankRef::Actuator(i));
             let lt: Vec<(f64, f64)> = table
                 .harmonics
@@ -246,7 +254,7 @@ impl Setup {
                     (lambda / g.norm(), t)
                 })
                 .collect();
-            redesign(bank, &lt).map_err(|e| e.to_string())
+            Ok(redesign(bank, &lt)?)
         };
         Ok(PaperBanks {
             shared: paper.shared,
@@ -257,10 +265,9 @@ impl Setup {
 
     /// The two plants (upper mass-loaded by `mu`) as the simulated DISO stage (exact modal
     /// ZOH at the file's sample rate).
-    pub fn plant(&self, mu: f64) -> Result<Diagonal<ModalPlant>, String> {
-        let e = |x: diso_plant::PlantError| x.to_string();
-        let lp = ModalZohPlant::new(&self.lower.model, self.ts).map_err(e)?;
-        let up = ModalZohPlant::new(&self.upper_loaded(mu)?, self.ts).map_err(e)?;
+    pub fn plant(&self, mu: f64) -> Result<Diagonal<ModalPlant>, ReproductionError> {
+        let lp = ModalZohPlant::new(&self.lower.model, self.ts)?;
+        let up = ModalZohPlant::new(&self.upper_loaded(mu)?, self.ts)?;
         Ok(Diagonal(vec![ModalPlant::new(lp), ModalPlant::new(up)]))
     }
 
@@ -272,7 +279,7 @@ impl Setup {
         mu: f64,
         n_ticks: usize,
         reference: impl FnMut(usize, &mut [f64]),
-    ) -> Result<(Trace, usize), String> {
+    ) -> Result<(Trace, usize), ReproductionError> {
         let mut p = self.plant(mu)?;
         let mut c = ControllerLoop::new(ctl, Vec::new(), None, self.fs_hz);
         let tr = sim::simulate(&mut p, &mut c, 1, reference, n_ticks, self.ts);
@@ -281,7 +288,7 @@ impl Setup {
 
     /// The file's run of `ctl`: its reference ([`Setup::reference`]) for `duration_s`,
     /// nominal plant.
-    pub fn run_reference(&self, ctl: Box<Ctl>) -> Result<(Trace, usize), String> {
+    pub fn run_reference(&self, ctl: Box<Ctl>) -> Result<(Trace, usize), ReproductionError> {
         let r = &self.reference;
         self.run_with(ctl, 0.0, self.n_ticks, |k, v| {
             v[0] = r.get(k).copied().unwrap_or(0.0);
@@ -289,20 +296,23 @@ impl Setup {
     }
 
     /// The upper piezo's modal sum loaded by `mu` ([`ModalSum::mass_loaded`]).
-    pub fn upper_loaded(&self, mu: f64) -> Result<ModalSum, String> {
-        self.upper.model.mass_loaded(mu).map_err(|e| e.to_string())
+    pub fn upper_loaded(&self, mu: f64) -> Result<ModalSum, ReproductionError> {
+        Ok(self.upper.model.mass_loaded(mu)?)
     }
 
     /// Frequency responses of the two plants for `model`, upper mass-loaded by `mu`.
-    pub fn plant_responses(&self, model: PlantModel, mu: f64) -> Result<(Resp, Resp), String> {
-        let e = |x: diso_plant::PlantError| x.to_string();
+    pub fn plant_responses(
+        &self,
+        model: PlantModel,
+        mu: f64,
+    ) -> Result<(Resp, Resp), ReproductionError> {
         let lp = self.lower.model.clone();
         let up = self.upper_loaded(mu)?;
         let ts = self.ts;
         Ok(match model {
             PlantModel::Zoh => {
-                let a = ModalZohPlant::<f64>::new(&lp, ts).map_err(e)?;
-                let b = ModalZohPlant::<f64>::new(&up, ts).map_err(e)?;
+                let a = ModalZohPlant::<f64>::new(&lp, ts)?;
+                let b = ModalZohPlant::<f64>::new(&up, ts)?;
                 (
                     Box::new(move |w| a.freq_response(w)),
                     Box::new(move |w| b.freq_response(w)),
@@ -322,7 +332,7 @@ impl Setup {
         ctl: &'a Ctl,
         model: PlantModel,
         mu: f64,
-    ) -> Result<impl FrequencyResponse<f64> + 'a, String> {
+    ) -> Result<impl FrequencyResponse<f64> + 'a, ReproductionError> {
         let (pl, pu) = self.plant_responses(model, mu)?;
         Ok(FnResponse(move |w: f64| {
             analysis::open_loop(ctl, &[FnResponse(&pl), FnResponse(&pu)], true, w)
@@ -332,30 +342,25 @@ impl Setup {
     /// The open loop `e → y_tp` of `ctl` as one state space, AFC channels as their eq. (14)
     /// biquads, upper piezo mass-loaded by `mu` (ZOH plants, [`diso_plant::miso::open_loop_ss`]).
     /// Unity negative feedback of it is the closed loop.
-    pub fn open_loop_ss(&self, ctl: &Ctl, mu: f64) -> Result<DiscreteSs, String> {
-        let e = |x: diso_plant::PlantError| x.to_string();
-        let p_lp = self.lower.model.c2d_zoh(self.ts).map_err(e)?;
-        let p_up = self.upper_loaded(mu)?.c2d_zoh(self.ts).map_err(e)?;
-        analysis::open_loop_ss(ctl, &[p_lp, p_up], true).map_err(e)
+    pub fn open_loop_ss(&self, ctl: &Ctl, mu: f64) -> Result<DiscreteSs, ReproductionError> {
+        let p_lp = self.lower.model.c2d_zoh(self.ts)?;
+        let p_up = self.upper_loaded(mu)?.c2d_zoh(self.ts)?;
+        Ok(analysis::open_loop_ss(ctl, &[p_lp, p_up], true)?)
     }
 
     /// Largest closed-loop eigenvalue magnitude of `ctl` with the upper piezo loaded by `mu`.
-    pub fn closed_loop_max_pole(&self, ctl: &Ctl, mu: f64) -> Result<f64, String> {
+    pub fn closed_loop_max_pole(&self, ctl: &Ctl, mu: f64) -> Result<f64, ReproductionError> {
         Ok(self
             .open_loop_ss(ctl, mu)?
-            .unity_feedback()
-            .map_err(|e| e.to_string())?
+            .unity_feedback()?
             .max_pole_magnitude())
     }
 
     /// The harmonics of the reference (Hz) near which `ctl`'s closed loop (nominal plant) has
     /// an eigenvalue with `|z| ≥ 1` (within 2 Hz of a multiple of the reference frequency):
     /// which channels are unstable.
-    pub fn unstable_harmonics(&self, ctl: &Ctl) -> Result<Vec<f64>, String> {
-        let cl = self
-            .open_loop_ss(ctl, 0.0)?
-            .unity_feedback()
-            .map_err(|e| e.to_string())?;
+    pub fn unstable_harmonics(&self, ctl: &Ctl) -> Result<Vec<f64>, ReproductionError> {
+        let cl = self.open_loop_ss(ctl, 0.0)?.unity_feedback()?;
         let f_ref = self.reference_hz;
         let mut out = Vec::new();
         for z in cl.eigenvalues().iter().filter(|z| z.norm() >= 1.0) {
@@ -371,7 +376,7 @@ impl Setup {
 
     /// The added-mass ratio at which `ctl`'s closed loop first becomes unstable in
     /// `[0, MU_MAX]` (grid of 0.05, bisection to 1e-4), `None` if stable throughout.
-    pub fn instability_mass_ratio(&self, ctl: &Ctl) -> Result<Option<f64>, String> {
+    pub fn instability_mass_ratio(&self, ctl: &Ctl) -> Result<Option<f64>, ReproductionError> {
         let mut err = None;
         let r = metrics::first_instability(
             |mu| match self.closed_loop_max_pole(ctl, mu) {
@@ -395,7 +400,7 @@ impl Setup {
     /// `θ` design by eq. (15) (shared bank), [`diso_plant::afc::theta_eq15`]:
     /// `θ_i = −∠T(e^{−jω_iT}) = ∠T(e^{jω_iT})`, `T = L_tp/(1 + L_tp)`, with plant `model`.
     /// Degrees, at the harmonics of the shared bank (Table 5 order).
-    pub fn theta_eq15_deg(&self, model: PlantModel) -> Result<Vec<f64>, String> {
+    pub fn theta_eq15_deg(&self, model: PlantModel) -> Result<Vec<f64>, ReproductionError> {
         let ctl = self.controller(Scheme::None)?;
         let l = self.open_loop(&ctl, model, 0.0)?;
         Ok(self
@@ -409,11 +414,17 @@ impl Setup {
     /// `θ` design by eqs. (20)–(21) as printed (per-actuator banks),
     /// [`diso_plant::afc::theta_eq20`]: `θ_x = ∠(P_x/(1 + L_x))` with `L_x = P_x C_mx N_x`
     /// of that actuator alone, plant `model`. Degrees, lower then upper (Table 6 order).
-    pub fn theta_eq20_21_deg(&self, model: PlantModel) -> Result<(Vec<f64>, Vec<f64>), String> {
+    pub fn theta_eq20_21_deg(
+        &self,
+        model: PlantModel,
+    ) -> Result<(Vec<f64>, Vec<f64>), ReproductionError> {
         let ctl = self.controller(Scheme::None)?;
         let (pl, pu) = self.plant_responses(model, 0.0)?;
-        let th = |p: &Resp, chain: usize, h: u32| -> Result<f64, String> {
-            let c = ctl.chains().get(chain).ok_or("missing chain")?;
+        let th = |p: &Resp, chain: usize, h: u32| -> Result<f64, ReproductionError> {
+            let c = ctl
+                .chains()
+                .get(chain)
+                .ok_or(ReproductionError::MissingChain)?;
             let w = self.omega_t(h);
             let plant = FnResponse(p);
             let l_own = FnResponse(|w: f64| {
@@ -438,7 +449,11 @@ impl Setup {
     /// Stepped-sine estimate of eq. (22), `20 log10 |F[e]/F[r]|`, for `ctl` (nominal plant): at
     /// each frequency (whole Hz, so 1 s holds whole periods) `r = sin(2π f t)` µm for 2 s, the
     /// DFT ratio over the last second. Returns `(f, estimate dB, analytic |1/(1+L)| dB)`.
-    pub fn sine_sweep(&self, ctl: &Ctl, freqs_hz: &[f64]) -> Result<Vec<(f64, f64, f64)>, String> {
+    pub fn sine_sweep(
+        &self,
+        ctl: &Ctl,
+        freqs_hz: &[f64],
+    ) -> Result<Vec<(f64, f64, f64)>, ReproductionError> {
         let settle = self.fs_hz.round() as usize;
         let window = settle;
         let l = self.open_loop(ctl, PlantModel::Zoh, 0.0)?;
@@ -457,14 +472,16 @@ impl Setup {
 
     /// `max |1/(1+L)|` of `ctl` over 1 Hz … Nyquist with the upper piezo loaded by `mu`, dB
     /// (Table 8 analogue; the LTI-equivalent AFC included).
-    pub fn max_sensitivity_db(&self, ctl: &Ctl, mu: f64) -> Result<f64, String> {
+    pub fn max_sensitivity_db(&self, ctl: &Ctl, mu: f64) -> Result<f64, ReproductionError> {
         let l = self.open_loop(ctl, PlantModel::Zoh, mu)?;
         Ok(diso_plant::analysis::sensitivity_peak(&l, self.fs_hz, 1.0, 0.5 * self.fs_hz - 1e-6).0)
     }
 
     /// Channels of controller-input injection with Table 6 that are unstable (harmonics, Hz),
     /// and the closed loop's largest pole magnitude.
-    pub fn instability_of_controller_input_injection(&self) -> Result<(Vec<f64>, f64), String> {
+    pub fn instability_of_controller_input_injection(
+        &self,
+    ) -> Result<(Vec<f64>, f64), ReproductionError> {
         let ctl = self.controller(Scheme::ProposedControllerInput)?;
         Ok((
             self.unstable_harmonics(&ctl)?,
@@ -477,12 +494,12 @@ impl Setup {
 // reproduction (reliability tests, firmware cross-checks).
 
 /// [`Setup::controller`] of the file as written.
-pub fn controller(scheme: Scheme) -> Result<Box<Ctl>, String> {
+pub fn controller(scheme: Scheme) -> Result<Box<Ctl>, ReproductionError> {
     Setup::paper()?.controller(scheme)
 }
 
 /// [`Setup::plant`] of the file as written.
-pub fn plant(mu: f64) -> Result<Diagonal<ModalPlant>, String> {
+pub fn plant(mu: f64) -> Result<Diagonal<ModalPlant>, ReproductionError> {
     Setup::paper()?.plant(mu)
 }
 
@@ -492,12 +509,12 @@ pub fn run_with(
     mu: f64,
     n_ticks: usize,
     reference: impl FnMut(usize, &mut [f64]),
-) -> Result<(Trace, usize), String> {
+) -> Result<(Trace, usize), ReproductionError> {
     Setup::paper()?.run_with(ctl, mu, n_ticks, reference)
 }
 
 /// [`Setup::run_reference`] of the file as written (the 60 s square-wave run, nominal plant).
-pub fn run_square_wave(ctl: Box<Ctl>) -> Result<(Trace, usize), String> {
+pub fn run_square_wave(ctl: Box<Ctl>) -> Result<(Trace, usize), ReproductionError> {
     Setup::paper()?.run_reference(ctl)
 }
 
@@ -621,7 +638,7 @@ pub const SCHEMES: [Scheme; 4] = [
 impl Setup {
     /// Runs Sections IV–V (the [`SCHEMES`] over the file's run + the redesign + sweeps): a
     /// second or two in release.
-    pub fn reproduce_closed_loop(&self) -> Result<ClosedLoopResults, String> {
+    pub fn reproduce_closed_loop(&self) -> Result<ClosedLoopResults, ReproductionError> {
         let fs = self.fs_hz;
         let mut schemes = Vec::new();
         let mut traces = Vec::new();
@@ -706,7 +723,7 @@ impl Setup {
 }
 
 /// [`Setup::reproduce_closed_loop`] of the file as written.
-pub fn reproduce_closed_loop() -> Result<ClosedLoopResults, String> {
+pub fn reproduce_closed_loop() -> Result<ClosedLoopResults, ReproductionError> {
     Setup::paper()?.reproduce_closed_loop()
 }
 

@@ -7,7 +7,9 @@
 use super::closed_loop::{self, ClosedLoopResults, PlantModel, Scheme};
 use super::setup::Setup;
 use crate::metrics;
+use crate::scenarios::ReproductionError;
 use crate::sim::Trace;
+use crate::staging::OutputError;
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::{Complex, FrequencyResponse};
 use std::fmt::Write as _;
@@ -128,13 +130,23 @@ fn spectrum_panel(setup: &Setup, title: &str, traces: &[(&str, &Trace)]) -> Pane
 
 /// Writes the CSV traces and the SVG figures of `c` (computed from `setup`) into `dir`
 /// (created if missing).
-pub fn write(dir: &Path, setup: &Setup, c: &ClosedLoopResults) -> Result<Vec<String>, String> {
+pub fn write(
+    dir: &Path,
+    setup: &Setup,
+    c: &ClosedLoopResults,
+) -> Result<Vec<String>, ReproductionError> {
     let fs_hz = setup.fs_hz;
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateOut {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let mut written = Vec::new();
-    let mut put = |name: &str, text: &str| -> Result<(), String> {
+    let mut put = |name: &str, text: &str| -> Result<(), OutputError> {
         let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("writing {}: {e}", p.display()))?;
+        std::fs::write(&p, text).map_err(|source| OutputError::Writing {
+            path: p.clone(),
+            source,
+        })?;
         written.push(p.display().to_string());
         Ok(())
     };
@@ -143,7 +155,7 @@ pub fn write(dir: &Path, setup: &Setup, c: &ClosedLoopResults) -> Result<Vec<Str
             .iter()
             .position(|x| *x == s)
             .and_then(|i| c.traces.get(i))
-            .ok_or_else(|| format!("missing trace {}", s.name()))
+            .ok_or_else(|| ReproductionError::MissingTrace(s.name().to_string()))
     };
     for s in closed_loop::SCHEMES {
         put(&format!("{}.csv", s.name()), &csv(by(s)?))?;
@@ -157,7 +169,7 @@ pub fn write(dir: &Path, setup: &Setup, c: &ClosedLoopResults) -> Result<Vec<Str
     let (pl, pu) = setup.plant_responses(PlantModel::Zoh, 0.0)?;
     let (c_lp, c_up) = match none.chains() {
         [a, b] => (*a, *b),
-        _ => return Err("the AFC-DISO file must have two actuators".into()),
+        _ => return Err(ReproductionError::NotTwoActuators),
     };
     let l_lp = |w: f64| pl(w) * c_lp.freq_response(w);
     let l_up = |w: f64| pu(w) * c_up.freq_response(w);

@@ -17,6 +17,7 @@
 use crate::paper_files;
 use crate::run::{self, Design, DiscretePlant};
 use crate::scenario_file::{Actuator, AfcSpec, OneOrMany, ReferenceKind, Scenario, Theta};
+use crate::scenarios::ReproductionError;
 use diso_plant::ModalSum;
 use std::sync::OnceLock;
 
@@ -37,7 +38,7 @@ pub struct BankTable {
 impl BankTable {
     /// The table of `spec`; `f_ref` is the reference frequency, Hz (each harmonic must be an
     /// integer multiple of it).
-    pub fn from_spec(spec: &AfcSpec, f_ref: f64) -> Result<Self, String> {
+    pub fn from_spec(spec: &AfcSpec, f_ref: f64) -> Result<Self, ReproductionError> {
         let n = spec.harmonics_hz.len();
         let mut harmonics = Vec::with_capacity(n);
         for &f in &spec.harmonics_hz {
@@ -47,12 +48,20 @@ impl BankTable {
             OneOrMany::One(l) => vec![*l; n],
             OneOrMany::Many(v) if v.len() == n => v.clone(),
             OneOrMany::Many(v) => {
-                return Err(format!("afc: {} λ values for {n} harmonics", v.len()))
+                return Err(ReproductionError::LambdaCount {
+                    given: v.len(),
+                    harmonics: n,
+                })
             }
         };
         let theta_deg = match &spec.theta_deg {
             Theta::Given(v) if v.len() == n => Some(v.clone()),
-            Theta::Given(v) => return Err(format!("afc: {} θ values for {n} harmonics", v.len())),
+            Theta::Given(v) => {
+                return Err(ReproductionError::ThetaCount {
+                    given: v.len(),
+                    harmonics: n,
+                })
+            }
             Theta::AutoDefault | Theta::Word(_) => None,
         };
         Ok(Self {
@@ -81,13 +90,21 @@ impl BankTable {
     }
 }
 
+/// A frequency that is not an integer multiple (≥ 1) of the reference frequency.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("AFC harmonic {f_hz} Hz is not a multiple of the reference frequency {f_ref_hz} Hz")]
+pub struct NotAHarmonic {
+    /// The frequency, Hz.
+    pub f_hz: f64,
+    /// The reference frequency, Hz.
+    pub f_ref_hz: f64,
+}
+
 /// `f / f_ref` as an integer ≥ 1 (checked to 1e-9 relative).
-pub fn harmonic_number(f_hz: f64, f_ref_hz: f64) -> Result<u32, String> {
+pub fn harmonic_number(f_hz: f64, f_ref_hz: f64) -> Result<u32, NotAHarmonic> {
     let h = f_hz / f_ref_hz;
     if !(h.is_finite() && h >= 0.5) || (h - h.round()).abs() > 1e-9 * h.abs() {
-        return Err(format!(
-            "AFC harmonic {f_hz} Hz is not a multiple of the reference frequency {f_ref_hz} Hz"
-        ));
+        return Err(NotAHarmonic { f_hz, f_ref_hz });
     }
     Ok(h.round() as u32)
 }
@@ -155,29 +172,29 @@ fn actuator(
     design: &Design,
     name: &str,
     f_ref: f64,
-) -> Result<ActuatorSetup, String> {
+) -> Result<ActuatorSetup, ReproductionError> {
     let i = acts
         .iter()
         .position(|a| a.name == name)
-        .ok_or_else(|| format!("{FILE}: no [[actuator]] named `{name}`"))?;
+        .ok_or_else(|| ReproductionError::NoActuatorNamed(name.to_string()))?;
     let (a, d) = (&acts[i], &design.actuators[i]);
     let model = match &d.plant {
         DiscretePlant::Modal { model, .. } => model.clone(),
-        DiscretePlant::Ss(_) => return Err(format!("{FILE}: `{name}`: expected a modal plant")),
+        DiscretePlant::Ss(_) => return Err(ReproductionError::NotModal(name.to_string())),
     };
     let modes = a
         .plant
         .get_ref()
         .modes
         .as_ref()
-        .ok_or_else(|| format!("{FILE}: `{name}`: expected a modal plant"))?
+        .ok_or_else(|| ReproductionError::NotModal(name.to_string()))?
         .iter()
         .map(|m| (m.f0_hz, m.alpha, m.zeta))
         .collect();
     let c = a
         .controller
         .as_ref()
-        .ok_or_else(|| format!("{FILE}: `{name}` has no controller"))?
+        .ok_or_else(|| ReproductionError::NoController(name.to_string()))?
         .get_ref();
     let notch_specs = a
         .notch
@@ -186,9 +203,7 @@ fn actuator(
             let n = n.get_ref();
             match (n.f0_hz, n.zeta_num, n.zeta_den) {
                 (Some(f), Some(zn), Some(zd)) => Ok((f, zn, zd)),
-                _ => Err(format!(
-                    "{FILE}: `{name}`: notches must be given as f0_hz, zeta_num, zeta_den"
-                )),
+                _ => Err(ReproductionError::NotchForm(name.to_string())),
             }
         })
         .collect::<Result<_, _>>()?;
@@ -212,31 +227,28 @@ fn actuator(
 impl Setup {
     /// Loads `scenarios/afc_diso.toml` with `afc_scheme = "all"` and then `overrides`
     /// (dotted paths, e.g. `("afc.lambda", 5e-3)`), and designs it.
-    pub fn load(overrides: &[(String, toml::Value)]) -> Result<Self, String> {
+    pub fn load(overrides: &[(String, toml::Value)]) -> Result<Self, ReproductionError> {
         let mut all = vec![("afc_scheme".to_string(), toml::Value::from("all"))];
         all.extend_from_slice(overrides);
-        let (scenario, src) = paper_files::load(FILE, &all).map_err(|e| e.to_string())?;
+        let (scenario, src) = paper_files::load(FILE, &all)?;
         let file = format!("scenarios/{FILE}");
-        let design = run::design(&scenario, &file, &src).map_err(|e| e.to_string())?;
+        let design = run::design(&scenario, &file, &src)?;
         let fs_hz = design.fs_hz;
         let r = scenario
             .reference
             .as_ref()
-            .ok_or_else(|| format!("{FILE}: no [reference]"))?
+            .ok_or(ReproductionError::AfcDisoMissing("[reference]"))?
             .get_ref();
         if r.kind != ReferenceKind::Square {
-            return Err(format!(
-                "{FILE}: the reproduction needs a square-wave reference"
-            ));
+            return Err(ReproductionError::NotSquareWave);
         }
         let reference_hz = r.frequency_hz;
         let period = harmonic_number(fs_hz, reference_hz)
-            .map_err(|_| format!("{FILE}: fs / reference frequency is not an integer"))?
-            as usize;
+            .map_err(|_| ReproductionError::PeriodNotInteger)? as usize;
         let acts = scenario
             .actuator
             .as_ref()
-            .ok_or_else(|| format!("{FILE}: no [[actuator]]"))?
+            .ok_or(ReproductionError::AfcDisoMissing("[[actuator]]"))?
             .get_ref();
         let lower = actuator(acts, &design, "lower", reference_hz)?;
         let upper = actuator(acts, &design, "upper", reference_hz)?;
@@ -244,7 +256,7 @@ impl Setup {
             scenario
                 .afc
                 .as_ref()
-                .ok_or_else(|| format!("{FILE}: no shared [afc] bank"))?
+                .ok_or(ReproductionError::AfcDisoMissing("shared [afc] bank"))?
                 .get_ref(),
             reference_hz,
         )?;
@@ -253,8 +265,7 @@ impl Setup {
             .evaluate_last_s
             .map_or(n_ticks / 5, |w| (w * fs_hz).round() as usize)
             .clamp(1, n_ticks.max(1));
-        let reference =
-            run::reference_samples(&scenario, &file, &src, n_ticks).map_err(|e| e.to_string())?;
+        let reference = run::reference_samples(&scenario, &file, &src, n_ticks)?;
         let max_h = [&shared_bank]
             .into_iter()
             .chain(lower.bank.as_ref())
@@ -282,38 +293,42 @@ impl Setup {
         })
     }
 
-    /// The file as written (loaded once).
-    pub fn paper() -> Result<&'static Self, String> {
-        static PAPER: OnceLock<Result<Setup, String>> = OnceLock::new();
-        PAPER
-            .get_or_init(|| Self::load(&[]))
-            .as_ref()
-            .map_err(Clone::clone)
+    /// The file as written (loaded once; an error is not kept, a later call loads again).
+    pub fn paper() -> Result<&'static Self, ReproductionError> {
+        static PAPER: OnceLock<Setup> = OnceLock::new();
+        if let Some(s) = PAPER.get() {
+            return Ok(s);
+        }
+        let s = Self::load(&[])?;
+        Ok(PAPER.get_or_init(|| s))
     }
 
     /// The design of `a` ([`run::ActuatorDesign`]: ZOH plant, controller, notch biquads,
     /// command limit, bank).
-    pub fn actuator_design(&self, a: &ActuatorSetup) -> Result<&run::ActuatorDesign, String> {
+    pub fn actuator_design(
+        &self,
+        a: &ActuatorSetup,
+    ) -> Result<&run::ActuatorDesign, ReproductionError> {
         self.design
             .actuators
             .get(a.index)
-            .ok_or_else(|| format!("{FILE}: actuator `{}` not designed", a.name))
+            .ok_or_else(|| ReproductionError::NotDesigned(a.name.clone()))
     }
 
     /// The lower bank (Table 6, lower piezo).
-    pub fn lower_bank(&self) -> Result<&BankTable, String> {
+    pub fn lower_bank(&self) -> Result<&BankTable, ReproductionError> {
         self.lower
             .bank
             .as_ref()
-            .ok_or_else(|| format!("{FILE}: `lower` has no [actuator.afc] bank"))
+            .ok_or_else(|| ReproductionError::NoBank("lower".into()))
     }
 
     /// The upper bank (Table 6, upper piezo).
-    pub fn upper_bank(&self) -> Result<&BankTable, String> {
+    pub fn upper_bank(&self) -> Result<&BankTable, ReproductionError> {
         self.upper
             .bank
             .as_ref()
-            .ok_or_else(|| format!("{FILE}: `upper` has no [actuator.afc] bank"))
+            .ok_or_else(|| ReproductionError::NoBank("upper".into()))
     }
 
     /// `ωT` of harmonic `h` of the reference, rad/sample (`2π h / period`).

@@ -4,19 +4,21 @@
 
 use super::figure_tag;
 use crate::scenario_file::hysteresis::{SetReference, Setup};
+use crate::scenarios::ReproductionError;
 use crate::sim::Trace;
 use crate::stages::hysteresis::set_reference;
 use crate::stages::hysteresis::trace::{csv, last_period};
+use crate::staging::OutputError;
 use crate::svg::{Axis, Figure, Panel, Series};
 
 use std::path::Path;
 
-fn by<'a>(traces: &'a [(String, Trace)], name: &str) -> Result<&'a Trace, String> {
+fn by<'a>(traces: &'a [(String, Trace)], name: &str) -> Result<&'a Trace, ReproductionError> {
     traces
         .iter()
         .find(|(n, _)| n == name)
         .map(|(_, t)| t)
-        .ok_or_else(|| format!("missing trace {name}"))
+        .ok_or_else(|| ReproductionError::MissingTrace(name.to_string()))
 }
 
 /// Writes every file into `dir`; returns their names. `traces` are the `{tag}_linear` /
@@ -29,19 +31,28 @@ pub fn write(
     setup: &Setup,
     traces: &[(String, Trace)],
     adaptive: &[(f64, f64)],
-) -> Result<Vec<String>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<Vec<String>, ReproductionError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let mut files = Vec::new();
-    let mut put = |name: &str, body: &str| -> Result<(), String> {
+    let mut put = |name: &str, body: &str| -> Result<(), OutputError> {
         let p = dir.join(name);
-        std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::write(&p, body).map_err(|source| OutputError::Io {
+            path: p.clone(),
+            source,
+        })?;
         files.push(name.to_string());
         Ok(())
     };
     // (tag, samples per period, set) of every figure set
     let mut figs = Vec::new();
     for &i in &setup.figure_sets {
-        let set = setup.sets.get(i).ok_or("figure set out of range")?;
+        let set = setup
+            .sets
+            .get(i)
+            .ok_or(ReproductionError::FigureSetOutOfRange)?;
         figs.push((figure_tag(set), set_reference(setup, i)?.len(), set));
     }
     for (name, tr) in traces {

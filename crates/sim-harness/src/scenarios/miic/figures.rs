@@ -2,7 +2,9 @@
 //! per-iteration MIIC convergence data (CSV + SVG).
 
 use super::{Case, Results};
+use crate::scenarios::ReproductionError;
 use crate::stages::coupled::{fir_advanced_response, Config};
+use crate::staging::OutputError;
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::FrequencyResponse;
 use diso_plant::presets::miic::PartialFractionZoh;
@@ -43,12 +45,18 @@ fn error_panels(title: &str, case: &Case, axis: usize, configs: &[Config], ts: f
 }
 
 /// Writes every file; returns their paths.
-pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+pub fn write(dir: &Path, r: &Results) -> Result<Vec<String>, ReproductionError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateOut {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let mut written = Vec::new();
-    let mut put = |name: &str, text: &str| -> Result<(), String> {
+    let mut put = |name: &str, text: &str| -> Result<(), OutputError> {
         let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("writing {}: {e}", p.display()))?;
+        std::fs::write(&p, text).map_err(|source| OutputError::Writing {
+            path: p.clone(),
+            source,
+        })?;
         written.push(p.display().to_string());
         Ok(())
     };

@@ -1,6 +1,7 @@
 //! Reference signals of Section IV.A of the hysteresis paper and a deterministic noise source.
 
 use crate::scenario_file::hysteresis::PrbsSettings;
+use crate::stages::StageError;
 use afc_core::{Biquad, Df2tState};
 use diso_plant::{c2d, Tf};
 
@@ -62,7 +63,7 @@ impl SmoothedTriangle {
 /// second-order Butterworth at `filter_hz` discretized by Tustin (pre-warped at `filter_hz`),
 /// run for `settle_periods + 1` periods so the returned one is the periodic steady state. The
 /// paper's: `x^5 + x^3 + 1`, all ones, 1250 samples per bit (40 Hz at 50 kHz), 38 750 samples.
-pub fn prbs_period(p: &PrbsSettings, ts: f64) -> Result<Vec<f64>, String> {
+pub fn prbs_period(p: &PrbsSettings, ts: f64) -> Result<Vec<f64>, StageError> {
     let n_bits = (1usize << p.order) - 1;
     let mask: u32 = (1u32 << p.order) - 1;
     let mut reg: u32 = p.seed & mask;
@@ -85,16 +86,15 @@ pub fn prbs_period(p: &PrbsSettings, ts: f64) -> Result<Vec<f64>, String> {
     let g = Tf::new(
         vec![wn * wn],
         vec![1.0, std::f64::consts::SQRT_2 * wn, wn * wn],
-    )
-    .map_err(|e| e.to_string())?;
-    let d = c2d::tustin_tf(&g, ts, Some(p.filter_hz)).map_err(|e| e.to_string())?;
+    )?;
+    let d = c2d::tustin_tf(&g, ts, Some(p.filter_hz))?;
     let coef = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
     let (n, m) = (d.num(), d.den());
     let bq = Biquad::new(
         [coef(n, 0), coef(n, 1), coef(n, 2)],
         [coef(m, 0), coef(m, 1), coef(m, 2)],
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(StageError::Filter)?;
     let mut st = Df2tState::default();
     let len = n_bits * p.samples_per_bit;
     let mut out = vec![0.0; len];
