@@ -24,7 +24,9 @@ pub enum RunError {
     /// A scenario file is malformed or describes an invalid stage (exit code 2): file, line,
     /// column, what was expected.
     Scenario(crate::scenario_file::ScenarioError),
-    /// A reproduction failed (exit code 1).
+    /// A reproduction failed: exit code 2 if its paper file with the `--set` overrides is
+    /// invalid ([`ReproductionError::is_scenario_error`], as `run FILE --set` with a bad value),
+    /// 1 otherwise.
     Reproduction {
         /// The reproduction's name (`afc-diso`, …), the start of the message.
         name: &'static str,
@@ -39,10 +41,11 @@ pub enum RunError {
 
 impl RunError {
     /// 2 for bad arguments ([`RunError::Usage`], [`RunError::BadModel`],
-    /// [`RunError::Scenario`]), 1 otherwise.
+    /// [`RunError::Scenario`], a reproduction's invalid paper file), 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Usage(_) | Self::BadModel(_) | Self::Scenario(_) => 2,
+            Self::Reproduction { source, .. } if source.is_scenario_error() => 2,
             Self::Reproduction { .. } | Self::Output(_) | Self::Json(_) => 1,
         }
     }

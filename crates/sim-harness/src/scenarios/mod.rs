@@ -154,6 +154,14 @@ from_displayed!(
     Adaptive(::hysteresis::AdaptiveError),
 );
 
+impl ReproductionError {
+    /// Whether the error is the user's: the paper file with the `--set` overrides is invalid
+    /// (`reproduce NAME --set` exits 2, as `nanoservo run FILE --set` does).
+    pub fn is_scenario_error(&self) -> bool {
+        matches!(self, Self::Scenario(_))
+    }
+}
+
 /// One override of a paper file: a dotted path and its new value.
 pub type Override = (String, toml::Value);
 

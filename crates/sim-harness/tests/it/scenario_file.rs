@@ -202,7 +202,7 @@ fn damping_and_limit_errors_point_at_the_offending_value() {
 
 /// `reproduce NAME --set` with a value the reproduction's own design refuses: the error is at
 /// the line of that key in the paper's file (the override edits the file's text in place),
-/// not at a line of a rewritten text.
+/// not at a line of a rewritten text, and the exit code is 2, as for `run FILE --set`.
 #[test]
 fn reproduce_with_a_bad_set_value_points_at_the_paper_files_line_of_that_key() {
     let line_of = |file: &str, key: &str| {
@@ -234,9 +234,9 @@ fn reproduce_with_a_bad_set_value_points_at_the_paper_files_line_of_that_key() {
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         let at = format!("scenarios/{file}:{}:", line_of(file, key));
-        // (exit 1: the reproductions' design errors are still strings, not typed as the
-        // scenario's)
-        assert_eq!(o.status.code(), Some(1), "{err}");
+        // exit 2, as `nanoservo run FILE --set` with a bad value: the reproduction's error is
+        // the scenario's own (ReproductionError::Scenario), so the CLI knows it is the user's
+        assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(
             err.contains(&at) && err.contains(words),
             "{set}: {err:?} lacks {at:?}"
