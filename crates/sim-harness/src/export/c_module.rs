@@ -23,7 +23,6 @@ pub mod source;
 use super::ExportError;
 use crate::run::{self, Design, DoesNotFitF32, SimController};
 use crate::scenario_file::{Scenario, ScenarioError};
-use crate::staging::OutputError;
 use std::path::{Path, PathBuf};
 
 /// What `--format c-module` is given besides the scenario.
@@ -274,25 +273,19 @@ pub fn export(
     };
     let m = render(&d, &title, &name, &opts.prefix, opts.cmsis).map_err(fail)?;
     std::fs::create_dir_all(&opts.out).map_err(|source| {
-        fail(
-            OutputError::Create {
-                path: opts.out.clone(),
-                source,
-            }
-            .into(),
-        )
+        fail(ExportError::CreateFolder {
+            path: opts.out.clone(),
+            source,
+        })
     })?;
     let h = opts.out.join(format!("{}.h", opts.prefix));
     let c = opts.out.join(format!("{}.c", opts.prefix));
     for (path, text) in [(&h, &m.header), (&c, &m.source)] {
         std::fs::write(path, text).map_err(|source| {
-            fail(
-                OutputError::Write {
-                    name: path.display().to_string(),
-                    source,
-                }
-                .into(),
-            )
+            fail(ExportError::WriteFile {
+                path: path.clone(),
+                source,
+            })
         })?;
     }
     Ok([h, c])
