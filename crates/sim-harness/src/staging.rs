@@ -201,7 +201,11 @@ mod tests {
                 path: "boom".into(),
             })
         });
-        assert!(r.is_err_and(|e| e.to_string().contains("boom")));
+        // the writer's own error comes back unchanged
+        assert!(
+            matches!(&r, Err(OutputError::FolderFileClash { path }) if path == Path::new("boom")),
+            "{r:?}"
+        );
         let names: Vec<_> = std::fs::read_dir(&d)
             .unwrap()
             .map(|e| e.unwrap().file_name())
