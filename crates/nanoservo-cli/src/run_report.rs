@@ -5,6 +5,7 @@
 //! returns data ([`RunReport`], [`RunOutput`]); rendering it is this module's one job.
 
 use afc_core::Complex;
+use report::staging::OutputError;
 use report::svg::{Axis, Figure, Panel, Series};
 use report::table::{num, opt_num, Table};
 use sim_harness::run::{LoopReport, PoleCounts, RunOutput, RunReport};
@@ -144,13 +145,16 @@ pub fn render(r: &RunReport) -> String {
 /// Writes `trace.csv`, `error.svg`, `outputs.svg` and `sensitivity.svg` of a run into `dir`
 /// (created). The files are first written into a temporary sibling directory, then renamed,
 /// so `dir` never holds a half-written set.
-pub fn write_outputs(out: &RunOutput, dir: &Path) -> Result<(), String> {
+pub fn write_outputs(out: &RunOutput, dir: &Path) -> Result<(), OutputError> {
     report::staging::write_staged(dir, |tmp| write_into(out, tmp))
 }
 
-fn write_into(out: &RunOutput, dir: &Path) -> Result<(), String> {
+fn write_into(out: &RunOutput, dir: &Path) -> Result<(), OutputError> {
     let w = |name: &str, text: &str| {
-        std::fs::write(dir.join(name), text).map_err(|e| format!("cannot write {name}: {e}"))
+        std::fs::write(dir.join(name), text).map_err(|source| OutputError::Write {
+            name: name.to_string(),
+            source,
+        })
     };
     let fs = out.design.fs_hz;
     let freqs: Vec<f64> = (0..600)
@@ -232,17 +236,19 @@ fn write_into(out: &RunOutput, dir: &Path) -> Result<(), String> {
         }
         w("trace.csv", &csv)?;
     }
-    let json = serde_json::to_string_pretty(&out.report).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&out.report)?;
     w("report.json", &(json + "\n"))
 }
 
 /// Writes a section scenario's files ([`SectionOutput::files`]) into `dir`, all or nothing
 /// ([`report::staging`]).
-pub fn write_section_files(out: &SectionOutput, dir: &Path) -> Result<(), String> {
+pub fn write_section_files(out: &SectionOutput, dir: &Path) -> Result<(), OutputError> {
     report::staging::write_staged(dir, |tmp| {
         for (name, bytes) in &out.files {
-            std::fs::write(tmp.join(name), bytes)
-                .map_err(|e| format!("cannot write {name}: {e}"))?;
+            std::fs::write(tmp.join(name), bytes).map_err(|source| OutputError::Write {
+                name: name.clone(),
+                source,
+            })?;
         }
         Ok(())
     })

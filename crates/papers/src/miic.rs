@@ -43,7 +43,7 @@
 
 mod figures;
 
-use super::ReproductionOutput;
+use super::{ReproductionError, ReproductionOutput};
 use report::table::{num, Table};
 use serde_json::{json, Map, Value};
 use sim_harness::progress::Progress;
@@ -53,6 +53,7 @@ use sim_harness::stages::coupled::{
     bandwidth_and_margin, configs_of, design_dfdc, run_config, trajectory, trials_of, Config,
     ConfigRun, DfdcDesign, DfdcResult, Setup, Trajectory,
 };
+use sim_harness::stages::StageError;
 
 /// Sample time of the paper file, s (generated: [`diso_plant::presets::miic::TS`]).
 pub const TS: f64 = diso_plant::presets::miic::TS;
@@ -132,7 +133,7 @@ pub fn run_case(
     dfdc: &DfdcDesign,
     tag: u64,
     progress: &Progress,
-) -> Result<Case, String> {
+) -> Result<Case, StageError> {
     let runs = configs
         .iter()
         .map(|&c| run_config(setup, &traj, c, Some(dfdc), tag, progress))
@@ -141,14 +142,14 @@ pub fn run_case(
 }
 
 /// Runs the whole reproduction from `scenarios/miic.toml` (a few seconds in release).
-pub fn reproduce() -> Result<Results, String> {
+pub fn reproduce() -> Result<Results, ScenarioError> {
     reproduce_with(&[])
 }
 
 /// [`reproduce`] with `overrides` (dotted paths) applied to the file.
-pub fn reproduce_with(overrides: &[(String, toml::Value)]) -> Result<Results, String> {
-    let (s, src) = crate::paper_files::load("miic.toml", overrides).map_err(|e| e.to_string())?;
-    reproduce_scenario(&s, "scenarios/miic.toml", &src).map_err(|e| e.to_string())
+pub fn reproduce_with(overrides: &[(String, toml::Value)]) -> Result<Results, ScenarioError> {
+    let (s, src) = crate::paper_files::load("miic.toml", overrides)?;
+    reproduce_scenario(&s, "scenarios/miic.toml", &src)
 }
 
 /// The reproduction of a `[coupled]` scenario with a `[coupled.paper]` section.
@@ -161,7 +162,7 @@ pub fn reproduce_scenario(s: &Scenario, file: &str, src: &str) -> Result<Results
             "duration_s = 0: the reproduction simulates; expected the settling time (s)",
         ));
     }
-    let fail = |m: String| unlocated(file, m);
+    let fail = |e: StageError| unlocated(file, e.to_string());
     let (bandwidth_hz, phase_margin_deg) = bandwidth_and_margin(&setup).map_err(fail)?;
     let dfdc = design_dfdc(&setup, setup.seed).map_err(fail)?;
     let t1 = paper.table1.get_ref();
@@ -275,7 +276,7 @@ fn run_cases(
     for (table, key, traj, configs, tag) in plan {
         tables[table].push(
             run_case(setup, key, traj, &configs, dfdc, tag, &progress)
-                .map_err(|m| unlocated(file, m))?,
+                .map_err(|e| unlocated(file, e.to_string()))?,
         );
     }
     progress.finish();
@@ -630,7 +631,7 @@ fn notes(r: &Results) -> String {
 pub fn run(
     overrides: &[(String, toml::Value)],
     out: Option<&std::path::Path>,
-) -> Result<ReproductionOutput, String> {
+) -> Result<ReproductionOutput, ReproductionError> {
     let r = reproduce_with(overrides)?;
     let json = to_json(&r);
     let mut text = render(&r);

@@ -3,11 +3,11 @@
 
 use crate::{self as sf, located, OneOrMany, PlantKind, Scenario, ScenarioError, Theta};
 use afc_core::frequency::FnResponse;
-use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoState};
+use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoError, MisoState};
 use afc_core::{AfcBank, Biquad, Complex, FrequencyResponse, Iir, Saturation, SosCascade};
 use diso_plant::miso::{self as miso_analysis, BankRef};
 use diso_plant::stability::ClosedLoopStability;
-use diso_plant::{DiscreteSs, DiscreteTf, ModalSum, Mode, StateSpace, Tf, Zpk};
+use diso_plant::{DiscreteSs, DiscreteTf, ModalSum, Mode, PlantError, StateSpace, Tf, Zpk};
 use serde::Serialize;
 
 /// Most actuators a scenario may have (the simulator's [`SimController`] capacity).
@@ -166,15 +166,14 @@ impl Design {
         self.actuators.iter().map(|a| a.plant_ss.clone()).collect()
     }
     /// Closed-loop state space `L/(1 + L)` (with the banks when `with_afc`).
-    pub fn closed_loop(&self, with_afc: bool) -> Result<DiscreteSs, String> {
+    pub fn closed_loop(&self, with_afc: bool) -> Result<DiscreteSs, PlantError> {
         miso_analysis::closed_loop_ss(&self.controller, &self.plant_states(), with_afc)
-            .map_err(|e| e.to_string())
     }
     /// Closed-loop stability (with the banks when `with_afc`) by both criteria: the
     /// eigenvalues of [`Design::closed_loop`] and the argument principle on the
     /// characteristic function with the independently discretized plants
     /// ([`ActuatorDesign::plant_check`]).
-    pub fn stability(&self, with_afc: bool) -> Result<ClosedLoopStability, String> {
+    pub fn stability(&self, with_afc: bool) -> Result<ClosedLoopStability, PlantError> {
         let check: Vec<DiscreteSs> = self
             .actuators
             .iter()
@@ -186,7 +185,6 @@ impl Design {
             &check,
             with_afc,
         )
-        .map_err(|e| e.to_string())
     }
     /// The run-time controller of `chains` (each with its bank and injection) and a shared
     /// bank at the controller inputs: how the reproductions build their schemes from the
@@ -194,12 +192,15 @@ impl Design {
     pub fn controller_of(
         chains: &[SimChain<f64>],
         shared: &SimBank,
-    ) -> Result<Box<SimController<f64>>, String> {
-        SimController::new(chains, *shared, Injection::ControllerInput)
-            .map(Box::new)
-            .map_err(|e| e.to_string())
+    ) -> Result<Box<SimController<f64>>, MisoError> {
+        SimController::new(chains, *shared, Injection::ControllerInput).map(Box::new)
     }
 }
+
+/// A coefficient of the `f64` design does not fit `f32` (`--float f32`, the C module).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("a coefficient of the design does not fit f32 (--float f32)")]
+pub struct DoesNotFitF32;
 
 /// Context for located errors.
 struct Ctx<'a> {
@@ -639,7 +640,7 @@ pub fn design(s: &Scenario, file: &str, src: &str) -> Result<Design, ScenarioErr
         .map(|(i, a)| actuator_design(&ctx, i, a, actuators.span(), fs))
         .collect::<Result<Vec<_>, _>>()?;
     let base_ctl = Design::controller_of(&chains(&acts, false), &AfcBank::empty())
-        .map_err(|m| ctx.plain(m))?;
+        .map_err(|e| ctx.plain(e.to_string()))?;
     let base = Design {
         fs_hz: fs,
         actuators: acts,
@@ -947,6 +948,6 @@ fn add_banks(
         d.shared_afc_auto = au;
     }
     d.controller = Design::controller_of(&chains(&d.actuators, true), &d.shared_afc)
-        .map_err(|m| ctx.plain(m))?;
+        .map_err(|e| ctx.plain(e.to_string()))?;
     Ok(d)
 }

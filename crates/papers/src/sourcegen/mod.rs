@@ -12,7 +12,52 @@ pub mod dcf;
 pub mod hysteresis;
 pub mod miic;
 
+use crate::ReproductionError;
+use sim_harness::scenario_file::ScenarioError;
 use std::path::{Path, PathBuf};
+
+/// Why a generated file could not be generated or checked.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SourcegenError {
+    /// The paper's file is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The paper's setup could not be loaded or designed.
+    #[error(transparent)]
+    Reproduction(#[from] ReproductionError),
+    /// An AFC bank of the file has θ `"auto"`: the constants are the printed θ.
+    #[error(
+        "{file}: {bank}: θ must be given (not \"auto\") for the constants",
+        file = crate::afc_diso::setup::FILE
+    )]
+    ThetaAuto {
+        /// Which bank (`[afc] (Table 5)`, …).
+        bank: &'static str,
+    },
+    /// An AFC bank of the file has per-channel λ: the constants have one.
+    #[error(
+        "{file}: {bank}: the constants need one λ for every channel",
+        file = crate::afc_diso::setup::FILE
+    )]
+    LambdaPerChannel {
+        /// Which bank.
+        bank: &'static str,
+    },
+    /// The MIIC file is not in the form of the preset (eq. (24) on both axes, one real NMP
+    /// zero, the ZOH controller of eq. (25)): `rule` says which part.
+    #[error("{file}: {rule}", file = miic::FILE)]
+    MiicPresetForm {
+        /// What the preset expects, as a sentence.
+        rule: &'static str,
+    },
+    /// The MIIC file lacks a coupling set the preset exports.
+    #[error("{file}: expected [coupled.couplings.{0}]", file = miic::FILE)]
+    NoCoupling(String),
+    /// The checked-in file differs from what the generator writes.
+    #[error("{0} is out of date with scenarios/*.toml; run `cargo run -p papers --bin sourcegen`")]
+    OutOfDate(String),
+}
 
 /// First lines of every generated file.
 pub const HEADER: &str =
@@ -75,7 +120,7 @@ pub fn item(o: &mut String, doc: &[impl AsRef<str>], decl: &str) {
 }
 
 /// Every generated file, `(workspace-relative path, text)`, of every paper.
-pub fn generated_files() -> Result<Vec<(&'static str, String)>, String> {
+pub fn generated_files() -> Result<Vec<(&'static str, String)>, SourcegenError> {
     let mut files = afc_diso::generated_files()?;
     files.extend(dcf::generated_files()?);
     files.push((hysteresis::TABLE_I_PATH, hysteresis::generate_table_i()?));
@@ -85,14 +130,12 @@ pub fn generated_files() -> Result<Vec<(&'static str, String)>, String> {
 
 /// Compares `content` with the file at `rel` (relative to the workspace root); an error names
 /// the file and the command that regenerates it.
-pub fn check(rel: &str, content: &str) -> Result<(), String> {
+pub fn check(rel: &str, content: &str) -> Result<(), SourcegenError> {
     let old = std::fs::read_to_string(workspace_root().join(rel)).unwrap_or_default();
     if old == content {
         return Ok(());
     }
-    Err(format!(
-        "{rel} is out of date with scenarios/*.toml; run `cargo run -p papers --bin sourcegen`"
-    ))
+    Err(SourcegenError::OutOfDate(rel.to_string()))
 }
 
 #[cfg(test)]

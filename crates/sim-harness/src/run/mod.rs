@@ -35,10 +35,22 @@ pub use report::{
 };
 /// The design `run` simulates: the `scenario-file` crate's ([`scenario_file::design`]).
 pub use scenario_file::design::{
-    design, ActuatorDesign, Design, DiscretePlant, FloatType, SimBank, SimChain, SimController,
-    SimState, BANK_CAPACITY, CONTROLLER_CAPACITY, MAX_ACTUATORS, NOTCH_CAPACITY,
+    design, ActuatorDesign, Design, DiscretePlant, DoesNotFitF32, FloatType, SimBank, SimChain,
+    SimController, SimState, BANK_CAPACITY, CONTROLLER_CAPACITY, MAX_ACTUATORS, NOTCH_CAPACITY,
 };
 pub use simulate::{ControllerLoop, Rng, SsPlant};
+
+/// Why a designed loop could not be analysed or simulated.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LoopError {
+    /// A plant's discretization or the closed loop's state space.
+    #[error(transparent)]
+    Plant(#[from] diso_plant::PlantError),
+    /// `--float f32` of a design with a coefficient out of `f32` range.
+    #[error(transparent)]
+    NotF32(#[from] DoesNotFitF32),
+}
 
 use crate::scenario_file::{self as sf, Scenario, ScenarioError};
 use crate::sim::Trace;
@@ -66,7 +78,7 @@ pub fn run_scenario(
     let d = design(s, file, src)?;
     check_reference_keys(s, file, src)?;
     let fs = d.fs_hz;
-    let fail = |m: String| sf::unlocated(file, m);
+    let fail = |e: LoopError| sf::unlocated(file, e.to_string());
     let (base_loop, afc_loop) = loop_reports(s, &d).map_err(fail)?;
     let n = (s.duration_s.max(0.0) * fs).round() as usize;
     let (simulation, trace) = if n == 0 {

@@ -10,7 +10,7 @@ use diso_plant::analysis::{margins, sensitivity_peak};
 use diso_plant::stability::{self, ClosedLoopStability, PoleCount, Verdict};
 use serde::Serialize;
 
-use super::{Design, FloatType, SimBank};
+use super::{Design, FloatType, LoopError, SimBank};
 
 /// Margins, `max |S|` and closed-loop stability of one loop gain.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -270,7 +270,7 @@ pub fn bank_frequencies_hz<const N: usize>(b: &AfcBank<f64, N>, fs: f64) -> Vec<
 pub(super) fn loop_reports(
     s: &Scenario,
     d: &Design,
-) -> Result<(LoopReport, Option<LoopReport>), String> {
+) -> Result<(LoopReport, Option<LoopReport>), LoopError> {
     let fs = d.fs_hz;
     let band = s
         .analysis

@@ -3,10 +3,10 @@
 
 use crate::scenario_file::{self as sf, Scenario};
 use crate::sim::{self, ModalPlant, Trace};
-use diso_plant::{DiscreteSs, ModalZohPlant};
+use diso_plant::{DiscreteSs, ModalZohPlant, PlantError};
 use num_traits::Float;
 
-use super::{Design, DiscretePlant, FloatType, SimController, SimState};
+use super::{Design, DiscretePlant, DoesNotFitF32, FloatType, LoopError, SimController, SimState};
 
 /// The run-time controller of a [`Design`] in the simulation loop ([`sim::Controller`]): the
 /// [`SimController`] in float type `F` with its state, the scenario's disturbances and
@@ -203,16 +203,16 @@ pub(super) fn simulate_design(
     d: &Design,
     r: &[f64],
     float: FloatType,
-) -> Result<(Trace, Vec<usize>), String> {
+) -> Result<(Trace, Vec<usize>), LoopError> {
     let fs = d.fs_hz;
     let plants: Vec<Box<dyn sim::Plant>> = d
         .actuators
         .iter()
-        .map(|a| -> Result<Box<dyn sim::Plant>, String> {
+        .map(|a| -> Result<Box<dyn sim::Plant>, PlantError> {
             Ok(match &a.plant {
-                DiscretePlant::Modal { model, .. } => Box::new(ModalPlant::new(
-                    ModalZohPlant::new(model, 1.0 / fs).map_err(|e| e.to_string())?,
-                )),
+                DiscretePlant::Modal { model, .. } => {
+                    Box::new(ModalPlant::new(ModalZohPlant::new(model, 1.0 / fs)?))
+                }
                 DiscretePlant::Ss(_) => Box::new(SsPlant::new(&a.plant_ss)),
             })
         })
@@ -226,10 +226,7 @@ pub(super) fn simulate_design(
             fs,
         ),
         FloatType::F32 => {
-            let c32: SimController<f32> = d
-                .controller
-                .cast()
-                .ok_or("a coefficient of the design does not fit f32 (--float f32)")?;
+            let c32: SimController<f32> = d.controller.cast().ok_or(DoesNotFitF32)?;
             simulate_loop(
                 ControllerLoop::new(Box::new(c32), s.disturbance.clone(), s.noise, fs),
                 &mut plant,

@@ -102,5 +102,5 @@ pub fn export_file(path: &Path, format: Format, c: Convention) -> Result<String,
         s.name.clone()
     };
     crate::export::render(&crate::export::Exported::from_design(&d), &name, format, c)
-        .map_err(|m| unlocated(&file, m))
+        .map_err(|e| unlocated(&file, e.to_string()))
 }
