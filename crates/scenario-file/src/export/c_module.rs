@@ -3,7 +3,7 @@
 //! and `DIR/P.c`.
 //!
 //! The module is the run-time [`afc_core::miso::MisoController`] that `nanoservo run FILE
-//! --float f32` simulates ([`crate::design::run_scenario`]: the `f64` design cast to `f32`), with
+//! --float f32` simulates (`sim_harness::run::run_scenario`: the `f64` design cast to `f32`), with
 //! the very same `f32` coefficients: the cascades' sections with their gains folded in, the
 //! AFC banks' learning constants and integer-phase oscillator plans, the command limits. The
 //! C code performs the Rust `f32` tick's operations in the same order, so compiled with
