@@ -109,7 +109,7 @@ impl From<PlantError> for RunError {
 ///
 /// ```
 /// // Table 3b, row 1 of the AFC-DISO paper: 0.878 -1.64 0.866 / 1 -1.65 0.755
-/// let n = sim_harness::commands::design_notch(2000.0, 112.0, 0.02, 0.4)?;
+/// let n = nanoservo_cli::commands::design_notch(2000.0, 112.0, 0.02, 0.4)?;
 /// assert!((n.b[0] - 0.878).abs() < 0.005 && (n.a[2] - 0.755).abs() < 0.005);
 /// # Ok::<(), diso_plant::PlantError>(())
 /// ```

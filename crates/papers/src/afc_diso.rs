@@ -335,7 +335,7 @@ pub const DECISIONS: [&str; 5] = [
 /// from 1 up (`-1.64`). The leading `1` of the denominator is exact (unit 0.001 is used).
 ///
 /// ```
-/// use sim_harness::scenarios::afc_diso::printed_unit;
+/// use papers::afc_diso::printed_unit;
 /// assert_eq!((printed_unit(0.878), printed_unit(-1.64)), (0.001, 0.01));
 /// ```
 pub fn printed_unit(paper_value: f64) -> f64 {
