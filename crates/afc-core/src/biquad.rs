@@ -7,7 +7,7 @@
 //! - [`Biquad::process`]: one sample, with the crate's non-finite policy (a standalone filter);
 //! - [`Biquad::process_block`]: a block of samples (a DMA buffer), the policy checked once per
 //!   block, the same outputs as `process` sample by sample;
-//! - [`Biquad::step`]: one sample, no policy: the building block of [`crate::SosCascade`] and
+//! - [`Biquad::process_unchecked`]: one sample, no policy: the building block of [`crate::SosCascade`] and
 //!   the controllers, which apply the policy once for the whole block.
 
 use crate::error::FilterError;
@@ -292,10 +292,10 @@ impl<F: Float> Biquad<F> {
     /// use afc_core::{biquad::Df2tState, Biquad};
     /// let int = Biquad::first_order([1.0, 0.0], [1.0, -1.0]).unwrap();
     /// let mut s = Df2tState::default();
-    /// assert_eq!((int.step(&mut s, 1.0), int.step(&mut s, 2.0)), (1.0, 3.0));
+    /// assert_eq!((int.process_unchecked(&mut s, 1.0), int.process_unchecked(&mut s, 2.0)), (1.0, 3.0));
     /// ```
     #[inline(always)]
-    pub fn step(&self, state: &mut Df2tState<F>, x: F) -> F {
+    pub fn process_unchecked(&self, state: &mut Df2tState<F>, x: F) -> F {
         let [b0, b1, b2] = self.b;
         let [a1, a2] = self.a;
         // Association matters for speed: the terms that do not depend on `y` are summed
@@ -328,7 +328,7 @@ impl<F: Float> Biquad<F> {
     #[inline]
     pub fn process(&self, state: &mut Df2tState<F>, x: F) -> F {
         let mut next = *state;
-        let y = self.step(&mut next, x);
+        let y = self.process_unchecked(&mut next, x);
         // A non-finite `y` always makes `s1` non-finite (`a1 · y` is NaN even for `a1 = 0`).
         if next.sum().is_finite() {
             *state = next;
@@ -348,7 +348,7 @@ impl<F: Float> Biquad<F> {
     #[inline(never)]
     fn recover(&self, state: Df2tState<F>, x: F) -> (F, Df2tState<F>) {
         let mut next = state;
-        let y = self.step(&mut next, finite_or_zero(x));
+        let y = self.process_unchecked(&mut next, finite_or_zero(x));
         // The fast path's check, so that a non-finite `x` is processed exactly as 0 would be.
         if next.sum().is_finite() {
             (y, next)
@@ -397,7 +397,7 @@ impl<F: Float> Biquad<F> {
         }
     }
 
-    /// [`step`](Self::step) over a block: from `input` into `output` (`FROM_INPUT`, equal
+    /// [`process_unchecked`](Self::process_unchecked) over a block: from `input` into `output` (`FROM_INPUT`, equal
     /// lengths) or in place over `output`.
     #[inline(always)]
     pub(crate) fn step_block<const FROM_INPUT: bool>(
@@ -409,11 +409,11 @@ impl<F: Float> Biquad<F> {
         let mut s = *state;
         if FROM_INPUT {
             for (y, &x) in output.iter_mut().zip(input) {
-                *y = self.step(&mut s, x);
+                *y = self.process_unchecked(&mut s, x);
             }
         } else {
             for y in output.iter_mut() {
-                *y = self.step(&mut s, *y);
+                *y = self.process_unchecked(&mut s, *y);
             }
         }
         *state = s;

@@ -155,7 +155,7 @@ impl<F: Float, const N: usize> Fir<F, N> {
     /// filters checks their outputs once and resets the states it cannot vouch for (e.g. the
     /// coupled loop of the `ilc` crate).
     #[inline(always)]
-    pub fn step(&self, state: &mut FirState<F, N>, x: F) -> F {
+    pub fn process_unchecked(&self, state: &mut FirState<F, N>, x: F) -> F {
         let next = state.next_pos();
         let y = self.output(state, next, x);
         state.push_at(next, x);

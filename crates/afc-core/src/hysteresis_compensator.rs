@@ -39,7 +39,8 @@
 //!
 //! # What a tick costs
 //! The block holds what its tick reads: `a`, `b`, `c`, the cached `1/c` and `b/a` (both
-//! recomputed only when a set is accepted), `ŵ_h` and the previous reference. The three slope
+//! recomputed only when a set is accepted); its state ([`HysteresisCompensatorState`]) holds
+//! `ŵ_h` and the previous reference. The three slope
 //! evaluations of eq. (17) divide by `n + c`, which depends on the state: those three divisions
 //! are inherent to integrating the rational right-hand side (its exact solution
 //! `v + c ln|v| = −a r + const`, `v = ∓a ŵ_h − b`, is implicit and costs more). The hot path
@@ -330,7 +331,10 @@ enum LastProposal<F> {
 }
 
 /// The inverse hysteresis compensator of eqs. (14)/(17), one tick per sample (50 kHz in the
-/// paper). Input: reference `r` (µm); output: actuator command `u_h` (V).
+/// paper): its coefficients (and the record of the last proposal). Input: reference `r` (µm);
+/// output: actuator command `u_h` (V). The integration state lives apart, in a
+/// [`HysteresisCompensatorState`]: `process(&self, &mut state, r) -> u_h`, the shape of every
+/// run-time block.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HysteresisCompensator<F> {
     coeffs: ChCoefficients<F>,
@@ -338,32 +342,65 @@ pub struct HysteresisCompensator<F> {
     inv_c: F,
     /// `b/a` of `coeffs` (µm), cached when a set is accepted: the clamp of `ŵ_h`
     w_h_bound: F,
-    w_h: F,
-    r_prev: F,
     last: LastProposal<F>,
     rejected: u32,
 }
 
+/// What a [`HysteresisCompensator`] tick updates: the estimate `ŵ_h` (µm) and the previous
+/// reference `r(k−1)` (µm). `Default` is at rest at `r = 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HysteresisCompensatorState<F> {
+    w_h: F,
+    r_prev: F,
+}
+
+impl<F: Float> Default for HysteresisCompensatorState<F> {
+    fn default() -> Self {
+        Self::new(F::zero())
+    }
+}
+
+impl<F: Float> HysteresisCompensatorState<F> {
+    /// At rest (`ŵ_h = 0`), previous reference `r0` (µm; a non-finite `r0` counts as 0).
+    pub fn new(r0: F) -> Self {
+        Self {
+            w_h: F::zero(),
+            r_prev: if r0.is_finite() { r0 } else { F::zero() },
+        }
+    }
+
+    /// The estimate `ŵ_h` (µm) after the last tick.
+    pub fn w_h(&self) -> F {
+        self.w_h
+    }
+
+    /// Back to rest at `r = 0` (`Default`).
+    pub fn reset(&mut self) {
+        *self = Self::new(F::zero());
+    }
+}
+
 impl<F: Float> HysteresisCompensator<F> {
-    /// A compensator with `coeffs`, at rest: `ŵ_h = 0`, previous reference `r0` (µm).
+    /// A compensator with `coeffs` (its state: [`HysteresisCompensatorState::new`]).
     ///
     /// ```
-    /// use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+    /// use afc_core::hysteresis_compensator::{
+    ///     ChCoefficients, HysteresisCompensator, HysteresisCompensatorState,
+    /// };
     /// let k = ChCoefficients::from_ch(2.10e-2_f64, 1.47e-1, 4.29e-3).unwrap();
-    /// let mut comp = HysteresisCompensator::new(k, 0.0);
-    /// let u = comp.tick(0.0);
+    /// let comp = HysteresisCompensator::new(k);
+    /// let mut state = HysteresisCompensatorState::new(0.0);
+    /// let u = comp.process(&mut state, 0.0);
     /// assert_eq!(u, 0.0);
     /// // moving up: ŵ_h goes negative (eq. (17)), so u_h = (r − ŵ_h)/c exceeds r/c
-    /// let u = comp.tick(0.01);
+    /// let u = comp.process(&mut state, 0.01);
     /// assert!(u > 0.01 / k.c());
     /// ```
-    pub fn new(coeffs: ChCoefficients<F>, r0: F) -> Self {
+    pub fn new(coeffs: ChCoefficients<F>) -> Self {
         Self {
             coeffs,
             inv_c: coeffs.c.recip(),
             w_h_bound: coeffs.w_h_bound(),
-            w_h: F::zero(),
-            r_prev: if r0.is_finite() { r0 } else { F::zero() },
             last: LastProposal::None,
             rejected: 0,
         }
@@ -372,11 +409,6 @@ impl<F: Float> HysteresisCompensator<F> {
     /// The coefficients in use.
     pub fn coefficients(&self) -> ChCoefficients<F> {
         self.coeffs
-    }
-
-    /// The estimate `ŵ_h` (µm) after the last tick.
-    pub fn w_h(&self) -> F {
-        self.w_h
     }
 
     /// What the last proposal did (a refused set's rule is recomputed here, off the tick).
@@ -398,16 +430,22 @@ impl<F: Float> HysteresisCompensator<F> {
     }
 
     /// Proposes a new `(α, β, γ)` (call between ticks). An admissible set replaces the one in
-    /// use (and `ŵ_h` is clamped into its `[−b/a, b/a]`); an inadmissible one is refused and
-    /// the last valid set is kept. Returns the new status. Cost: the constraint check and the
-    /// three divisions `γ/α`, `1/c`, `b/a`.
-    pub fn propose(&mut self, alpha: F, beta: F, gamma: F) -> CompensatorStatus {
+    /// use (and the `ŵ_h` of `state` is clamped into its `[−b/a, b/a]`); an inadmissible one is
+    /// refused and the last valid set is kept. Returns the new status. Cost: the constraint
+    /// check and the three divisions `γ/α`, `1/c`, `b/a`.
+    pub fn propose(
+        &mut self,
+        state: &mut HysteresisCompensatorState<F>,
+        alpha: F,
+        beta: F,
+        gamma: F,
+    ) -> CompensatorStatus {
         match ChCoefficients::from_ch(alpha, beta, gamma) {
             Ok(c) => {
                 self.coeffs = c;
                 self.inv_c = c.c.recip();
                 self.w_h_bound = c.w_h_bound();
-                self.w_h = clamp_w_h(self.w_h, self.w_h_bound);
+                state.w_h = clamp_w_h(state.w_h, self.w_h_bound);
                 self.last = LastProposal::Accepted;
                 CompensatorStatus::Accepted
             }
@@ -423,10 +461,10 @@ impl<F: Float> HysteresisCompensator<F> {
     /// `u_h = (r − ŵ_h)/c` (V), eq. (14) with `u = r/K`. O(1): three slope evaluations (three
     /// divisions, inherent to eq. (17)), one multiplication by the cached `1/c`.
     #[inline]
-    pub fn tick(&mut self, r: F) -> F {
-        let r = if r.is_finite() { r } else { self.r_prev };
-        let dr = r - self.r_prev;
-        self.r_prev = r;
+    pub fn process(&self, state: &mut HysteresisCompensatorState<F>, r: F) -> F {
+        let r = if r.is_finite() { r } else { state.r_prev };
+        let dr = r - state.r_prev;
+        state.r_prev = r;
         let ChCoefficients { a, b, c } = self.coeffs;
         // Eq. (17): on both branches dŵ_h/dr = n/(n + c), n = ∓a ŵ_h − b (upper sign for
         // Δr ≥ 0); negating `a` is exact, so this is the printed expression bit for bit.
@@ -442,7 +480,7 @@ impl<F: Float> HysteresisCompensator<F> {
         let nine = three * three;
         // The RK3 weights are constants (folded at compile time): no division by 3 per tick.
         let (w1, w2, w3) = (two / nine, one / three, four / nine);
-        let w = self.w_h;
+        let w = state.w_h;
         let k1 = slope(w);
         let k2 = slope(w + dr / two * k1);
         let k3 = slope(w + three * dr / four * k2);
@@ -452,36 +490,33 @@ impl<F: Float> HysteresisCompensator<F> {
         let clamped = clamp_w_h(w_new, self.w_h_bound);
         let u = (r - clamped) * self.inv_c;
         if (w_new + u).is_finite() {
-            self.w_h = clamped;
+            state.w_h = clamped;
             u
         } else {
-            self.non_finite_tick(r, w_new, clamped)
+            self.non_finite_tick(state, r, w_new, clamped)
         }
     }
 
-    /// The rare branch of [`Self::tick`]: a non-finite `ŵ_h` step is skipped (`ŵ_h` held), a
-    /// non-finite command is output as 0.
+    /// The rare branch of [`Self::process`]: a non-finite `ŵ_h` step is skipped (`ŵ_h` held),
+    /// a non-finite command is output as 0.
     #[cold]
     #[inline(never)]
-    fn non_finite_tick(&mut self, r: F, w_new: F, clamped: F) -> F {
+    fn non_finite_tick(
+        &self,
+        state: &mut HysteresisCompensatorState<F>,
+        r: F,
+        w_new: F,
+        clamped: F,
+    ) -> F {
         if w_new.is_finite() {
-            self.w_h = clamped;
+            state.w_h = clamped;
         }
-        let u = (r - self.w_h) * self.inv_c;
+        let u = (r - state.w_h) * self.inv_c;
         if u.is_finite() {
             u
         } else {
             F::zero()
         }
-    }
-}
-
-/// The compensator keeps its integration state in itself (it adapts its coefficients online),
-/// so it is a [`dsp_process::Process`]: `r` (µm) in, `u_h` (V) out.
-impl<F: Float> dsp_process::Process<F> for HysteresisCompensator<F> {
-    #[inline(always)]
-    fn process(&mut self, r: F) -> F {
-        self.tick(r)
     }
 }
 
@@ -525,9 +560,10 @@ mod tests {
     fn refused_set_holds_last_valid() {
         let (a, b, g) = SET_5UM;
         let k = ChCoefficients::from_ch(a, b, g).unwrap();
-        let mut comp = HysteresisCompensator::new(k, 0.0);
+        let mut comp = HysteresisCompensator::new(k);
+        let mut st = HysteresisCompensatorState::new(0.0);
         assert_eq!(comp.status(), CompensatorStatus::Initial);
-        let s = comp.propose(a, b, 3.0 * g);
+        let s = comp.propose(&mut st, a, b, 3.0 * g);
         assert!(matches!(
             s,
             CompensatorStatus::HoldingLastValid {
@@ -536,7 +572,10 @@ mod tests {
         ));
         assert_eq!(comp.coefficients(), k);
         assert_eq!(comp.rejected_count(), 1);
-        assert_eq!(comp.propose(a * 1.01, b, g), CompensatorStatus::Accepted);
+        assert_eq!(
+            comp.propose(&mut st, a * 1.01, b, g),
+            CompensatorStatus::Accepted
+        );
         assert!((comp.coefficients().a() - a * 1.01).abs() < 1e-18);
     }
 
@@ -546,12 +585,13 @@ mod tests {
     fn w_h_stays_in_its_invariant_interval() {
         let (a, b, g) = SET_5UM;
         let k = ChCoefficients::from_ch(a, b, g).unwrap();
-        let mut comp = HysteresisCompensator::new(k, 0.0);
+        let comp = HysteresisCompensator::new(k);
+        let mut st = HysteresisCompensatorState::new(0.0);
         let mut prev = 0.0;
         for i in 1..=100_000 {
-            comp.tick(i as f64 * 1e-3);
-            assert!(comp.w_h() <= prev && comp.w_h() >= -k.w_h_bound());
-            prev = comp.w_h();
+            comp.process(&mut st, i as f64 * 1e-3);
+            assert!(st.w_h() <= prev && st.w_h() >= -k.w_h_bound());
+            prev = st.w_h();
         }
     }
 
@@ -561,20 +601,21 @@ mod tests {
     fn non_finite_reference_is_no_motion() {
         let (a, b, g) = SET_5UM;
         let k = ChCoefficients::from_ch(a, b, g).unwrap();
-        let mut comp = HysteresisCompensator::new(k, 0.0);
-        let u1 = comp.tick(1.0);
-        let w = comp.w_h();
+        let comp = HysteresisCompensator::new(k);
+        let mut st = HysteresisCompensatorState::new(0.0);
+        let u1 = comp.process(&mut st, 1.0);
+        let w = st.w_h();
         for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let u = comp.tick(x);
+            let u = comp.process(&mut st, x);
             assert_eq!(u, u1);
-            assert_eq!(comp.w_h(), w);
+            assert_eq!(st.w_h(), w);
         }
-        let mut c32 = HysteresisCompensator::new(
+        let c32 = HysteresisCompensator::new(
             ChCoefficients::from_ch(a as f32, b as f32, g as f32).unwrap(),
-            0.0,
         );
-        assert!(c32.tick(f32::MAX).is_finite());
-        assert!(c32.tick(-f32::MAX).is_finite());
+        let mut s32 = HysteresisCompensatorState::new(0.0);
+        assert!(c32.process(&mut s32, f32::MAX).is_finite());
+        assert!(c32.process(&mut s32, -f32::MAX).is_finite());
     }
 
     /// The tick against the literal eqs. (14)/(17) (slopes branch by branch, `b/a` and `1/c`
@@ -585,7 +626,8 @@ mod tests {
         let (a0, b0, g0) = SET_5UM;
         let k = ChCoefficients::from_ch(a0, b0, g0).unwrap();
         let (a, b, c) = (k.a(), k.b(), k.c());
-        let mut comp = HysteresisCompensator::new(k, 0.0);
+        let comp = HysteresisCompensator::new(k);
+        let mut st = HysteresisCompensatorState::new(0.0);
         let (mut w, mut r_prev) = (0.0_f64, 0.0_f64);
         let mut seed = 0x1234_5678_u64;
         for i in 0..20_000 {
@@ -621,8 +663,8 @@ mod tests {
             r_prev = rr;
             let u = (rr - w) * c.recip();
             let u = if u.is_finite() { u } else { 0.0 };
-            assert_eq!(comp.tick(r).to_bits(), u.to_bits(), "tick {i}");
-            assert_eq!(comp.w_h().to_bits(), w.to_bits(), "tick {i}");
+            assert_eq!(comp.process(&mut st, r).to_bits(), u.to_bits(), "tick {i}");
+            assert_eq!(st.w_h().to_bits(), w.to_bits(), "tick {i}");
         }
     }
 

@@ -31,11 +31,15 @@ mod testing;
 
 pub use afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState, AfcError, AfcLearning};
 pub use biquad::{Biquad, Df2tState};
+/// The tick trait every run-time block implements ([`process`](crate::process)), re-exported so
+/// that a user composes blocks without a dependency of its own.
+pub use dsp_process;
 pub use error::FilterError;
 pub use fir::{Fir, FirState};
 pub use frequency::FrequencyResponse;
 pub use hysteresis_compensator::{
     ChCoefficients, ChParamError, CompensatorStatus, HysteresisCompensator,
+    HysteresisCompensatorState,
 };
 pub use iir::{Iir, IirState};
 pub use miso::{

@@ -415,7 +415,7 @@ pub struct MisoState<
     any_saturated: bool,
 }
 
-/// What one [`MisoController::tick`] produces (the first `len` entries are used).
+/// What one [`MisoController::process`] produces (the first `len` entries are used).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MisoOutput<F, const A: usize> {
     /// Each actuator's command after its limit, plant input units (V).
@@ -505,7 +505,7 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
     /// let lp = ActuatorChain::new(c(2.0), SosCascade::<f64, 0>::identity());
     /// let up = ActuatorChain::new(c(3.0), SosCascade::identity());
     /// let ctl = MisoController::<f64, 2, 1, 0, 0, 0>::new(&[lp, up], AfcBank::empty(), Injection::ControllerInput).unwrap();
-    /// let out = ctl.tick(&mut MisoState::new(), 1.0);
+    /// let out = ctl.process(&mut MisoState::new(), 1.0);
     /// assert_eq!(out.commands, [2.0, 3.0]);
     /// ```
     pub fn new(
@@ -584,7 +584,7 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
     /// (module docs for the block diagram, the anti-windup and the non-finite policy). O(1),
     /// never panics.
     #[inline(always)]
-    pub fn tick(&self, state: &mut MisoState<F, A, C, NN, B, S>, e: F) -> MisoOutput<F, A> {
+    pub fn process(&self, state: &mut MisoState<F, A, C, NN, B, S>, e: F) -> MisoOutput<F, A> {
         let error_was_finite = e.is_finite();
         let e = finite_or_zero(e);
         let zero = F::zero();
@@ -600,7 +600,7 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
             F::neg_zero()
         } else {
             let learn = state.shared.is_learning() && !state.any_saturated;
-            self.shared.tick_unchecked(&mut state.shared, e, learn)
+            self.shared.process_unchecked(&mut state.shared, e, learn)
         };
         let shared = Shared {
             e,
@@ -618,7 +618,7 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
             .zip(out.saturated.iter_mut());
         let chains = self.chains.iter().zip(state.chains.iter_mut()).zip(outputs);
         for ((chain, st), out) in chains.take(self.len) {
-            (sum, any) = chain.tick(st, out, &shared, sum, any);
+            (sum, any) = chain.process_unchecked(st, out, &shared, sum, any);
         }
         state.any_saturated = any;
         if !sum.is_finite() {
@@ -663,11 +663,11 @@ struct Shared<F> {
 type ChainOut<'a, F> = ((&'a mut F, &'a mut F), &'a mut bool);
 
 impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F, C, NN, B> {
-    /// One tick of this chain inside [`MisoController::tick`], without the non-finite check:
+    /// One tick of this chain inside [`MisoController::process`], without the non-finite check:
     /// writes its outputs, updates its clip flag, returns the running register `sum` and
     /// whether any chain clipped so far.
     #[inline(always)]
-    fn tick(
+    fn process_unchecked(
         &self,
         st: &mut ChainState<F, C, NN, B>,
         ((command, afc), clipped): ChainOut<'_, F>,
@@ -679,16 +679,18 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F,
             F::neg_zero()
         } else {
             let learn = st.bank.is_learning() && !st.clipped;
-            self.bank.tick_unchecked(&mut st.bank, shared.e, learn)
+            self.bank.process_unchecked(&mut st.bank, shared.e, learn)
         };
         let (s_in, s_bn) = shared.at;
         let (i_in, i_bn) = split(self.injection, a_i);
         let mut controller = st.controller;
         let x = shared.e + (s_in + i_in);
-        let (v_c, sum) = self.controller.step_summing(&mut controller, x, sum);
-        let (v, sum) = self
-            .notch
-            .step_summing(&mut st.notch, v_c + (s_bn + i_bn), sum);
+        let (v_c, sum) = self
+            .controller
+            .process_unchecked_summing(&mut controller, x, sum);
+        let (v, sum) =
+            self.notch
+                .process_unchecked_summing(&mut st.notch, v_c + (s_bn + i_bn), sum);
         let sum = if C + NN == 0 { sum + v } else { sum };
         *afc = shared.a + a_i;
         let hit = !self.limit.contains(v);
@@ -710,9 +712,9 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F,
     #[cold]
     #[inline(never)]
     fn clip(&self, st: &mut ChainState<F, C, NN, B>, x: F, v: F) -> F {
-        let u = self.limit.apply(v);
+        let u = self.limit.process(&mut (), v);
         let mut new = st.controller;
-        self.controller.step(&mut new, x);
+        self.controller.process_unchecked(&mut new, x);
         if !(self.anti_windup && winds_up(&self.controller, &new, &st.controller, v - u)) {
             st.controller = new;
         }

@@ -2,18 +2,24 @@
 //! style firmware compose with): the block's coefficients are `&self`, its state is a separate
 //! `&mut S`, one sample in, one out; `block(&self, &mut S, &[x], &mut [y])` runs a DMA buffer.
 //!
-//! Every run-time block of this crate implements it with its checked tick (the documented
-//! non-finite policy: a NaN/inf sample is processed as 0, the state never left non-finite):
+//! Every run-time block of this crate has that shape as its inherent tick, named `process`
+//! everywhere (`process(&self, &mut S, x) -> y`, the checked tick: the documented non-finite
+//! policy, a NaN/inf sample is processed as 0, the state never left non-finite), and
+//! implements the trait with it. A block that maps one sample to one sample also has
+//! `process_block(&self, &mut S, &[x], &mut [y])` (`min(len)` samples, exactly the ticks one
+//! by one). Where a block offers its tick without the policy, for blocks built on top that
+//! check once for all their parts, it is called `process_unchecked`.
 //!
-//! | block | state `S` | `x → y` | the inherent method it calls |
-//! |---|---|---|---|
-//! | [`Biquad`] | [`Df2tState`] | `F → F` | [`Biquad::process`] (block: [`Biquad::process_block`]) |
-//! | [`SosCascade`] (= [`Iir`](crate::Iir)) | [`SosState`] | `F → F` | [`SosCascade::process`] (block: [`SosCascade::process_block`]) |
-//! | [`Fir`] | [`FirState`] | `F → F` | [`Fir::process`] |
-//! | [`AfcChannel`] | [`AfcChannelState`] | `e → u` | [`AfcChannel::tick`] |
-//! | [`AfcBank`] | [`AfcBankState`] | `e → u` | [`AfcBank::tick`] |
-//! | [`MisoController`] | [`MisoState`] | `e → MisoOutput` | [`MisoController::tick`] |
-//! | [`Saturation`] | `()` | `F → F` | [`Saturation::apply`] |
+//! | block | state `S` | `x → y` | inherent tick | block form |
+//! |---|---|---|---|---|
+//! | [`Biquad`] | [`Df2tState`] | `F → F` | [`Biquad::process`] | [`Biquad::process_block`] (checked once per block) |
+//! | [`SosCascade`] (= [`Iir`](crate::Iir)) | [`SosState`] | `F → F` | [`SosCascade::process`] | [`SosCascade::process_block`] (checked once per block) |
+//! | [`Fir`] | [`FirState`] | `F → F` | [`Fir::process`] | [`Fir::process_block`] |
+//! | [`AfcChannel`] | [`AfcChannelState`] | `e → u` | [`AfcChannel::process`] | [`AfcChannel::process_block`] |
+//! | [`AfcBank`] | [`AfcBankState`] | `e → u` | [`AfcBank::process`] | [`AfcBank::process_block`] |
+//! | [`MisoController`] | [`MisoState`] | `e → MisoOutput` | [`MisoController::process`] | — |
+//! | [`Saturation`] | `()` | `F → F` | [`Saturation::process`] | [`Saturation::process_block`] |
+//! | [`HysteresisCompensator`] | [`HysteresisCompensatorState`] | `r → u_h` | [`HysteresisCompensator::process`] | [`HysteresisCompensator::process_block`] |
 //!
 //! Blocks then compose generically, e.g. the tuple `(notch, fir)` is the series connection
 //! with state `(Df2tState, FirState)` (`dsp_process`'s composition), and a simulator or a
@@ -34,6 +40,7 @@
 //! ```
 
 use crate::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
+use crate::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
 use crate::miso::{MisoController, MisoOutput, MisoState};
 use crate::{Biquad, Df2tState, Fir, FirState, Saturation, SosCascade, SosState};
 use dsp_process::{SplitInplace, SplitProcess};
@@ -61,25 +68,40 @@ impl<F: Float, const N: usize> SplitProcess<F, F, SosState<F, N>> for SosCascade
     }
 }
 
-impl<F: Float, const N: usize> SplitProcess<F, F, FirState<F, N>> for Fir<F, N> {
-    #[inline(always)]
-    fn process(&self, state: &mut FirState<F, N>, x: F) -> F {
-        Fir::process(self, state, x)
-    }
+/// The block form of a block whose checked tick has no per-block shortcut: the ticks one by
+/// one, as an inherent `process_block` (the same for every such block) and as the trait's
+/// `block`.
+macro_rules! sample_by_sample {
+    ($($block:ty, $state:ty, [$($g:tt)*];)*) => {$(
+        impl<F: Float $($g)*> $block {
+            /// Runs `input` into `output` (`min(len)` samples), exactly
+            /// [`process`](Self::process) sample by sample (e.g. a DMA buffer).
+            pub fn process_block(&self, state: &mut $state, input: &[F], output: &mut [F]) {
+                for (y, &x) in output.iter_mut().zip(input) {
+                    *y = self.process(state, x);
+                }
+            }
+        }
+
+        impl<F: Float $($g)*> SplitProcess<F, F, $state> for $block {
+            #[inline(always)]
+            fn process(&self, state: &mut $state, x: F) -> F {
+                <$block>::process(self, state, x)
+            }
+
+            fn block(&self, state: &mut $state, x: &[F], y: &mut [F]) {
+                self.process_block(state, x, y);
+            }
+        }
+    )*};
 }
 
-impl<F: Float> SplitProcess<F, F, AfcChannelState<F>> for AfcChannel<F> {
-    #[inline(always)]
-    fn process(&self, state: &mut AfcChannelState<F>, e: F) -> F {
-        self.tick(state, e)
-    }
-}
-
-impl<F: Float, const N: usize> SplitProcess<F, F, AfcBankState<F, N>> for AfcBank<F, N> {
-    #[inline(always)]
-    fn process(&self, state: &mut AfcBankState<F, N>, e: F) -> F {
-        self.tick(state, e)
-    }
+sample_by_sample! {
+    Fir<F, N>, FirState<F, N>, [, const N: usize];
+    AfcChannel<F>, AfcChannelState<F>, [];
+    AfcBank<F, N>, AfcBankState<F, N>, [, const N: usize];
+    Saturation<F>, (), [];
+    HysteresisCompensator<F>, HysteresisCompensatorState<F>, [];
 }
 
 impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, const S: usize>
@@ -88,14 +110,7 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
 {
     #[inline(always)]
     fn process(&self, state: &mut MisoState<F, A, C, NN, B, S>, e: F) -> MisoOutput<F, A> {
-        self.tick(state, e)
-    }
-}
-
-impl<F: Float> SplitProcess<F> for Saturation<F> {
-    #[inline(always)]
-    fn process(&self, _: &mut (), x: F) -> F {
-        self.apply(x)
+        MisoController::process(self, state, e)
     }
 }
 
@@ -114,6 +129,7 @@ in_place! {
     AfcChannel<F>, AfcChannelState<F>, [];
     AfcBank<F, N>, AfcBankState<F, N>, [, const N: usize];
     Saturation<F>, (), [];
+    HysteresisCompensator<F>, HysteresisCompensatorState<F>, [];
 }
 
 #[cfg(test)]
@@ -159,13 +175,15 @@ mod tests {
         let fir = Fir::new([0.1_f32, 0.2, 0.3, 0.2, 0.1, -0.05, 0.02]).unwrap();
         block_equals_ticks(&fir, |b, s: &mut FirState<f32, 7>, x| b.process(s, x));
         let ch = AfcChannel::from_period(3, 200, 2.0e-3_f32, -1.0e-3).unwrap();
-        block_equals_ticks(&ch, |b, s, x| b.tick(s, x));
+        block_equals_ticks(&ch, |b, s, x| b.process(s, x));
         let bank =
             AfcBank::<f32, 2>::new(&[AfcChannel::from_period(1, 200, 2.0e-3, 1.0e-3).unwrap(), ch])
                 .unwrap();
-        block_equals_ticks(&bank, |b, s: &mut AfcBankState<f32, 2>, x| b.tick(s, x));
+        block_equals_ticks(&bank, |b, s: &mut AfcBankState<f32, 2>, x| b.process(s, x));
         let sat = Saturation::new(-0.5_f32, 0.5).unwrap();
-        block_equals_ticks(&sat, |b, _: &mut (), x| b.apply(x));
+        block_equals_ticks(&sat, |b, s: &mut (), x| b.process(s, x));
+        let ch = crate::ChCoefficients::from_ch(2.10e-2_f32, 1.47e-1, 4.29e-3).unwrap();
+        block_equals_ticks(&HysteresisCompensator::new(ch), |b, s, x| b.process(s, x));
     }
 
     /// A tuple is the series connection: the same bits as feeding one block's output to the

@@ -36,7 +36,7 @@ impl<F: Float> Saturation<F> {
     /// use afc_core::Saturation;
     /// let sat = Saturation::new(-1.0, 2.0).unwrap();
     /// assert_eq!(sat.limits(), (-1.0, 2.0));
-    /// assert_eq!(sat.apply(5.0), 2.0);
+    /// assert_eq!(sat.process(&mut (), 5.0), 2.0);
     /// assert!(Saturation::new(1.0, -1.0).is_err());
     /// ```
     pub fn new(min: F, max: F) -> Result<Self, FilterError> {
@@ -71,22 +71,23 @@ impl<F: Float> Saturation<F> {
         (self.min, self.max)
     }
 
-    /// `x` clamped to `[min, max]` (NaN → the limit-clamped 0).
+    /// The tick: `x` clamped to `[min, max]` (NaN → the limit-clamped 0). A limiter has no
+    /// state: `S = ()`, the shape of every other block's tick.
     ///
     /// ```
     /// use afc_core::Saturation;
     /// let sat = Saturation::new(0.5_f32, 2.0).unwrap();
-    /// assert_eq!(sat.apply(1.0), 1.0);
-    /// assert_eq!(sat.apply(-3.0), 0.5);
-    /// assert_eq!(sat.apply(f32::NAN), 0.5);
-    /// assert_eq!(sat.apply(f32::INFINITY), 2.0);
+    /// assert_eq!(sat.process(&mut (), 1.0), 1.0);
+    /// assert_eq!(sat.process(&mut (), -3.0), 0.5);
+    /// assert_eq!(sat.process(&mut (), f32::NAN), 0.5);
+    /// assert_eq!(sat.process(&mut (), f32::INFINITY), 2.0);
     /// ```
     #[inline]
-    pub fn apply(&self, x: F) -> F {
+    pub fn process(&self, _state: &mut (), x: F) -> F {
         self.apply_flagged(x).0
     }
 
-    /// `(apply(x), saturated)` where `saturated` is `true` iff the output differs from `x`
+    /// `(process(x), saturated)` where `saturated` is `true` iff the output differs from `x`
     /// (`x` outside `[min, max]`, or NaN).
     ///
     /// ```
@@ -124,13 +125,13 @@ impl<F: Float> Saturation<F> {
         self.min == -F::max_value() && self.max == F::max_value()
     }
 
-    /// `min ≤ x ≤ max` (`false` for NaN): `apply(x) == x` exactly then.
+    /// `min ≤ x ≤ max` (`false` for NaN): `process(x) == x` exactly then.
     #[inline(always)]
     pub(crate) fn contains(&self, x: F) -> bool {
         x >= self.min && x <= self.max
     }
 
-    /// `true` if `apply(x)` would change `x` (outside `[min, max]`, or NaN).
+    /// `true` if `process(x)` would change `x` (outside `[min, max]`, or NaN).
     #[inline]
     pub fn is_saturated(&self, x: F) -> bool {
         self.apply_flagged(x).1
@@ -157,12 +158,12 @@ mod tests {
         for (lo, hi, nan_out) in [(-2.0, 3.0, 0.0), (0.5, 3.0, 0.5), (-4.0, -1.0, -1.0)] {
             let sat = Saturation::new(lo, hi).unwrap();
             assert_eq!(sat.apply_flagged(f64::NAN), (nan_out, true));
-            assert_eq!(sat.apply(f64::INFINITY), hi);
-            assert_eq!(sat.apply(f64::NEG_INFINITY), lo);
+            assert_eq!(sat.process(&mut (), f64::INFINITY), hi);
+            assert_eq!(sat.process(&mut (), f64::NEG_INFINITY), lo);
         }
         let sat32 = Saturation::new(-1.0_f32, 1.0).unwrap();
-        assert_eq!(sat32.apply(f32::NAN), 0.0);
-        assert_eq!(sat32.apply(1e38), 1.0);
+        assert_eq!(sat32.process(&mut (), f32::NAN), 0.0);
+        assert_eq!(sat32.process(&mut (), 1e38), 1.0);
     }
 
     #[test]

@@ -257,7 +257,7 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     #[inline(never)]
     fn recover(&self, mut state: SosState<F, N>, x: F) -> (F, SosState<F, N>) {
         let x = finite_or_zero(x);
-        let (y, sum) = self.step(&mut state, x);
+        let (y, sum) = self.process_unchecked(&mut state, x);
         // The fast path's check, so that a non-finite `x` is processed exactly as 0 would be.
         if (if N == 0 { y } else { sum }).is_finite() {
             (y, state)
@@ -272,14 +272,14 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     /// several cascades (a controller) adds to its one finiteness check; it is non-finite
     /// whenever `x`, `y` or a new register is (for `N ≥ 1`), or on overflow of the sum.
     #[inline(always)]
-    pub fn step(&self, state: &mut SosState<F, N>, x: F) -> (F, F) {
+    pub fn process_unchecked(&self, state: &mut SosState<F, N>, x: F) -> (F, F) {
         run_sections(&self.sections, &mut state.sections, x, None)
     }
 
-    /// [`step`](Self::step) with the registers added to a running `sum`: `(y, sum + Σ new
+    /// [`process_unchecked`](Self::process_unchecked) with the registers added to a running `sum`: `(y, sum + Σ new
     /// registers)`, one add per register (what a controller's one check accumulates).
     #[inline(always)]
-    pub fn step_summing(&self, state: &mut SosState<F, N>, x: F, sum: F) -> (F, F) {
+    pub fn process_unchecked_summing(&self, state: &mut SosState<F, N>, x: F, sum: F) -> (F, F) {
         run_sections(&self.sections, &mut state.sections, x, Some(sum))
     }
 
@@ -287,7 +287,7 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     /// zero-input response one tick ahead; used by the controllers' anti-windup).
     pub fn zero_input_output(&self, state: &SosState<F, N>) -> F {
         let mut s = *state;
-        self.step(&mut s, F::zero()).0
+        self.process_unchecked(&mut s, F::zero()).0
     }
 
     /// Filters `input` into `output` (`min(len)` samples), exactly as
@@ -368,7 +368,7 @@ fn pair_block<F: Float, const FROM_INPUT: bool>(
 ) {
     let [a, b] = sec;
     let [mut sa, mut sb] = *st;
-    let mut two = |x: F| b.step(&mut sb, a.step(&mut sa, x));
+    let mut two = |x: F| b.process_unchecked(&mut sb, a.process_unchecked(&mut sa, x));
     if FROM_INPUT {
         for (y, &x) in output.iter_mut().zip(input) {
             *y = two(x);
@@ -404,7 +404,7 @@ fn run_sections<F: Float>(
     let mut y = x;
     let mut check = sum;
     for (section, state) in sections.iter().zip(states.iter_mut()) {
-        y = section.step(state, y);
+        y = section.process_unchecked(state, y);
         check = Some(match check {
             Some(c) => c + state.sum(),
             None => state.sum(),

@@ -122,17 +122,39 @@ pub struct Filtered<F> {
 
 /// Builds `(z̄, φ̄)` from the plant input `u` (V) and the measured displacement `x` (µm), one
 /// pair per tick (see the module docs for the discretization and the run-time form). Holds
-/// what the tick reads: the gain `g/T` (1/s), `a1`, the four filter states and the previous
-/// `u`, `x`.
+/// the coefficients the tick reads: the gain `g/T` (1/s) and `a1`; the four filter states and
+/// the previous `u`, `x` are a [`FilteredRegressorState`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilteredRegressor<F> {
     /// `g/T`, 1/s
     gain: F,
     a1: F,
+}
+
+/// What a [`FilteredRegressor`] tick updates; `Default` is at rest (`u = 0`, `x = 0`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilteredRegressorState<F> {
     /// transposed direct form II state of the filters of `z̄, φ̄₁, φ̄₂, φ̄₃`
     states: [F; 4],
     u_prev: F,
     x_prev: F,
+}
+
+impl<F: Float> Default for FilteredRegressorState<F> {
+    fn default() -> Self {
+        Self {
+            states: [F::zero(); 4],
+            u_prev: F::zero(),
+            x_prev: F::zero(),
+        }
+    }
+}
+
+impl<F: Float> FilteredRegressorState<F> {
+    /// Back to rest (`Default`).
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
 }
 
 impl<F: Float + FloatConst> FilteredRegressor<F> {
@@ -141,8 +163,8 @@ impl<F: Float + FloatConst> FilteredRegressor<F> {
     ///
     /// ```
     /// use hysteresis::FilteredRegressor;
-    /// let mut f = FilteredRegressor::new(2500.0_f64, 2e-5).unwrap();
-    /// let out = f.tick(0.0, 0.0);
+    /// let f = FilteredRegressor::new(2500.0_f64, 2e-5).unwrap();
+    /// let out = f.process(&mut Default::default(), (0.0, 0.0));
     /// assert_eq!(out.z, 0.0);
     /// ```
     pub fn new(fc_hz: F, ts: F) -> Result<Self, FilterError> {
@@ -152,7 +174,7 @@ impl<F: Float + FloatConst> FilteredRegressor<F> {
 
 impl<F: Float> FilteredRegressor<F> {
     /// The run-time constructor: the filters `lowpass` (designed for sample time `ts`) at
-    /// sample time `ts` (s), at rest (`u = 0`, `x = 0`). Requires `0 < ts < ∞` and `g/ts` finite,
+    /// sample time `ts` (s). Requires `0 < ts < ∞` and `g/ts` finite,
     /// else [`FilterError::InvalidRange`] with the Nyquist range `[0, 1/(2 ts)]` (as
     /// [`FirstOrderLowpass::new`] reports it) or [`FilterError::NonFinite`] (`what = "g/ts"`).
     /// One division, here.
@@ -181,9 +203,6 @@ impl<F: Float> FilteredRegressor<F> {
         Ok(Self {
             gain,
             a1: lowpass.a1(),
-            states: [F::zero(); 4],
-            u_prev: F::zero(),
-            x_prev: F::zero(),
         })
     }
 
@@ -193,21 +212,21 @@ impl<F: Float> FilteredRegressor<F> {
     /// filter would overflow (checked once, on the sum of the four outputs and states), the
     /// four filters are reset to rest and this tick's outputs are 0.
     #[inline]
-    pub fn tick(&mut self, u: F, x: F) -> Filtered<F> {
-        let u = if u.is_finite() { u } else { self.u_prev };
-        let x = if x.is_finite() { x } else { self.x_prev };
+    pub fn process(&self, state: &mut FilteredRegressorState<F>, (u, x): (F, F)) -> Filtered<F> {
+        let u = if u.is_finite() { u } else { state.u_prev };
+        let x = if x.is_finite() { x } else { state.x_prev };
         let half = (F::one() + F::one()).recip();
-        let du = u - self.u_prev;
+        let du = u - state.u_prev;
         let adu = du.abs();
-        let um = (u + self.u_prev) * half;
-        let xm = (x + self.x_prev) * half;
-        let dx = x - self.x_prev;
-        self.u_prev = u;
-        self.x_prev = x;
+        let um = (u + state.u_prev) * half;
+        let xm = (x + state.x_prev) * half;
+        let dx = x - state.x_prev;
+        state.u_prev = u;
+        state.x_prev = x;
         // T times the filter inputs (ẋ, −x|u̇|, u̇, |u̇| u) at mid-step; g/T restores the 1/T.
         let raw = [dx, -xm * adu, du, adu * um];
         let mut y = [F::zero(); 4];
-        let mut s = self.states;
+        let mut s = state.states;
         // −0 is the exact identity of `+` (so the first addition folds away)
         let mut sum = F::neg_zero();
         for ((yi, si), v) in y.iter_mut().zip(s.iter_mut()).zip(raw) {
@@ -217,25 +236,25 @@ impl<F: Float> FilteredRegressor<F> {
             sum = sum + *yi + *si;
         }
         if sum.is_finite() {
-            self.states = s;
+            state.states = s;
             let [z, p1, p2, p3] = y;
             Filtered {
                 z,
                 phi: [p1, p2, p3],
             }
         } else {
-            self.reset_filters()
+            reset_filters(state)
         }
     }
+}
 
-    /// The overflow branch of [`Self::tick`].
-    #[cold]
-    #[inline(never)]
-    fn reset_filters(&mut self) -> Filtered<F> {
-        self.states = [F::zero(); 4];
-        Filtered {
-            z: F::zero(),
-            phi: [F::zero(); 3],
-        }
+/// The overflow branch of [`FilteredRegressor::process`].
+#[cold]
+#[inline(never)]
+fn reset_filters<F: Float>(state: &mut FilteredRegressorState<F>) -> Filtered<F> {
+    state.states = [F::zero(); 4];
+    Filtered {
+        z: F::zero(),
+        phi: [F::zero(); 3],
     }
 }

@@ -14,12 +14,15 @@ pub mod filters;
 pub mod model;
 pub mod rls;
 
-pub use adaptive::{AdaptiveCompensator, AdaptiveError, Identifier, DEFAULT_PROPOSE_EVERY};
+pub use adaptive::{
+    AdaptiveCompensator, AdaptiveError, AdaptiveState, Identifier, IdentifierState,
+    DEFAULT_PROPOSE_EVERY,
+};
 pub use afc_core::hysteresis_compensator::{check_ch_params, ChCoefficients, ChParamError};
 pub use closed_form::{extremal_gain, linear_ff_max_error, stationary_peak, StationaryLoop};
-pub use filters::{Filtered, FilteredRegressor, FirstOrderLowpass};
+pub use filters::{Filtered, FilteredRegressor, FilteredRegressorState, FirstOrderLowpass};
 pub use model::{fit_gain, ChParams, ChPlant, ChReformulatedPlant, TableISet, TABLE_I};
-pub use rls::{GainEstimator, Rls, RlsConfig, RlsError};
+pub use rls::{GainEstimator, Rls, RlsConfig, RlsError, RlsState};
 
 /// Bogacki–Shampine RK3 step of `dy/ds = f(y, s)` over `ds` from `(y, s0)`: stages at `ds/2`
 /// and `3ds/4`, weights 2/9, 1/3, 4/9 (the third-order solution of the embedded 3(2) pair).

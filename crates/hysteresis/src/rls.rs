@@ -23,7 +23,7 @@
 //!
 //! # The tick (what it costs and why)
 //! - `P` is symmetric (P(0) is diagonal and (A6) keeps it symmetric), so only its upper
-//!   triangle (`j ≥ i`) is read and updated; [`Rls::covariance`] mirrors it.
+//!   triangle (`j ≥ i`) is read and updated; [`RlsState::covariance`] mirrors it.
 //! - One division per tick, `1/m²` (the normalization changes every tick, so it cannot be
 //!   cached); `ε` and the `P` update multiply by it.
 //! - `‖P‖ ≤ R0` is tested as `‖P‖² ≤ R0²` (no square root) on the updated `P`, which is the
@@ -110,16 +110,42 @@ fn f64of<F: Float>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
 }
 
-/// Modified least squares with forgetting factor (Appendix A) for `z = θᵀφ`, `θ ∈ R^N`.
+/// Modified least squares with forgetting factor (Appendix A) for `z = θᵀφ`, `θ ∈ R^N`: the
+/// settings and the validated initial values `θ̂(0)`, `P(0)`. What a tick updates (`θ̂`, `P`)
+/// is an [`RlsState`]: `process(&self, &mut state, (φ, z)) -> ε`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rls<F, const N: usize> {
+    cfg: RlsConfig<F>,
+    theta0: [F; N],
+    /// `diag(P(0))`
+    p0: [F; N],
+}
+
+/// The estimate and covariance an [`Rls`] tick updates; [`Rls::initial_state`] gives
+/// `θ̂(0)`, `P(0)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlsState<F, const N: usize> {
     theta: [F; N],
     /// Kahan compensation of `theta`: the low-order part its last additions lost, negated
     theta_lo: [F; N],
     /// `P`, upper triangle (`j ≥ i`); the strictly lower entries stay zero and are never read
     p: [[F; N]; N],
-    cfg: RlsConfig<F>,
     frozen: bool,
+}
+
+impl<F: Float, const N: usize> RlsState<F, N> {
+    /// The estimate `θ̂`.
+    pub fn theta(&self) -> [F; N] {
+        self.theta
+    }
+    /// The covariance `P` (symmetric: the stored upper triangle, mirrored).
+    pub fn covariance(&self) -> [[F; N]; N] {
+        core::array::from_fn(|i| core::array::from_fn(|j| upper(&self.p, i, j)))
+    }
+    /// Whether `‖P‖` has exceeded `R0` and `P` is frozen (A6).
+    pub fn is_frozen(&self) -> bool {
+        self.frozen
+    }
 }
 
 impl<F: Float, const N: usize> Rls<F, N> {
@@ -129,7 +155,7 @@ impl<F: Float, const N: usize> Rls<F, N> {
     /// use hysteresis::{Rls, RlsConfig};
     /// let cfg = RlsConfig { lambda: 0.1, r0: 10.0, dt: 2e-5 };
     /// let rls = Rls::new([0.0_f64; 2], [1.0, 1.0], cfg).unwrap();
-    /// assert_eq!(rls.theta(), [0.0, 0.0]);
+    /// assert_eq!(rls.initial_state().theta(), [0.0, 0.0]);
     /// assert!(Rls::new([0.0_f64; 2], [1.0, -1.0], cfg).is_err());
     /// ```
     pub fn new(theta0: [F; N], p0: [F; N], cfg: RlsConfig<F>) -> Result<Self, RlsError> {
@@ -149,8 +175,7 @@ impl<F: Float, const N: usize> Rls<F, N> {
         if cfg.dt <= F::zero() {
             return Err(RlsError::StepNotPositive { dt: f64of(cfg.dt) });
         }
-        let mut p = [[F::zero(); N]; N];
-        for (index, (row, v)) in p.iter_mut().zip(p0).enumerate() {
+        for (index, &v) in p0.iter().enumerate() {
             if !v.is_finite() {
                 return Err(RlsError::NonFinite { what: "p0" });
             }
@@ -160,58 +185,60 @@ impl<F: Float, const N: usize> Rls<F, N> {
                     value: f64of(v),
                 });
             }
-            if let Some(d) = row.get_mut(index) {
-                *d = v;
-            }
         }
-        let norm = frobenius2(&p).sqrt();
+        let rls = Self { cfg, theta0, p0 };
+        let norm = frobenius2(&rls.initial_state().p).sqrt();
         if norm > cfg.r0 {
             return Err(RlsError::CovarianceAboveBound {
                 norm: f64of(norm),
                 r0: f64of(cfg.r0),
             });
         }
-        Ok(Self {
-            theta: theta0,
-            theta_lo: [F::zero(); N],
-            p,
-            cfg,
-            frozen: false,
-        })
+        Ok(rls)
     }
 
-    /// The estimate `θ̂`.
-    pub fn theta(&self) -> [F; N] {
-        self.theta
+    /// `θ̂(0)`, `P(0)`, not frozen: the state to start (or restart) from.
+    pub fn initial_state(&self) -> RlsState<F, N> {
+        let mut p = [[F::zero(); N]; N];
+        for (index, (row, &v)) in p.iter_mut().zip(&self.p0).enumerate() {
+            if let Some(d) = row.get_mut(index) {
+                *d = v;
+            }
+        }
+        RlsState {
+            theta: self.theta0,
+            theta_lo: [F::zero(); N],
+            p,
+            frozen: false,
+        }
     }
-    /// The covariance `P` (symmetric: the stored upper triangle, mirrored).
-    pub fn covariance(&self) -> [[F; N]; N] {
-        core::array::from_fn(|i| core::array::from_fn(|j| upper(&self.p, i, j)))
+
+    /// Back to [`initial_state`](Self::initial_state).
+    pub fn reset(&self, state: &mut RlsState<F, N>) {
+        *state = self.initial_state();
     }
-    /// Whether `‖P‖` has exceeded `R0` and `P` is frozen (A6).
-    pub fn is_frozen(&self) -> bool {
-        self.frozen
-    }
+
     /// The settings.
     pub fn config(&self) -> RlsConfig<F> {
         self.cfg
     }
 
-    /// One Euler step of (A5)–(A6) with measurement `z` and regressor `φ`; returns the
+    /// One Euler step of (A5)–(A6) with regressor `φ` and measurement `z`; returns the
     /// normalized estimation error `ε` of (A3) (0 for a skipped tick).
     #[inline(always)]
-    pub fn update(&mut self, phi: [F; N], z: F) -> F {
+    pub fn process(&self, state: &mut RlsState<F, N>, (phi, z): ([F; N], F)) -> F {
         let RlsConfig { lambda, r0, dt } = self.cfg;
         let at = |v: &[F; N], i: usize| v.get(i).copied().unwrap_or(F::zero());
         // g = Pφ from the upper triangle (summed over j in order, as a full row would be)
-        let g: [F; N] = core::array::from_fn(|i| sum_of(N, |j| upper(&self.p, i, j) * at(&phi, j)));
+        let g: [F; N] =
+            core::array::from_fn(|i| sum_of(N, |j| upper(&state.p, i, j) * at(&phi, j)));
         let ns2 = sum_of(N, |j| at(&phi, j) * at(&g, j));
         let inv_m2 = (F::one() + ns2).recip();
-        let eps = (z - sum_of(N, |j| at(&self.theta, j) * at(&phi, j))) * inv_m2;
+        let eps = (z - sum_of(N, |j| at(&state.theta, j) * at(&phi, j))) * inv_m2;
         // (A5), Kahan-compensated: θ̂ += dt ε g
         let k = dt * eps;
-        let mut theta = self.theta;
-        let mut lo = self.theta_lo;
+        let mut theta = state.theta;
+        let mut lo = state.theta_lo;
         let mut sum = eps;
         for ((t, c), gi) in theta.iter_mut().zip(lo.iter_mut()).zip(g) {
             let y = gi * k - *c;
@@ -221,8 +248,8 @@ impl<F: Float, const N: usize> Rls<F, N> {
             sum = sum + next + *c;
         }
         // (A6) on the upper triangle: P += dt λ P − (dt/m²) g gᵀ
-        let mut p = self.p;
-        let mut frozen = self.frozen;
+        let mut p = state.p;
+        let mut frozen = state.frozen;
         if !frozen {
             let dl = dt * lambda;
             let s = dt * inv_m2;
@@ -243,10 +270,10 @@ impl<F: Float, const N: usize> Rls<F, N> {
             frozen = norm2 > r0 * r0;
         }
         if sum.is_finite() {
-            self.theta = theta;
-            self.theta_lo = lo;
-            self.p = p;
-            self.frozen = frozen;
+            state.theta = theta;
+            state.theta_lo = lo;
+            state.p = p;
+            state.frozen = frozen;
             eps
         } else {
             F::zero()
@@ -280,7 +307,7 @@ fn frobenius2<F: Float, const N: usize>(p: &[[F; N]; N]) -> F {
 }
 
 /// The online linear gain estimator of eq. (12): [`Rls`] with `N = 1`, `z = x` (µm),
-/// `φ = u` (V), `θ = K` (µm/V).
+/// `φ = u` (V), `θ = K` (µm/V). Its state is an [`RlsState<F, 1>`] whose `θ̂` is `[K̂]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GainEstimator<F> {
     rls: Rls<F, 1>,
@@ -293,26 +320,33 @@ impl<F: Float> GainEstimator<F> {
     /// use hysteresis::{GainEstimator, RlsConfig};
     /// // N = 1: the covariance settles where n_s²/m² = λ, so λ = 0.5 adapts at ~0.5/s
     /// let cfg = RlsConfig { lambda: 0.5, r0: 1.0, dt: 2e-5 };
-    /// let mut est = GainEstimator::new(0.1_f64, 1e-3, cfg).unwrap();
+    /// let est = GainEstimator::new(0.1_f64, 1e-3, cfg).unwrap();
+    /// let mut state = est.initial_state();
+    /// let mut k_hat = 0.1;
     /// for k in 0..1_000_000 {
     ///     let u = 30.0 * (k as f64 * 2e-5 * 31.4).sin();
-    ///     est.update(u, 0.155 * u); // 20 s of x = K u at 50 kHz
+    ///     k_hat = est.process(&mut state, (u, 0.155 * u)); // 20 s of x = K u at 50 kHz
     /// }
-    /// assert!((est.gain() - 0.155).abs() < 1e-4);
+    /// assert!((k_hat - 0.155).abs() < 1e-4);
+    /// assert_eq!(GainEstimator::gain(&state), k_hat);
     /// ```
     pub fn new(k0: F, p0: F, cfg: RlsConfig<F>) -> Result<Self, RlsError> {
         Ok(Self {
             rls: Rls::new([k0], [p0], cfg)?,
         })
     }
-    /// One tick with input `u` (V) and measured displacement `x` (µm); returns `K̂`.
-    pub fn update(&mut self, u: F, x: F) -> F {
-        self.rls.update([u], x);
-        self.gain()
+    /// `K̂(0)`, `P(0)`: the state to start (or restart) from.
+    pub fn initial_state(&self) -> RlsState<F, 1> {
+        self.rls.initial_state()
     }
-    /// `K̂`, µm/V.
-    pub fn gain(&self) -> F {
-        let [k] = self.rls.theta();
+    /// One tick with input `u` (V) and measured displacement `x` (µm); returns `K̂`.
+    pub fn process(&self, state: &mut RlsState<F, 1>, (u, x): (F, F)) -> F {
+        self.rls.process(state, ([u], x));
+        Self::gain(state)
+    }
+    /// `K̂` of `state`, µm/V.
+    pub fn gain(state: &RlsState<F, 1>) -> F {
+        let [k] = state.theta();
         k
     }
 }

@@ -127,12 +127,13 @@ fn regressor_filter_is_minus_3db_at_2500hz() {
 fn filtered_regressor_satisfies_eq18() {
     let p = table(2);
     let mut plant = ChPlant::new(p);
-    let mut reg = FilteredRegressor::new(2500.0, TS).unwrap();
+    let reg = FilteredRegressor::new(2500.0, TS).unwrap();
+    let mut rs = FilteredRegressorState::default();
     let (mut se, mut sz) = (0.0, 0.0);
     for k in 0..100_000 {
         let u = tri(32.0, 2500, k);
         let x = plant.step(u);
-        let f = reg.tick(u, x);
+        let f = reg.process(&mut rs, (u, x));
         if k > 10_000 {
             let zh: f64 = f.phi.iter().zip(p.theta()).map(|(a, b)| a * b).sum();
             se += (f.z - zh).powi(2);
@@ -152,17 +153,18 @@ fn rls_converges_on_exact_pe_data() {
         r0: 100.0,
         dt: 1e-3,
     };
-    let mut rls = Rls::new([0.0; 3], [10.0; 3], cfg).unwrap();
+    let rls = Rls::new([0.0; 3], [10.0; 3], cfg).unwrap();
+    let mut st = rls.initial_state();
     for k in 0..200_000 {
         let t = k as f64 * 1e-3;
         let phi = [(3.0 * t).sin(), (5.1 * t).cos(), 1.0];
         let z: f64 = phi.iter().zip(theta).map(|(a, b)| a * b).sum();
-        rls.update(phi, z);
+        rls.process(&mut st, (phi, z));
     }
-    for (h, t) in rls.theta().iter().zip(theta) {
+    for (h, t) in st.theta().iter().zip(theta) {
         assert!((h - t).abs() < 1e-6, "{h} vs {t}");
     }
-    assert!(!rls.is_frozen());
+    assert!(!st.is_frozen());
 }
 
 /// (A6) with λ ≥ 1/N: in the normalized regime `d log det P/dt = Nλ − n_s²/m² > 0`, so ‖P‖ grows
@@ -174,13 +176,14 @@ fn rls_covariance_freezes_at_bound_for_lambda_above_one_over_n() {
         r0: 1e3,
         dt: 1e-3,
     };
-    let mut rls = Rls::new([0.0; 3], [10.0; 3], cfg).unwrap();
+    let rls = Rls::new([0.0; 3], [10.0; 3], cfg).unwrap();
+    let mut st = rls.initial_state();
     for k in 0..200_000 {
         let t = k as f64 * 1e-3;
         let phi = [100.0 * (3.0 * t).sin(), 100.0 * (5.1 * t).cos(), 100.0];
-        rls.update(phi, 1.0);
+        rls.process(&mut st, (phi, 1.0));
     }
-    assert!(rls.is_frozen());
+    assert!(st.is_frozen());
 }
 
 /// Non-finite samples skip the tick: θ̂ and P are unchanged.
@@ -191,11 +194,12 @@ fn rls_ignores_non_finite_samples() {
         r0: 100.0,
         dt: 1e-3,
     };
-    let mut rls = Rls::new([1.0; 2], [1.0; 2], cfg).unwrap();
-    let before = rls;
-    assert_eq!(rls.update([f64::NAN, 1.0], 1.0), 0.0);
-    assert_eq!(rls.update([1.0, 1.0], f64::INFINITY), 0.0);
-    assert_eq!(rls, before);
+    let rls = Rls::new([1.0; 2], [1.0; 2], cfg).unwrap();
+    let mut st = rls.initial_state();
+    let before = st;
+    assert_eq!(rls.process(&mut st, ([f64::NAN, 1.0], 1.0)), 0.0);
+    assert_eq!(rls.process(&mut st, ([1.0, 1.0], f64::INFINITY)), 0.0);
+    assert_eq!(st, before);
     let e = Rls::new([0.0; 2], [1.0; 2], RlsConfig { lambda: 0.0, ..cfg }).unwrap_err();
     assert!(matches!(e, RlsError::LambdaNotPositive { .. }));
     let e = Rls::new([0.0; 2], [100.0; 2], cfg).unwrap_err();
@@ -218,20 +222,22 @@ fn plant_holds_on_non_finite_input() {
 fn f32_identification_runs() {
     let p = table(2);
     let mut plant = ChPlant::new(p);
-    let mut reg = FilteredRegressor::new(2500.0_f32, 2e-5).unwrap();
+    let reg = FilteredRegressor::new(2500.0_f32, 2e-5).unwrap();
+    let mut rs = FilteredRegressorState::default();
     let cfg = RlsConfig {
         lambda: 0.1_f32,
         r0: 1e-2,
         dt: 2e-5,
     };
-    let mut rls = Rls::new([1e-2_f32, 1e-1, 1.5e-3], [1e-4; 3], cfg).unwrap();
+    let rls = Rls::new([1e-2_f32, 1e-1, 1.5e-3], [1e-4; 3], cfg).unwrap();
+    let mut st = rls.initial_state();
     for k in 0..1_500_000 {
         let u = tri(32.0, 2500, k);
         let x = plant.step(u);
-        let f = reg.tick(u as f32, x as f32);
-        rls.update(f.phi, f.z);
+        let f = reg.process(&mut rs, (u as f32, x as f32));
+        rls.process(&mut st, (f.phi, f.z));
     }
-    let th = rls.theta();
+    let th = st.theta();
     let err = p.max_rel_error([th[0] as f64, th[1] as f64, th[2] as f64]);
     assert!(th.iter().all(|v| v.is_finite()));
     assert!(err < 0.02, "{err}");
@@ -247,12 +253,13 @@ fn f32_compensator_tracks_matched_plant() {
     let p = table(2);
     let [a, b, g] = p.theta();
     let c32 = afc_core::ChCoefficients::from_ch(a as f32, b as f32, g as f32).unwrap();
-    let mut comp = HysteresisCompensator::new(c32, 0.0);
+    let comp = HysteresisCompensator::new(c32);
+    let mut cs = afc_core::HysteresisCompensatorState::new(0.0);
     let mut plant = ChPlant::new(p);
     let mut worst = 0.0_f64;
     for k in 0..100_000 {
         let r = tri(5.0, 2500, k);
-        let u = comp.tick(r as f32);
+        let u = comp.process(&mut cs, r as f32);
         let x = plant.step(u as f64);
         if k >= 90_000 {
             worst = worst.max((r - x).abs());
@@ -265,27 +272,27 @@ fn f32_compensator_tracks_matched_plant() {
 /// the previous value (no motion that step) and the outputs stay finite.
 #[test]
 fn filtered_regressor_ignores_non_finite_samples() {
-    let mut reg = FilteredRegressor::new(2500.0, TS).unwrap();
+    let reg = FilteredRegressor::new(2500.0, TS).unwrap();
+    let mut rs = FilteredRegressorState::default();
     for k in 0..100 {
-        reg.tick(k as f64 * 0.01, k as f64 * 0.0015);
+        reg.process(&mut rs, (k as f64 * 0.01, k as f64 * 0.0015));
     }
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        let f = reg.tick(bad, bad);
+        let f = reg.process(&mut rs, (bad, bad));
         assert!(f.z.is_finite() && f.phi.iter().all(|v| v.is_finite()));
     }
-    let f = reg.tick(1.0, 0.15);
+    let f = reg.process(&mut rs, (1.0, 0.15));
     assert!(f.z.is_finite() && f.phi.iter().all(|v| v.is_finite()));
 }
 
 /// The adaptive loop of the paper on the Table I 5 µm plant (5 µm @ 5 Hz triangle reference,
 /// generic start θ̂(0) = (1e-2, 1e-1, 1.5e-3), λ = 0.2/s, P(0) = 1e-4·I, R0 = 10‖P(0)‖), `s`
-/// seconds, proposing every `every` ticks: the block and `max |r(k) − x(k+1)|` over the last
-/// reference period (µm).
-fn adaptive_run(every: u32, s: f64) -> (AdaptiveCompensator<f64>, f64) {
+/// seconds, proposing every `every` ticks: the block, its state and `max |r(k) − x(k+1)|`
+/// over the last reference period (µm).
+fn adaptive_run(every: u32, s: f64) -> (AdaptiveCompensator<f64>, AdaptiveState<f64>, f64) {
     let theta0 = [1e-2, 1e-1, 1.5e-3];
     let comp = afc_core::HysteresisCompensator::new(
         ChCoefficients::from_ch(theta0[0], theta0[1], theta0[2]).unwrap(),
-        0.0,
     );
     let cfg = RlsConfig {
         lambda: 0.2,
@@ -296,18 +303,19 @@ fn adaptive_run(every: u32, s: f64) -> (AdaptiveCompensator<f64>, f64) {
         FilteredRegressor::new(2500.0, TS).unwrap(),
         Rls::new(theta0, [1e-4; 3], cfg).unwrap(),
     );
-    let mut ad = AdaptiveCompensator::new(comp, id, every).unwrap();
+    let ad = AdaptiveCompensator::new(comp, id, every).unwrap();
+    let mut st = ad.initial_state(0.0);
     let mut plant = ChPlant::new(table(2));
     let n = (s / TS).round() as usize;
     let (mut x, mut worst) = (0.0, 0.0_f64);
     for k in 0..n {
         let r = tri(5.0, 2500, k);
-        x = plant.step(ad.tick(r, x));
+        x = plant.step(ad.process(&mut st, (r, x)));
         if k >= n - 10_000 {
             worst = worst.max((r - x).abs());
         }
     }
-    (ad, worst)
+    (ad, st, worst)
 }
 
 /// The decision of `adaptive`: proposing θ̂ every 50 ticks (1 ms) instead of every tick changes
@@ -319,8 +327,8 @@ fn adaptive_run(every: u32, s: f64) -> (AdaptiveCompensator<f64>, f64) {
 /// reproduction). Observed after 20 s: 5.8e-6 and 9e-6 µm.
 #[test]
 fn propose_every_50_ticks_matches_every_tick() {
-    let (a1, e1) = adaptive_run(1, 20.0);
-    let (a50, e50) = adaptive_run(DEFAULT_PROPOSE_EVERY, 20.0);
+    let (_, a1, e1) = adaptive_run(1, 20.0);
+    let (_, a50, e50) = adaptive_run(DEFAULT_PROPOSE_EVERY, 20.0);
     let d: f64 = a1
         .theta()
         .iter()
@@ -337,14 +345,14 @@ fn propose_every_50_ticks_matches_every_tick() {
 /// identification) and keeps its set in between.
 #[test]
 fn adaptive_compensator_proposes_on_every_kth_tick_only() {
-    let (mut ad, _) = adaptive_run(3, 0.24); // 12 000 ticks: a proposal was the last tick
+    let (ad, mut st, _) = adaptive_run(3, 0.24); // 12 000 ticks: a proposal was the last tick
     let mut x = 0.0;
     let mut plant = ChPlant::new(table(2));
-    let mut before = ad.compensator().coefficients();
+    let mut before = st.compensator().coefficients();
     for k in 1..=30 {
-        x = plant.step(ad.tick(tri(5.0, 2500, k), x));
-        let now = ad.compensator().coefficients();
-        let [a, b, g] = ad.theta();
+        x = plant.step(ad.process(&mut st, (tri(5.0, 2500, k), x)));
+        let now = st.compensator().coefficients();
+        let [a, b, g] = st.theta();
         if k % 3 == 0 {
             assert_eq!(now, ChCoefficients::from_ch(a, b, g).unwrap(), "tick {k}");
         } else {
@@ -352,7 +360,7 @@ fn adaptive_compensator_proposes_on_every_kth_tick_only() {
         }
         before = now;
     }
-    let e = AdaptiveCompensator::new(*ad.compensator(), *ad.identifier(), 0).unwrap_err();
+    let e = AdaptiveCompensator::new(*ad.initial_compensator(), *ad.identifier(), 0).unwrap_err();
     assert!(std::format!("{e}").contains("propose_every >= 1"), "{e}");
 }
 
@@ -365,7 +373,8 @@ fn filtered_regressor_equals_lowpass_of_step_quotients() {
     let p = table(2);
     let mut plant = ChPlant::new(p);
     let lp = FirstOrderLowpass::new(2500.0, TS).unwrap();
-    let mut reg = FilteredRegressor::from_lowpass(lp, TS).unwrap();
+    let reg = FilteredRegressor::from_lowpass(lp, TS).unwrap();
+    let mut rs = FilteredRegressorState::default();
     let mut st = [afc_core::Df2tState::default(); 4];
     let (mut u0, mut x0) = (0.0, 0.0);
     let mut worst = [0.0_f64; 4];
@@ -373,7 +382,7 @@ fn filtered_regressor_equals_lowpass_of_step_quotients() {
     for k in 0..50_000 {
         let u = tri(32.0, 2500, k) + 0.3 * (k as f64 * 0.01).sin();
         let x = plant.step(u);
-        let f = reg.tick(u, x);
+        let f = reg.process(&mut rs, (u, x));
         let (du, um, xm) = (u - u0, 0.5 * (u + u0), 0.5 * (x + x0));
         let raw = [
             (x - x0) / TS,
@@ -411,7 +420,8 @@ fn rls_matches_literal_full_matrix_euler_step() {
         r0: 100.0,
         dt: 1e-3,
     };
-    let mut rls = Rls::new([0.0; 3], [10.0, 5.0, 1.0], cfg).unwrap();
+    let rls = Rls::new([0.0; 3], [10.0, 5.0, 1.0], cfg).unwrap();
+    let mut st = rls.initial_state();
     let (mut th, mut p) = (
         [0.0_f64; 3],
         [[10.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 1.0]],
@@ -425,7 +435,7 @@ fn rls_matches_literal_full_matrix_euler_step() {
             1.0 + 0.2 * (0.7 * t).sin(),
         ];
         let z: f64 = phi.iter().zip(theta).map(|(a, b)| a * b).sum();
-        let eps = rls.update(phi, z);
+        let eps = rls.process(&mut st, (phi, z));
         // literal: ε = (z − θ̂ᵀφ)/m², θ̂ += dt P ε φ, P += dt (λP − Pφφᵀ P/m²)
         let g: [f64; 3] = core::array::from_fn(|i| (0..3).map(|j| p[i][j] * phi[j]).sum());
         let m2 = 1.0 + (0..3).map(|i| phi[i] * g[i]).sum::<f64>();
@@ -439,12 +449,12 @@ fn rls_matches_literal_full_matrix_euler_step() {
         // ε = (z − θ̂ᵀφ)/m² is a difference of O(1) terms: compared absolutely
         assert!((eps - e).abs() <= 1e-12, "tick {k}: {eps} vs {e}");
     }
-    let c = rls.covariance();
+    let c = st.covariance();
     for i in 0..3 {
         assert!(
-            (rls.theta()[i] - th[i]).abs() < 1e-10,
+            (st.theta()[i] - th[i]).abs() < 1e-10,
             "{:?} vs {th:?}",
-            rls.theta()
+            st.theta()
         );
         for j in 0..3 {
             assert_eq!(c[i][j], c[j][i]);

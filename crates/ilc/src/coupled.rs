@@ -36,7 +36,7 @@
 //!   `e_i = 0`: the axis' controller holds, the loop keeps running (the one test at entry,
 //!   per axis a compare and a select).
 //! * Inside, the controllers, the period ring and the FIRs run their unchecked ticks
-//!   ([`afc_core::SosCascade::step_summing`], [`afc_core::Fir::step`]); at exit one
+//!   ([`afc_core::SosCascade::process_unchecked_summing`], [`afc_core::Fir::process_unchecked`]); at exit one
 //!   finiteness test of `Σ new controller registers + u_x + u_y` vouches for everything the
 //!   tick wrote (a non-finite command `v_i` makes its controller's registers non-finite; a
 //!   non-finite decoupler input or an overflowing dot product makes `u_df,i`, hence `u_i`,
@@ -202,8 +202,8 @@ impl<F: Float, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M,
     /// let lp = CoupledLoop::<f32, 2, 0, 4>::new([c, c], [d, d], DecouplerForm::Causal, [ff, ff])
     ///     .unwrap();
     /// let mut s = CoupledLoopState::default();
-    /// assert_eq!(lp.tick(&mut s, [0.5, 0.0]), [1.0, 2.0]); // v = [1, 2], u_df = 0
-    /// assert_eq!(lp.tick(&mut s, [0.5, 0.0]), [0.0, 1.5]); // u_df = 0.5 · [2, 1]
+    /// assert_eq!(lp.process(&mut s, [0.5, 0.0]), [1.0, 2.0]); // v = [1, 2], u_df = 0
+    /// assert_eq!(lp.process(&mut s, [0.5, 0.0]), [0.0, 1.5]); // u_df = 0.5 · [2, 1]
     /// let short = Playback::new(&[1.0; 3]).unwrap();
     /// assert!(CoupledLoop::<f32, 2, 0, 4>::new([c, c], [d, d], DecouplerForm::Causal, [ff, short])
     ///     .is_err());
@@ -277,15 +277,15 @@ impl<F: Float, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M,
     /// One tick of both axes: the measured outputs `[y_x, y_y]` (µm) in, the plant commands
     /// `[u_x, u_y]` (V) out. Never fails; non-finite policy in the module docs.
     #[inline]
-    pub fn tick(&self, state: &mut CoupledLoopState<F, M, L>, y: [F; 2]) -> [F; 2] {
+    pub fn process(&self, state: &mut CoupledLoopState<F, M, L>, y: [F; 2]) -> [F; 2] {
         let ([ff_x, ff_y], [pb_x, pb_y]) = (&self.feedforward, &mut state.feedforward);
         let ([c_x, c_y], [s_x, s_y]) = (&self.feedback, &mut state.feedback);
         let ([d_x, d_y], [f_x, f_y]) = (&self.decoupler, &mut state.decoupler);
         let [y_x, y_y] = y;
         let e_x = finite_or_zero(ff_x.next(pb_x) - y_x);
         let e_y = finite_or_zero(ff_y.next(pb_y) - y_y);
-        let (v_x, sum) = c_x.step(s_x, e_x);
-        let (v_y, sum) = c_y.step_summing(s_y, e_y, sum);
+        let (v_x, sum) = c_x.process_unchecked(s_x, e_x);
+        let (v_y, sum) = c_y.process_unchecked_summing(s_y, e_y, sum);
         // D_x is fed with the y axis' command, D_y with the x axis'
         let [w_y, w_x] = state.ring.push(self.delay, [v_y, v_x]);
         let u_x = v_x - decouple(d_x, f_x, w_y);
@@ -299,11 +299,11 @@ impl<F: Float, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M,
     }
 }
 
-/// One unchecked decoupler tick ([`Fir::step`]), out of line: inlined twice into the tick,
+/// One unchecked decoupler tick ([`Fir::process_unchecked`]), out of line: inlined twice into the tick,
 /// LLVM unrolls both 60-tap dot products completely and spills the taps to the stack.
 #[inline(never)]
 fn decouple<F: Float, const M: usize>(fir: &Fir<F, M>, state: &mut FirState<F, M>, x: F) -> F {
-    fir.step(state, x)
+    fir.process_unchecked(state, x)
 }
 
 /// `x` if finite, else 0 (a compare and a select).
@@ -324,6 +324,6 @@ impl<F: Float, const M: usize, const L: usize, const N: usize>
 {
     #[inline(always)]
     fn process(&self, state: &mut CoupledLoopState<F, M, L>, y: [F; 2]) -> [F; 2] {
-        self.tick(state, y)
+        CoupledLoop::process(self, state, y)
     }
 }

@@ -218,6 +218,19 @@ impl<F: Float, const M: usize, const L: usize> FirDecoupler<F, M, L> {
         let [x] = state.ring.push(self.delay, [v]);
         self.fir.process(&mut state.fir, x)
     }
+
+    /// Runs `input` into `output` (`min(len)` samples), exactly [`process`](Self::process)
+    /// sample by sample (e.g. a DMA buffer).
+    pub fn process_block(
+        &self,
+        state: &mut DecouplerState<F, M, L>,
+        input: &[F],
+        output: &mut [F],
+    ) {
+        for (u, &v) in output.iter_mut().zip(input) {
+            *u = self.process(state, v);
+        }
+    }
 }
 
 /// The tick in the shape of every run-time block ([`afc_core::process`]): the other axis'
@@ -228,6 +241,10 @@ impl<F: Float, const M: usize, const L: usize>
     #[inline(always)]
     fn process(&self, state: &mut DecouplerState<F, M, L>, v: F) -> F {
         FirDecoupler::process(self, state, v)
+    }
+
+    fn block(&self, state: &mut DecouplerState<F, M, L>, v: &[F], u: &mut [F]) {
+        self.process_block(state, v, u);
     }
 }
 

@@ -88,7 +88,7 @@ pub enum GapPhasor {
     Own,
 }
 
-/// The order of work of [`AfcBank::tick`]: from which exact phasors it starts and how many
+/// The order of work of [`AfcBank::process`]: from which exact phasors it starts and how many
 /// gap rotations take it to each channel (type docs, "One oscillator, rotations"). A code
 /// generator that reproduces the tick outside Rust (`nanoservo export --format c-module`)
 /// follows this plan to get the same bits.
@@ -222,7 +222,7 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
     ///     AfcChannel::from_period(3, 200, 1.821e-3, -1.713e-3)?,
     /// ])?;
     /// let mut state = AfcBankState::new();
-    /// let u = bank.tick(&mut state, 1.0); // e(0) = 1 µm: u(0) = Σ λ cos θ
+    /// let u = bank.process(&mut state, 1.0); // e(0) = 1 µm: u(0) = Σ λ cos θ
     /// assert!((u - (2.452e-3 + 1.821e-3)).abs() < 1e-9);
     /// assert!(AfcBank::<f32, 2>::new(&[AfcChannel::from_period(3, 200, 1e-3, 0.0)?, AfcChannel::from_period(1, 200, 1e-3, 0.0)?]).is_err());
     /// # Ok(()) }
@@ -443,9 +443,9 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
     /// overflow of some `p`, `q` or of their sum, from huge finite errors), every `p`, `q` is
     /// reset to 0 and the tick outputs 0.
     #[inline]
-    pub fn tick(&self, state: &mut AfcBankState<F, N>, e: F) -> F {
+    pub fn process(&self, state: &mut AfcBankState<F, N>, e: F) -> F {
         let learn = state.learning;
-        let u = self.tick_unchecked(state, finite_or_zero(e), learn);
+        let u = self.process_unchecked(state, finite_or_zero(e), learn);
         if u.is_finite() {
             u
         } else {
@@ -459,7 +459,7 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
     /// finite; a non-finite result means an overflow the caller must handle (a controller
     /// checks all its blocks at once).
     #[inline(always)]
-    pub fn tick_unchecked(&self, state: &mut AfcBankState<F, N>, e: F, learn: bool) -> F {
+    pub fn process_unchecked(&self, state: &mut AfcBankState<F, N>, e: F, learn: bool) -> F {
         if self.uniform_plain & state.all_enabled {
             if learn {
                 self.run_uniform::<true>(state, e)

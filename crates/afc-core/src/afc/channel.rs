@@ -170,7 +170,7 @@ impl<F: Float> AfcChannel<F> {
     /// Order: learn from `e(k)`, then output from the updated `p(k)`, `q(k)`, then advance
     /// `k` (module docs). O(1), never panics; non-finite `e` is treated as 0.
     #[inline]
-    pub fn tick(&self, state: &mut AfcChannelState<F>, e: F) -> F {
+    pub fn process(&self, state: &mut AfcChannelState<F>, e: F) -> F {
         let (c, s) = self.cos_sin(state);
         let u = if self.learning.is_plain() {
             self.learning

@@ -98,7 +98,7 @@ fn eq14_mismatch<F: Float>(h: u32, m: u32, lambda: f64, theta: f64, seed: u64) -
     let (mut max_diff, mut max_u) = (0.0f64, 0.0f64);
     for _ in 0..10_000 {
         let e = rng.next();
-        let u_tv = ch.tick(&mut st, c(e)).to_f64().unwrap();
+        let u_tv = ch.process(&mut st, c(e)).to_f64().unwrap();
         let u_lti = lti.step(e);
         max_diff = max_diff.max((u_tv - u_lti).abs());
         max_u = max_u.max(u_lti.abs());
@@ -138,7 +138,7 @@ fn bank_equals_sum_of_eq14_filters_table5_f64() {
     let (mut max_diff, mut max_u) = (0.0f64, 0.0f64);
     for _ in 0..10_000 {
         let e = rng.next();
-        let u = bank.tick(&mut st, e);
+        let u = bank.process(&mut st, e);
         let u_lti: f64 = ltis.iter_mut().map(|f| f.step(e)).sum();
         max_diff = max_diff.max((u - u_lti).abs());
         max_u = max_u.max(u_lti.abs());
@@ -171,11 +171,11 @@ fn check_bank_equals_independent_channels<F: Float + Debug>(tol: f64) {
         let (mut max_diff, mut max_u) = (0.0f64, 0.0f64);
         for _ in 0..20_000 {
             let e: F = c(rng.next());
-            let u = bank.tick(&mut st, e).to_f64().unwrap();
+            let u = bank.process(&mut st, e).to_f64().unwrap();
             let want: f64 = channels
                 .iter()
                 .zip(ind.iter_mut())
-                .map(|(ch, s)| ch.tick(s, e).to_f64().unwrap())
+                .map(|(ch, s)| ch.process(s, e).to_f64().unwrap())
                 .sum();
             max_diff = max_diff.max((u - want).abs());
             max_u = max_u.max(want.abs());
@@ -209,7 +209,7 @@ fn check_impulse_response_closed_form<F: Float + Debug>(tol: f64) {
     let wt = TAU * 7.0 / 97.0;
     let mut st = AfcChannelState::new();
     for n in 0..500 {
-        let u = ch.tick(&mut st, c(if n == 0 { 1.0 } else { 0.0 }));
+        let u = ch.process(&mut st, c(if n == 0 { 1.0 } else { 0.0 }));
         let h = lambda * (wt * n as f64 - theta).cos();
         assert!(
             (u.to_f64().unwrap() - h).abs() < tol,
@@ -280,8 +280,8 @@ fn bank_phase_error<const N: usize>(t: &[(u32, f64); N], h_index: usize, ticks: 
     sin_st.pq[h_index] = [0.0, 1.0];
     let mut max_err = 0.0f64;
     for k in 0..ticks {
-        let co = f64::from(bank.tick(&mut cos_st, 0.0));
-        let si = f64::from(bank.tick(&mut sin_st, 0.0));
+        let co = f64::from(bank.process(&mut cos_st, 0.0));
+        let si = f64::from(bank.process(&mut sin_st, 0.0));
         let (es, ec) = (TAU * ((h * k) % 200) as f64 / 200.0).sin_cos();
         let err = (si * ec - co * es).atan2(co * ec + si * es).abs();
         max_err = max_err.max(err);
@@ -351,7 +351,7 @@ fn check_convergence<F: Float + Debug>(lambda: f64, harmonic: u32, period: u32) 
         let d = amp * (wt * k as f64 + phi).cos();
         let e = c::<F>(d) - u_prev;
         e_abs.push(e.to_f64().unwrap().abs());
-        u_prev = ch.tick(&mut st, e);
+        u_prev = ch.process(&mut st, e);
     }
     let window_max = |from: usize| {
         e_abs
@@ -383,7 +383,7 @@ fn afc_cancels_sinusoid_with_unit_gain_plant_theta_zero_within_derived_time_f32(
 fn learn_bank<F: Float, const N: usize>(bank: &AfcBank<F, N>, st: &mut AfcBankState<F, N>) {
     let mut rng = Rng(7);
     for _ in 0..500 {
-        bank.tick(st, c(rng.next()));
+        bank.process(st, c(rng.next()));
     }
 }
 
@@ -402,7 +402,10 @@ fn check_bank_disable<F: Float + Debug>() {
     assert_eq!(st.is_enabled(1), Some(false));
     for _ in 0..123 {
         // a disabled channel outputs 0 and does not learn
-        assert_eq!(bank.tick(&mut st, c(0.5)), only0.tick(&mut st0, c(0.5)));
+        assert_eq!(
+            bank.process(&mut st, c(0.5)),
+            only0.process(&mut st0, c(0.5))
+        );
     }
     assert_eq!(st.coefficients(1).unwrap(), held);
     // re-enabled, it resumes with its kept p, q, in phase (its phase ran on)
@@ -414,8 +417,8 @@ fn check_bank_disable<F: Float + Debug>() {
         chans[1].skip(&mut ind);
     }
     st0.set_learning(false);
-    let u = bank.tick(&mut st, F::zero());
-    let want = only0.tick(&mut st0, F::zero()) + chans[1].tick_frozen(&mut ind);
+    let u = bank.process(&mut st, F::zero());
+    let want = only0.process(&mut st0, F::zero()) + chans[1].tick_frozen(&mut ind);
     assert!((u - want).abs() <= c::<F>(1e-6) * u.abs().max(F::one()));
     assert!(held.0.abs() + held.1.abs() > F::zero());
     assert!(st.set_enabled(2, true).is_err());
@@ -447,7 +450,7 @@ fn check_bank_reset<F: Float + Debug>() {
     assert!((0..11).all(|i| st.amplitude(i).unwrap() == F::zero()));
     assert_eq!((st.base_count, st.gap_count), phase);
     assert_eq!(st.is_enabled(5), Some(false));
-    assert_eq!(bank.tick(&mut st, F::zero()), F::zero());
+    assert_eq!(bank.process(&mut st, F::zero()), F::zero());
 }
 
 #[test]
@@ -469,15 +472,19 @@ fn check_bank_freeze<F: Float + Debug>() {
     let before = st;
     let mut max_u = F::zero();
     for _ in 0..400 {
-        max_u = max_u.max(bank.tick(&mut st, c(3.0)).abs());
+        max_u = max_u.max(bank.process(&mut st, c(3.0)).abs());
     }
     // p, q held exactly (no learning, no leakage) while the output continues
     assert_eq!(st.pq, before.pq);
     assert!(max_u > F::zero());
     // frozen output over a period (200 ticks) repeats what it was
     let mut st2 = st;
-    let u0: Vec<F> = (0..200).map(|_| bank.tick(&mut st2, F::zero())).collect();
-    let u1: Vec<F> = (0..200).map(|_| bank.tick(&mut st2, F::zero())).collect();
+    let u0: Vec<F> = (0..200)
+        .map(|_| bank.process(&mut st2, F::zero()))
+        .collect();
+    let u1: Vec<F> = (0..200)
+        .map(|_| bank.process(&mut st2, F::zero()))
+        .collect();
     for (a, b) in u0.iter().zip(&u1) {
         assert!((*a - *b).abs() <= c::<F>(1e-6) * max_u);
     }
@@ -502,8 +509,8 @@ fn check_clamp<F: Float + Debug>() {
     // a saturated actuator: a large error for a long time winds an unclamped bank up
     for k in 0..20_000 {
         let e = c::<F>(if (k / 100) % 2 == 0 { 100.0 } else { -100.0 });
-        max_u = max_u.max(bank.tick(&mut st, e).to_f64().unwrap().abs());
-        unclamped.tick(&mut st_u, e);
+        max_u = max_u.max(bank.process(&mut st, e).to_f64().unwrap().abs());
+        unclamped.process(&mut st_u, e);
         for i in 0..11 {
             assert!(st.amplitude(i).unwrap().to_f64().unwrap() <= max * (1.0 + 1e-6));
         }
@@ -531,7 +538,7 @@ fn check_leakage<F: Float + Debug>() {
     let before = st;
     let n = 1000;
     for _ in 0..n {
-        bank.tick(&mut st, F::zero());
+        bank.process(&mut st, F::zero());
     }
     let factor = (1.0 - sigma).powi(n);
     for (a, b) in st.pq.iter().zip(&before.pq) {
@@ -543,7 +550,7 @@ fn check_leakage<F: Float + Debug>() {
     // leakage bounds wind-up: |(p, q)| ≤ λ max|e| / σ under a constant saturated error
     let mut st = AfcBankState::new();
     for _ in 0..50_000 {
-        bank.tick(&mut st, c(100.0));
+        bank.process(&mut st, c(100.0));
     }
     for i in 0..11 {
         let a = st.amplitude(i).unwrap().to_f64().unwrap();
@@ -569,12 +576,12 @@ fn check_non_finite_policy<F: Float + Debug>() {
     let ch = channel::<F>(3, 200, 0.01, 0.5);
     let mut st = AfcChannelState::new();
     for k in 0..37 {
-        ch.tick(&mut st, c((k as f64 * 0.3).sin()));
+        ch.process(&mut st, c((k as f64 * 0.3).sin()));
     }
     for bad in [F::nan(), F::infinity(), F::neg_infinity()] {
         let before = st;
         let mut frozen = st;
-        let u = ch.tick(&mut st, bad);
+        let u = ch.process(&mut st, bad);
         // treated as e = 0: no learning, output as if frozen
         assert_eq!((st.p(), st.q()), (before.p(), before.q()));
         assert_eq!(u, ch.tick_frozen(&mut frozen));
@@ -583,23 +590,23 @@ fn check_non_finite_policy<F: Float + Debug>() {
     // a huge finite e that overflows p, q: the channel is reset and outputs 0
     let big = channel::<F>(3, 200, 4.0, 0.0);
     let mut st = AfcChannelState::new();
-    big.tick(&mut st, c(1.0));
-    let u = big.tick(&mut st, F::max_value());
+    big.process(&mut st, c(1.0));
+    let u = big.process(&mut st, F::max_value());
     assert_eq!((u, st.p(), st.q()), (F::zero(), F::zero(), F::zero()));
     // with leakage, a NaN sample is an e = 0 tick: p, q decay by (1 − σ)
     let leaky = ch.with_learning(ch.learning().with_leakage(c(0.5)).unwrap());
     let mut st = AfcChannelState::new();
-    leaky.tick(&mut st, F::one());
+    leaky.process(&mut st, F::one());
     let p0 = st.p();
-    leaky.tick(&mut st, F::nan());
+    leaky.process(&mut st, F::nan());
     assert_eq!(st.p(), p0 * c(0.5));
     // a bank never lets NaN through, and an overflow resets it
     let bank = table5::<F>();
     let mut bst = AfcBankState::new();
     learn_bank(&bank, &mut bst);
-    assert!(bank.tick(&mut bst, F::nan()).is_finite() && bst.is_finite());
+    assert!(bank.process(&mut bst, F::nan()).is_finite() && bst.is_finite());
     for _ in 0..3 {
-        assert!(bank.tick(&mut bst, F::max_value()).is_finite() && bst.is_finite());
+        assert!(bank.process(&mut bst, F::max_value()).is_finite() && bst.is_finite());
     }
 }
 

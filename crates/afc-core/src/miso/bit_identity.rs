@@ -1,4 +1,4 @@
-//! Bit-level regression of [`MisoController::tick`]: digests of every output and of the final
+//! Bit-level regression of [`MisoController::process`]: digests of every output and of the final
 //! learned state, recorded from the tick of commit 1fbe510 (each bank evaluating and rotating
 //! its own phasor), for the AFC-DISO paper's bank layouts (Table 5: one shared bank at
 //! harmonics 1, 3, …, 21; Table 6: harmonics 1, 3, 5, 7, 9, 21 and 11, …, 19 per actuator)
@@ -156,7 +156,7 @@ fn run<
             disturb_state(&mut st, k, ctl.chains().len(), &mut rng);
         }
         let e = error(k, &mut rng);
-        let out = ctl.tick(&mut st, e);
+        let out = ctl.process(&mut st, e);
         cov.non_finite += usize::from(!out.error_was_finite);
         cov.clipped += usize::from(out.saturated.iter().any(|&s| s));
         // only a recovery clears the integrating controller's registers after a nonzero error

@@ -84,10 +84,10 @@ fn tick_equals_the_block_diagram_composed_by_hand() {
             .collect();
         for k in 0..3000 {
             let e = error(k);
-            let out = ctl.tick(&mut st, e);
-            let a_s = shared.tick(&mut s_shared, e);
+            let out = ctl.process(&mut st, e);
+            let a_s = shared.process(&mut s_shared, e);
             for (i, (chain, (sc, sn, sb))) in chains.iter().zip(parts.iter_mut()).enumerate() {
-                let a_i = chain.bank().tick(sb, e);
+                let a_i = chain.bank().process(sb, e);
                 let at =
                     |inj: Injection, a: f64, want: Injection| if inj == want { a } else { 0.0 };
                 // the tick adds both banks' addends first, then to the signal
@@ -124,7 +124,7 @@ fn banks_freeze_for_the_tick_after_their_actuator_clipped() {
         let e = 3.0 * error(k);
         let was = [st.saturated(0).unwrap(), st.saturated(1).unwrap()];
         let before = st;
-        let out = ctl.tick(&mut st, e);
+        let out = ctl.process(&mut st, e);
         let moved = |x: Option<(f64, f64)>, y: Option<(f64, f64)>| x != y;
         let own0 = moved(
             st.chain(0).unwrap().bank().coefficients(0),
@@ -171,8 +171,8 @@ fn conditional_integration_stops_the_integrator_at_the_limit() {
     let (on, off) = (make(true), make(false));
     let (mut s_on, mut s_off) = (on.new_state(), off.new_state());
     for _ in 0..500 {
-        on.tick(&mut s_on, 1.0);
-        off.tick(&mut s_off, 1.0);
+        on.process(&mut s_on, 1.0);
+        off.process(&mut s_off, 1.0);
     }
     let reg = |s: &MisoState<f64, 1, 2, 2, 0, 0>| s.chain(0).unwrap().controller().max_abs();
     assert!(reg(&s_on) < 10.0, "{}", reg(&s_on));
@@ -180,10 +180,10 @@ fn conditional_integration_stops_the_integrator_at_the_limit() {
     // reverse the error: the clamped loop leaves the limit at once, the wound-up one does not
     let (mut k_on, mut k_off) = (None, None);
     for k in 0..500 {
-        if on.tick(&mut s_on, -1.0).commands[0] < 2.0 && k_on.is_none() {
+        if on.process(&mut s_on, -1.0).commands[0] < 2.0 && k_on.is_none() {
             k_on = Some(k);
         }
-        if off.tick(&mut s_off, -1.0).commands[0] < 2.0 && k_off.is_none() {
+        if off.process(&mut s_off, -1.0).commands[0] < 2.0 && k_off.is_none() {
             k_off = Some(k);
         }
     }
@@ -195,7 +195,7 @@ fn conditional_integration_stops_the_integrator_at_the_limit() {
     let (mut a, mut b) = (on.new_state(), off.new_state());
     for k in 0..2000 {
         let e = 0.01 * error(k);
-        assert_eq!(on.tick(&mut a, e), off.tick(&mut b, e));
+        assert_eq!(on.process(&mut a, e), off.process(&mut b, e));
     }
 }
 
@@ -216,21 +216,21 @@ fn non_finite_error_is_zero_and_overflow_clears_the_state() {
             9 => f64::NEG_INFINITY,
             _ => error(k),
         };
-        let out = ctl.tick(&mut st, e);
-        let want = ctl.tick(&mut zeroed, if e.is_finite() { e } else { 0.0 });
+        let out = ctl.process(&mut st, e);
+        let want = ctl.process(&mut zeroed, if e.is_finite() { e } else { 0.0 });
         assert_eq!(out.commands, want.commands);
         assert_eq!(out.error_was_finite, e.is_finite());
     }
     let mut st = ctl.new_state();
     for _ in 0..5 {
-        let out = ctl.tick(&mut st, f64::MAX);
+        let out = ctl.process(&mut st, f64::MAX);
         assert!(st.is_finite() && out.commands.iter().all(|u| u.is_finite()));
     }
     // the overflow tick: cleared, the clamped zero (0.25 for the first actuator's [0.25, 3])
     let mut st = ctl.new_state();
     let mut overflowed = false;
     for _ in 0..50 {
-        let out = ctl.tick(&mut st, 1e306);
+        let out = ctl.process(&mut st, 1e306);
         if out.afc == [0.0; 3] && out.commands[0] == 0.25 && out.commands[1] == 0.0 {
             overflowed = true;
             assert_eq!(st.chain(1).unwrap().controller(), &SosState::default());
@@ -258,7 +258,7 @@ fn cast_to_f32_gives_the_same_commands_within_f32_rounding() {
     let mut max_rel = 0.0f64;
     for k in 0..5000 {
         let e = error(k);
-        let (o64, o32) = (ctl.tick(&mut s64, e), c32.tick(&mut s32, e as f32));
+        let (o64, o32) = (ctl.process(&mut s64, e), c32.process(&mut s32, e as f32));
         for (x, y) in o64.commands.iter().zip(o32.commands) {
             max_rel = max_rel.max((x - f64::from(y)).abs() / x.abs().max(1.0));
         }

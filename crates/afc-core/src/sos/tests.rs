@@ -169,7 +169,7 @@ fn sos_block_equals_sample_by_sample_including_non_finite_samples() {
 fn sos_step_reports_the_register_sum_and_zero_input_output_leaves_state() {
     let sos = SosCascade::new(2.0, sections()).unwrap();
     let mut s = SosState::default();
-    let (y, check) = sos.step(&mut s, 1.0);
+    let (y, check) = sos.process_unchecked(&mut s, 1.0);
     let sum: f64 = s
         .sections()
         .iter()
@@ -181,7 +181,7 @@ fn sos_step_reports_the_register_sum_and_zero_input_output_leaves_state() {
     let z = sos.zero_input_output(&s);
     assert_eq!(s, before);
     let mut t = s;
-    assert_eq!(z, sos.step(&mut t, 0.0).0);
+    assert_eq!(z, sos.process_unchecked(&mut t, 0.0).0);
 }
 
 #[test]

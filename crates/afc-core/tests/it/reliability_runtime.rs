@@ -22,7 +22,9 @@
 //! Case counts are kept at 256 so the whole suite stays fast in release on 2 cores.
 
 use afc_core::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
-use afc_core::hysteresis_compensator::{ChCoefficients, CompensatorStatus, HysteresisCompensator};
+use afc_core::hysteresis_compensator::{
+    ChCoefficients, CompensatorStatus, HysteresisCompensator, HysteresisCompensatorState,
+};
 use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoState};
 use afc_core::playback::{Playback, PlaybackState};
 use afc_core::ptos::Ptos;
@@ -203,7 +205,7 @@ proptest! {
     fn saturation_output_is_within_limits_nan_to_clamped_zero(x in sample()) {
         for (lo, hi) in [(-2.0, 3.0), (0.5, 3.0), (-3.0, -0.5)] {
             let s = Saturation::new(lo, hi).unwrap();
-            let y = s.apply(x);
+            let y = s.process(&mut (), x);
             prop_assert!((lo..=hi).contains(&y));
             let want = if x.is_nan() { 0.0_f64.max(lo).min(hi) } else { x.max(lo).min(hi) };
             prop_assert_eq!(y.to_bits(), want.to_bits());
@@ -222,17 +224,17 @@ proptest! {
         }
         let (mut s, mut z) = (AfcChannelState::new(), AfcChannelState::new());
         for &e in &bad {
-            let u = ch.tick(&mut s, e);
+            let u = ch.process(&mut s, e);
             prop_assert!(u.is_finite() && s.p().is_finite() && s.q().is_finite());
             if limited {
                 prop_assert!(s.amplitude() <= 50.0 * (1.0 + 1e-12));
             }
-            prop_assert_eq!(u.to_bits(), ch.tick(&mut z, zeroed(e)).to_bits());
+            prop_assert_eq!(u.to_bits(), ch.process(&mut z, zeroed(e)).to_bits());
         }
         s = AfcChannelState::default();
         let mut fresh = AfcChannelState::new();
         for &e in &good {
-            prop_assert_eq!(ch.tick(&mut s, e).to_bits(), ch.tick(&mut fresh, e).to_bits());
+            prop_assert_eq!(ch.process(&mut s, e).to_bits(), ch.process(&mut fresh, e).to_bits());
         }
         prop_assert_eq!(s, fresh);
     }
@@ -246,15 +248,15 @@ proptest! {
         ]).unwrap();
         let (mut s, mut z) = (AfcBankState::new(), AfcBankState::new());
         for &e in &bad {
-            let u = bank.tick(&mut s, e);
+            let u = bank.process(&mut s, e);
             prop_assert!(u.is_finite());
             prop_assert!(s.is_finite());
-            prop_assert_eq!(u.to_bits(), bank.tick(&mut z, zeroed(e)).to_bits());
+            prop_assert_eq!(u.to_bits(), bank.process(&mut z, zeroed(e)).to_bits());
         }
         s = AfcBankState::default();
         let mut fresh = AfcBankState::new();
         for &e in &good {
-            prop_assert_eq!(bank.tick(&mut s, e).to_bits(), bank.tick(&mut fresh, e).to_bits());
+            prop_assert_eq!(bank.process(&mut s, e).to_bits(), bank.process(&mut fresh, e).to_bits());
         }
     }
 
@@ -266,19 +268,19 @@ proptest! {
         let ctl = miso(proposed);
         let (mut s, mut z) = (MisoState::new(), MisoState::new());
         for &e in &bad {
-            let o = ctl.tick(&mut s, e);
+            let o = ctl.process(&mut s, e);
             let [u_lp, u_up, ..] = o.commands;
             prop_assert!((-10.0..=10.0).contains(&u_lp) && (-1.0..=1.0).contains(&u_up));
             prop_assert!(o.afc.iter().all(|a| a.is_finite()));
             prop_assert_eq!(o.error_was_finite, e.is_finite());
             prop_assert!(s.is_finite());
-            let oz = ctl.tick(&mut z, zeroed(e));
+            let oz = ctl.process(&mut z, zeroed(e));
             prop_assert_eq!(o.commands.map(f64::to_bits), oz.commands.map(f64::to_bits));
         }
         s.reset();
         let mut fresh = MisoState::new();
         for &e in &good {
-            prop_assert_eq!(ctl.tick(&mut s, e), ctl.tick(&mut fresh, e));
+            prop_assert_eq!(ctl.process(&mut s, e), ctl.process(&mut fresh, e));
         }
         prop_assert_eq!(s, fresh);
     }
@@ -289,17 +291,18 @@ proptest! {
     ) {
         let k = ch_5um();
         let bound = k.w_h_bound();
-        let mut c = HysteresisCompensator::new(k, 0.0);
-        let mut held = HysteresisCompensator::new(k, 0.0);
+        let c = HysteresisCompensator::new(k);
+        let mut s = HysteresisCompensatorState::new(0.0);
+        let mut held = HysteresisCompensatorState::new(0.0);
         let mut last = 0.0;
         for &r in &rs {
-            let u = c.tick(r);
+            let u = c.process(&mut s, r);
             prop_assert!(u.is_finite());
-            prop_assert!(c.w_h().is_finite() && c.w_h().abs() <= bound);
+            prop_assert!(s.w_h().is_finite() && s.w_h().abs() <= bound);
             if r.is_finite() {
                 last = r;
             }
-            prop_assert_eq!(u.to_bits(), held.tick(last).to_bits());
+            prop_assert_eq!(u.to_bits(), c.process(&mut held, last).to_bits());
         }
     }
 
@@ -307,15 +310,16 @@ proptest! {
     fn hysteresis_compensator_refuses_non_finite_proposals_and_keeps_last_valid(
         a in sample(), b in sample(), g in sample(),
     ) {
-        let mut c = HysteresisCompensator::new(ch_5um(), 0.0);
+        let mut c = HysteresisCompensator::new(ch_5um());
+        let mut s = HysteresisCompensatorState::new(0.0);
         let before = c.coefficients();
-        let st = c.propose(a, b, g);
+        let st = c.propose(&mut s, a, b, g);
         if !(a.is_finite() && b.is_finite() && g.is_finite()) {
             let refused = matches!(st, CompensatorStatus::HoldingLastValid { .. });
             prop_assert!(refused);
             prop_assert_eq!(c.coefficients(), before);
         }
-        prop_assert!(c.tick(1.0).is_finite());
+        prop_assert!(c.process(&mut s, 1.0).is_finite());
     }
 
     #[test]
@@ -381,7 +385,7 @@ fn afc_channel_output_stays_finite_with_coefficients_near_f32_max() {
         -1.7014636e38,
         2.21e-43,
     ] {
-        let u = ch.tick(&mut s, e);
+        let u = ch.process(&mut s, e);
         assert!(
             u.is_finite() && s.p().is_finite() && s.q().is_finite(),
             "{u} {s:?}"

@@ -190,7 +190,7 @@ impl<F: Float> DsaController<F> {
     /// let raw = TwoDofDesign::paper()?.runtime_coefficients(2e-4)?;
     /// let ctl = DsaController::<f32>::new(&raw, 15.0, 20.0)?;
     /// let mut st = DsaState::default();
-    /// let out = ctl.tick(&mut st, 5.0, 0.0); // a 5 µm step: inside the PA range
+    /// let out = ctl.process(&mut st, (5.0, 0.0)); // a 5 µm step: inside the PA range
     /// assert_eq!(out.mode, Mode::TwoDof);
     /// assert!(out.u2 > 0.0 && out.u2 <= 5.0);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -325,7 +325,7 @@ impl<F: Float> DsaController<F> {
     /// One 5 kHz tick: reference `r` (µm), measured `y = y₁ + y₂` (µm) → applied inputs.
     /// O(1): about 125 multiply-adds (the 63 structural entries of `Φ`, the 32 of `Γ`, `C`'s
     /// 24, `E`'s 4), no allocation, no panics.
-    pub fn tick(&self, st: &mut DsaState<F>, r: F, y: F) -> DsaOutput<F> {
+    pub fn process(&self, st: &mut DsaState<F>, (r, y): (F, F)) -> DsaOutput<F> {
         let r = if r.is_finite() {
             st.last_r = r;
             r
@@ -531,8 +531,8 @@ fn solve_sat2<F: Float>(c: [F; 2], e: [[F; 2]; 2], lim: [F; 2]) -> [F; 2] {
 /// `(r, y)` (µm), the state a separate [`DsaState`].
 impl<F: Float> dsp_process::SplitProcess<(F, F), DsaOutput<F>, DsaState<F>> for DsaController<F> {
     #[inline(always)]
-    fn process(&self, state: &mut DsaState<F>, (r, y): (F, F)) -> DsaOutput<F> {
-        self.tick(state, r, y)
+    fn process(&self, state: &mut DsaState<F>, ry: (F, F)) -> DsaOutput<F> {
+        DsaController::process(self, state, ry)
     }
 }
 
@@ -558,7 +558,8 @@ mod tests {
         let (mut a, mut b) = (DsaState::default(), DsaState::default());
         for k in 0..500 {
             let (r, y) = (if k < 250 { 1.0 } else { 0.0 }, 0.001 * f64::from(k % 37));
-            let (p, t) = (c.process(&mut a, (r, y)), c.tick(&mut b, r, y));
+            let p = SplitProcess::process(&c, &mut a, (r, y));
+            let t = c.process(&mut b, (r, y));
             assert_eq!(p, t, "tick {k}");
         }
     }
@@ -593,14 +594,14 @@ mod tests {
     fn mode_switch_has_hysteresis_between_15_and_20_um() {
         let c = ctl();
         let mut st = DsaState::default();
-        assert_eq!(c.tick(&mut st, 25.0, 0.0).mode, Mode::Ptos);
-        assert_eq!(c.tick(&mut st, 15.0, 0.0).mode, Mode::TwoDof);
-        assert_eq!(c.tick(&mut st, 18.0, 0.0).mode, Mode::TwoDof);
-        assert_eq!(c.tick(&mut st, 20.5, 0.0).mode, Mode::Ptos);
-        assert_eq!(c.tick(&mut st, 18.0, 0.0).mode, Mode::Ptos);
+        assert_eq!(c.process(&mut st, (25.0, 0.0)).mode, Mode::Ptos);
+        assert_eq!(c.process(&mut st, (15.0, 0.0)).mode, Mode::TwoDof);
+        assert_eq!(c.process(&mut st, (18.0, 0.0)).mode, Mode::TwoDof);
+        assert_eq!(c.process(&mut st, (20.5, 0.0)).mode, Mode::Ptos);
+        assert_eq!(c.process(&mut st, (18.0, 0.0)).mode, Mode::Ptos);
         let s = c.single_stage();
         let mut st = DsaState::default();
-        let o = s.tick(&mut st, 5.0, 0.0);
+        let o = s.process(&mut st, (5.0, 0.0));
         assert_eq!((o.mode, o.u2), (Mode::Ptos, 0.0));
     }
 
@@ -611,11 +612,11 @@ mod tests {
         let c = ctl();
         let mut st = DsaState::default();
         st.s[3] = f64::INFINITY; // a corrupted state
-        let o = c.tick(&mut st, 5.0, 0.0);
+        let o = c.process(&mut st, (5.0, 0.0));
         assert_eq!((o.u1, o.u2), (0.0, 0.0));
         assert!(st.pre_state().iter().all(|v| *v == 0.0));
         assert_eq!(st.mode(), Mode::Ptos);
-        let o = c.tick(&mut st, 5.0, 0.0);
+        let o = c.process(&mut st, (5.0, 0.0));
         assert!(o.mode == Mode::TwoDof && o.u1.is_finite() && o.u2 > 0.0);
     }
 

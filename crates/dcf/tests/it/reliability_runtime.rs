@@ -49,7 +49,7 @@ proptest! {
         let (c, [u1max, u2max]) = controller();
         let mut st = DsaState::default();
         for &(r, y) in &bad {
-            let o = c.tick(&mut st, r, y);
+            let o = c.process(&mut st, (r, y));
             prop_assert!(o.u1.is_finite() && o.u1.abs() <= u1max);
             prop_assert!(o.u2.is_finite() && o.u2.abs() <= u2max);
             prop_assert!(o.lm_velocity.is_finite());
@@ -58,7 +58,7 @@ proptest! {
         st = DsaState::default();
         let mut fresh = DsaState::default();
         for &(r, y) in &good {
-            prop_assert_eq!(c.tick(&mut st, r, y), c.tick(&mut fresh, r, y));
+            prop_assert_eq!(c.process(&mut st, (r, y)), c.process(&mut fresh, (r, y)));
         }
         prop_assert_eq!(st, fresh);
     }
@@ -74,7 +74,7 @@ proptest! {
             if r.is_finite() {
                 last = r;
             }
-            prop_assert_eq!(c.tick(&mut a, r, y), c.tick(&mut b, last, y));
+            prop_assert_eq!(c.process(&mut a, (r, y)), c.process(&mut b, (last, y)));
         }
     }
 }

@@ -48,10 +48,9 @@ fn run<F: num_traits::Float>(
     for k in 0..n {
         let [y1, y2] = g.output();
         let y = y1 + y2;
-        let o = ctl.tick(
+        let o = ctl.process(
             &mut st,
-            F::from(step).unwrap(),
-            F::from(corrupt(k, y)).unwrap(),
+            (F::from(step).unwrap(), F::from(corrupt(k, y)).unwrap()),
         );
         let (u1, u2) = (o.u1.to_f64().unwrap(), o.u2.to_f64().unwrap());
         out.y.push(y);
@@ -250,11 +249,11 @@ fn non_finite_measurements_do_not_poison_the_state() {
     assert!(maxdev < 1e-3, "{maxdev}");
     // a non-finite reference holds the last finite one
     let mut st = DsaState::default();
-    let o1 = ctl.tick(&mut st, 5.0, 0.0);
+    let o1 = ctl.process(&mut st, (5.0, 0.0));
     let mut st2 = DsaState::default();
-    let o2 = ctl.tick(&mut st2, 5.0, 0.0);
-    let o3 = ctl.tick(&mut st2, f64::NAN, 0.0);
-    let o4 = ctl.tick(&mut st, 5.0, 0.0);
+    let o2 = ctl.process(&mut st2, (5.0, 0.0));
+    let o3 = ctl.process(&mut st2, (f64::NAN, 0.0));
+    let o4 = ctl.process(&mut st, (5.0, 0.0));
     assert_eq!(o1, o2);
     assert_eq!(o3, o4);
 }

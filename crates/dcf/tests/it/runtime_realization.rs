@@ -64,7 +64,7 @@ fn check_against_dense<F: Float + std::fmt::Debug>(
         let [y1, y2] = plant.output();
         let (r, y) = (f(step), f(y1 + y2));
         let s = *st.pre_state();
-        let o = ctl.tick(&mut st, r, y);
+        let o = ctl.process(&mut st, (r, y));
         let is_ptos = o.mode == Mode::Ptos;
         let (next, v) = dense_next(raw, &s, [r, y, o.u1, o.u2], is_ptos);
         assert_eq!(st.pre_state().as_slice(), next.as_slice(), "tick {k}");

@@ -1,20 +1,20 @@
 //! Item 2 of the reliability issue, for the run-time blocks of `hysteresis`: [`Rls`],
 //! [`GainEstimator`], [`FirstOrderLowpass`], [`FilteredRegressor`]. Any input sequence mixing
 //! finite, huge, NaN and ±inf samples leaves the state finite; the documented rules:
-//! - `Rls::update`: a tick with a non-finite `z` or `φ` is skipped; an update that would leave a
+//! - `Rls::process`: a tick with a non-finite `z` or `φ` is skipped; an update that would leave a
 //!   non-finite `θ̂` or `P` is discarded. So non-finite ticks are *automatically* forgotten: the
 //!   estimator equals one that never saw them (bit for bit). Huge finite samples are data; the
-//!   state stays finite. Recovery to a fresh estimator: `Rls::new` with the same settings;
+//!   state stays finite. Recovery to a fresh estimator: `Rls::reset` of the state;
 //! - `FirstOrderLowpass`: the `afc-core` biquad policy (non-finite → 0, overflow → reset);
-//! - `FilteredRegressor::tick`: non-finite `u` or `x` are replaced by their previous values
+//! - `FilteredRegressor::process`: non-finite `u` or `x` are replaced by their previous values
 //!   (no motion that step): bit-identical to the sequence with those values held;
-//! - `AdaptiveCompensator::tick` (the paper's on-line tick): the command is always finite, the
+//! - `AdaptiveCompensator::process` (the paper's on-line tick): the command is always finite, the
 //!   estimate and `ŵ_h` stay finite; a non-finite `r` or `x` is the tick with `r` or `x` held.
 
 use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
 use hysteresis::{
-    AdaptiveCompensator, FilteredRegressor, FirstOrderLowpass, GainEstimator, Identifier, Rls,
-    RlsConfig,
+    AdaptiveCompensator, FilteredRegressor, FilteredRegressorState, FirstOrderLowpass,
+    GainEstimator, Identifier, Rls, RlsConfig, RlsState,
 };
 use proptest::prelude::*;
 
@@ -39,7 +39,7 @@ fn rls() -> Rls<f64, 3> {
     Rls::new([1e-2, 1e-1, 1.5e-3], [1e-4; 3], CFG).unwrap()
 }
 
-fn finite_rls(r: &Rls<f64, 3>) -> bool {
+fn finite_rls(r: &RlsState<f64, 3>) -> bool {
     r.theta().iter().all(|v| v.is_finite())
         && r.covariance().iter().flatten().all(|v| v.is_finite())
 }
@@ -51,12 +51,13 @@ proptest! {
     fn rls_state_finite_and_non_finite_ticks_are_forgotten(
         ticks in prop::collection::vec((prop::array::uniform3(sample()), sample()), 1..64),
     ) {
-        let (mut a, mut b) = (rls(), rls());
+        let rls = rls();
+        let (mut a, mut b) = (rls.initial_state(), rls.initial_state());
         for &(phi, z) in &ticks {
-            let eps = a.update(phi, z);
+            let eps = rls.process(&mut a, (phi, z));
             prop_assert!(eps.is_finite() && finite_rls(&a));
             if z.is_finite() && phi.iter().all(|v| v.is_finite()) {
-                b.update(phi, z);
+                rls.process(&mut b, (phi, z));
             } else {
                 prop_assert_eq!(eps, 0.0);
             }
@@ -69,26 +70,30 @@ proptest! {
         bad in prop::collection::vec((prop::array::uniform3(sample()), sample()), 1..32),
         good in prop::collection::vec((prop::array::uniform3(-5.0..5.0_f64), -5.0..5.0_f64), 1..32),
     ) {
-        let mut a = rls();
+        let rls = rls();
+        let mut a = rls.initial_state();
         for &(phi, z) in &bad {
-            a.update(phi, z);
+            rls.process(&mut a, (phi, z));
         }
         prop_assert!(finite_rls(&a));
-        // the documented recovery: a new estimator with the same settings
-        let cfg = a.config();
-        let mut a = Rls::new([1e-2, 1e-1, 1.5e-3], [1e-4; 3], cfg).unwrap();
-        let mut fresh = rls();
+        // the documented recovery: the state reset to the estimator's initial values
+        rls.reset(&mut a);
+        let mut fresh = rls.initial_state();
         for &(phi, z) in &good {
-            prop_assert_eq!(a.update(phi, z).to_bits(), fresh.update(phi, z).to_bits());
+            prop_assert_eq!(
+                rls.process(&mut a, (phi, z)).to_bits(),
+                rls.process(&mut fresh, (phi, z)).to_bits()
+            );
         }
         prop_assert_eq!(a, fresh);
     }
 
     #[test]
     fn gain_estimator_stays_finite(ticks in prop::collection::vec((sample(), sample()), 1..64)) {
-        let mut g = GainEstimator::new(0.1, 1e-3, RlsConfig { lambda: 0.5, r0: 1.0, dt: 2e-5 }).unwrap();
+        let g = GainEstimator::new(0.1, 1e-3, RlsConfig { lambda: 0.5, r0: 1.0, dt: 2e-5 }).unwrap();
+        let mut s = g.initial_state();
         for &(u, x) in &ticks {
-            prop_assert!(g.update(u, x).is_finite());
+            prop_assert!(g.process(&mut s, (u, x)).is_finite());
         }
     }
 
@@ -116,11 +121,11 @@ proptest! {
     fn filtered_regressor_holds_previous_values_for_non_finite_and_stays_finite(
         ticks in prop::collection::vec((sample(), sample()), 1..64),
     ) {
-        let mut a = FilteredRegressor::new(2500.0, 2e-5).unwrap();
-        let mut b = a;
+        let reg = FilteredRegressor::new(2500.0, 2e-5).unwrap();
+        let (mut a, mut b) = (FilteredRegressorState::default(), FilteredRegressorState::default());
         let (mut u_prev, mut x_prev) = (0.0, 0.0);
         for &(u, x) in &ticks {
-            let fa = a.tick(u, x);
+            let fa = reg.process(&mut a, (u, x));
             prop_assert!(fa.z.is_finite() && fa.phi.iter().all(|v| v.is_finite()));
             if u.is_finite() {
                 u_prev = u;
@@ -128,7 +133,7 @@ proptest! {
             if x.is_finite() {
                 x_prev = x;
             }
-            let fb = b.tick(u_prev, x_prev);
+            let fb = reg.process(&mut b, (u_prev, x_prev));
             prop_assert_eq!(fa, fb);
         }
     }
@@ -141,23 +146,22 @@ proptest! {
         let theta0 = [1e-2, 1e-1, 1.5e-3];
         let comp = HysteresisCompensator::new(
             ChCoefficients::from_ch(theta0[0], theta0[1], theta0[2]).unwrap(),
-            0.0,
         );
         let id = Identifier::new(FilteredRegressor::new(2500.0, 2e-5).unwrap(), rls());
-        let mut a = AdaptiveCompensator::new(comp, id, every).unwrap();
-        let mut b = a;
+        let ad = AdaptiveCompensator::new(comp, id, every).unwrap();
+        let (mut a, mut b) = (ad.initial_state(0.0), ad.initial_state(0.0));
         let (mut r_held, mut x_held) = (0.0, 0.0);
         for &(r, x) in &ticks {
-            let u = a.tick(r, x);
+            let u = ad.process(&mut a, (r, x));
             prop_assert!(u.is_finite());
-            prop_assert!(a.theta().iter().all(|v| v.is_finite()) && a.compensator().w_h().is_finite());
+            prop_assert!(a.theta().iter().all(|v| v.is_finite()) && a.compensator_state().w_h().is_finite());
             if r.is_finite() {
                 r_held = r;
             }
             if x.is_finite() {
                 x_held = x;
             }
-            prop_assert_eq!(u.to_bits(), b.tick(r_held, x_held).to_bits());
+            prop_assert_eq!(u.to_bits(), ad.process(&mut b, (r_held, x_held)).to_bits());
             prop_assert_eq!(a, b);
         }
     }

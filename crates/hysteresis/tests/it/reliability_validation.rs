@@ -103,7 +103,6 @@ fn adaptive_compensator_new_rejects_propose_every_zero() {
     let theta0 = [1e-2, 1e-1, 1.5e-3];
     let comp = HysteresisCompensator::new(
         ChCoefficients::from_ch(theta0[0], theta0[1], theta0[2]).unwrap(),
-        0.0,
     );
     let id = Identifier::new(
         FilteredRegressor::new(2500.0, 2e-5).unwrap(),

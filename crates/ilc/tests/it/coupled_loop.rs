@@ -92,7 +92,7 @@ fn check<F: Float + core::fmt::Debug>(form: DecouplerForm) {
         ];
         nonzero_df += usize::from(df[0] != F::zero());
         let want = [v[0] - df[0], v[1] - df[1]];
-        let got = lp.tick(&mut s, y);
+        let got = lp.process(&mut s, y);
         // exact equality (no tolerance): the same operations in the same order
         assert_eq!(got, want, "{form:?} tick {k}");
         assert_eq!(s.period_index(), pb[0].index());
@@ -132,7 +132,7 @@ fn coupled_loop_without_taps_is_the_feedback_alone() {
         let y = measured::<f64>(k);
         let v: [f64; 2] =
             core::array::from_fn(|i| c.process(&mut cs[i], ff[i].next(&mut pb[i]) - y[i]));
-        assert_eq!(lp.tick(&mut s, y), v, "tick {k}");
+        assert_eq!(lp.process(&mut s, y), v, "tick {k}");
     }
 }
 
@@ -148,10 +148,10 @@ fn set_feedforward_keeps_the_period_and_the_index() {
             .unwrap();
     assert_eq!((lp.period(), lp.delay()), (3, 1));
     let mut s = CoupledLoopState::default();
-    assert_eq!(lp.tick(&mut s, [0.0; 2]), [1.0; 2]);
+    assert_eq!(lp.process(&mut s, [0.0; 2]), [1.0; 2]);
     let next = Playback::new(&[10.0, 20.0, 30.0]).unwrap();
     lp.set_feedforward([next, next]).unwrap();
-    assert_eq!(lp.tick(&mut s, [0.0; 2]), [20.0; 2]);
+    assert_eq!(lp.process(&mut s, [0.0; 2]), [20.0; 2]);
     let long = Playback::new(&[0.0; 4]).unwrap();
     assert_eq!(
         lp.set_feedforward([next, long]),

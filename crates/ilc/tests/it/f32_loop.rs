@@ -55,7 +55,7 @@ fn run<F: Float>() -> Vec<[f64; 2]> {
     for _ in 0..10_000 {
         let y = sim.output();
         out.push(y);
-        let u = lp.tick(&mut s, y.map(|v| F::from(v).unwrap()));
+        let u = lp.process(&mut s, y.map(|v| F::from(v).unwrap()));
         sim.update(u.map(|v| v.to_f64().unwrap()));
     }
     out

@@ -120,8 +120,8 @@ proptest! {
         for (k, &(yx, yy)) in ys.iter().enumerate() {
             // e = u_ff − u_ff = 0 exactly where the measurement is not finite
             let held = |y: f64, axis: usize| if y.is_finite() { y } else { TABLE[axis][k % 10] };
-            let u = lp.tick(&mut s, [yx, yy]);
-            let want = lp.tick(&mut z, [held(yx, 0), held(yy, 1)]);
+            let u = lp.process(&mut s, [yx, yy]);
+            let want = lp.process(&mut z, [held(yx, 0), held(yy, 1)]);
             prop_assert_eq!(u.map(f64::to_bits), want.map(f64::to_bits));
         }
         prop_assert_eq!(s, z);
@@ -136,13 +136,13 @@ proptest! {
         let lp = coupled::<f64>(form(preview));
         let mut s = CoupledLoopState::default();
         for &(yx, yy) in &bad {
-            let u = lp.tick(&mut s, [yx, yy]);
+            let u = lp.process(&mut s, [yx, yy]);
             prop_assert!(u.iter().all(|v| v.is_finite()) && s.is_finite(), "{:?}", u);
         }
         s.reset();
         let mut fresh = CoupledLoopState::default();
         for &(yx, yy) in &good {
-            prop_assert_eq!(lp.tick(&mut s, [yx, yy]), lp.tick(&mut fresh, [yx, yy]));
+            prop_assert_eq!(lp.process(&mut s, [yx, yy]), lp.process(&mut fresh, [yx, yy]));
         }
         prop_assert_eq!(s, fresh);
     }
@@ -155,7 +155,7 @@ proptest! {
         let lp = coupled::<f32>(form(preview));
         let mut s = CoupledLoopState::default();
         for &(yx, yy) in &bad {
-            let u = lp.tick(&mut s, [yx, yy]);
+            let u = lp.process(&mut s, [yx, yy]);
             prop_assert!(u.iter().all(|v| v.is_finite()) && s.is_finite(), "{:?}", u);
         }
     }
@@ -175,21 +175,21 @@ fn coupled_loop_overflow_gives_the_safe_command_and_keeps_the_period() {
     let y = |k: usize| [(k as f64 * 0.7).sin(), 0.3 * (k as f64).cos()];
     let mut s = CoupledLoopState::default();
     for k in 0..23 {
-        assert!(lp.tick(&mut s, y(k)).iter().all(|u| u.is_finite()));
+        assert!(lp.process(&mut s, y(k)).iter().all(|u| u.is_finite()));
     }
     // e_x = u_ff + f64::MAX is finite, 1e10 · e_x is not
-    assert_eq!(lp.tick(&mut s, [-f64::MAX, 0.0]), [0.0, 0.0]);
+    assert_eq!(lp.process(&mut s, [-f64::MAX, 0.0]), [0.0, 0.0]);
     assert!(s.is_finite());
     assert_eq!(s.period_index(), 24 % 10);
     // fresh at the same index: measurements equal to the references (e = 0) leave it at rest
     let mut fresh = CoupledLoopState::default();
     for (&rx, &ry) in TABLE[0].iter().zip(&TABLE[1]).take(4) {
-        lp.tick(&mut fresh, [rx, ry]);
+        lp.process(&mut fresh, [rx, ry]);
     }
     let mut nonzero = 0;
     for k in 0..40 {
-        let u = lp.tick(&mut s, y(k));
-        assert_eq!(u, lp.tick(&mut fresh, y(k)), "tick {k}");
+        let u = lp.process(&mut s, y(k));
+        assert_eq!(u, lp.process(&mut fresh, y(k)), "tick {k}");
         nonzero += usize::from(u != [0.0; 2]);
     }
     assert!(nonzero > 30, "{nonzero}");
@@ -203,7 +203,11 @@ fn split_process_is_the_tick() {
     let (mut a, mut b) = (Default::default(), Default::default());
     for k in 0..300_u16 {
         let y = [f32::from(k % 13) * 0.1, -f32::from(k % 7) * 0.2];
-        assert_eq!(l.process(&mut a, y), l.tick(&mut b, y), "tick {k}");
+        assert_eq!(
+            SplitProcess::process(&l, &mut a, y),
+            l.process(&mut b, y),
+            "tick {k}"
+        );
     }
     let d = FirDecoupler::<f64, 6, 16>::period_preview(taps(), 10).unwrap();
     let (mut a, mut b) = (DecouplerState::default(), DecouplerState::default());
