@@ -22,7 +22,6 @@
 //! p.finish();
 //! ```
 
-use crate::sim;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -111,70 +110,40 @@ impl Drop for Progress {
     }
 }
 
-/// Number of simulation ticks between two [`Progress::inc`] calls of [`Ticking`].
+/// Number of simulation ticks between two [`Progress::inc`] calls of [`ticking`].
 pub const TICKS_PER_UPDATE: usize = 1024;
 
-/// A [`sim::Controller`] that forwards to `inner` and advances `progress` by one step every
-/// [`TICKS_PER_UPDATE`] ticks: a counter and a compare per tick, and at most 10 redraws per
-/// second (after indicatif's initial burst of about 20). Measured on `nanoservo run
-/// scenarios/afc_diso.toml --set duration_s=600` (1.2 M ticks, release, best of 6): 0.82 s
-/// with the bar drawn on a terminal, 0.81 s with it hidden, 0.76 s with stderr piped (no pseudo-terminal), i.e.
-/// within the run-to-run noise of the machine. The bar's total should be
-/// `ceil(n_ticks / TICKS_PER_UPDATE)` ([`sim_steps`]).
-pub struct Ticking<'a, C: ?Sized> {
-    /// the controller that does the work
-    pub inner: &'a mut C,
-    /// where progress is reported
-    pub progress: &'a Progress,
-    count: usize,
-}
-
-impl<'a, C: sim::Controller + ?Sized> Ticking<'a, C> {
-    /// Wraps `inner`.
-    pub fn new(inner: &'a mut C, progress: &'a Progress) -> Self {
-        Self {
-            inner,
-            progress,
-            count: 0,
+/// A loop controller for [`simulate`](crate::sim::simulate) that forwards to `inner` and advances `progress`
+/// by one step every [`TICKS_PER_UPDATE`] ticks: a counter and a compare per tick, and at most
+/// 10 redraws per second (after indicatif's initial burst of about 20). Measured on `nanoservo
+/// run scenarios/afc_diso.toml --set duration_s=600` (1.2 M ticks, release, best of 6): 0.82 s
+/// with the bar drawn on a terminal, 0.81 s with it hidden, 0.76 s with stderr piped (no
+/// pseudo-terminal), i.e. within the run-to-run noise of the machine. The bar's total should
+/// be `ceil(n_ticks / TICKS_PER_UPDATE)` ([`sim_steps`]).
+pub fn ticking<'a>(
+    progress: &'a Progress,
+    mut inner: impl FnMut(&[f64], &[f64], &mut [f64], &mut [f64]) + 'a,
+) -> impl FnMut(&[f64], &[f64], &mut [f64], &mut [f64]) + 'a {
+    let mut count = 0;
+    move |r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]| {
+        inner(r, y, e, u);
+        count += 1;
+        if count == TICKS_PER_UPDATE {
+            count = 0;
+            progress.inc(1);
         }
     }
 }
 
-/// The number of [`Ticking`] steps of an `n_ticks` simulation.
+/// The number of [`ticking`] steps of an `n_ticks` simulation.
 pub fn sim_steps(n_ticks: usize) -> u64 {
     n_ticks.div_ceil(TICKS_PER_UPDATE) as u64
-}
-
-impl<C: sim::Controller + ?Sized> sim::Controller for Ticking<'_, C> {
-    fn errors(&self) -> usize {
-        self.inner.errors()
-    }
-    #[inline]
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        self.inner.step(r, y, e, u);
-        self.count += 1;
-        if self.count == TICKS_PER_UPDATE {
-            self.count = 0;
-            self.progress.inc(1);
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    struct Echo(usize);
-    impl sim::Controller for Echo {
-        fn errors(&self) -> usize {
-            1
-        }
-        fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-            self.0 += 1;
-            e[0] = r[0] - y[0];
-            u[0] = e[0];
-        }
-    }
+    use crate::sim;
 
     /// Under `cargo test` stderr is captured (not a terminal): every bar is hidden, and the
     /// wrapper changes nothing in the loop.
@@ -184,20 +153,26 @@ mod tests {
         if !std::io::stderr().is_terminal() {
             assert!(!p.is_visible());
         }
-        let mut c = Echo(0);
+        let mut calls = 0;
+        let echo = |r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]| {
+            calls += 1;
+            e[0] = r[0] - y[0];
+            u[0] = e[0];
+        };
         let mut plant = sim::Diagonal(vec![Box::new(crate::run::SsPlant::new(
             &diso_plant::DiscreteSs::static_gain(0.5, 1e-3).unwrap(),
         )) as Box<dyn sim::Plant>]);
         let n = 3 * TICKS_PER_UPDATE + 5;
         let tr = sim::simulate(
             &mut plant,
-            &mut Ticking::new(&mut c, &p),
+            1,
+            ticking(&p, echo),
             1,
             |_, r| r[0] = 1.0,
             n,
             1e-3,
         );
-        assert_eq!(c.0, n);
+        assert_eq!(calls, n);
         assert_eq!(tr.len(), n);
         assert_eq!(sim_steps(n), 4);
         assert_eq!(sim_steps(TICKS_PER_UPDATE), 1);

@@ -1108,7 +1108,7 @@ pub fn warnings(d: &Design, simulation: Option<&SimSummary>) -> Vec<String> {
     out
 }
 
-/// The run-time controller of a [`Design`] in the simulation loop ([`sim::Controller`]): the
+/// The run-time controller of a [`Design`] in the simulation loop (the controller of [`sim::simulate`]): the
 /// [`SimController`] in float type `F` with its state, the scenario's disturbances and
 /// sensor noise added to the measurement, and the clipped-tick counts.
 ///
@@ -1166,11 +1166,10 @@ impl<F: Float> ControllerLoop<F> {
     }
 }
 
-impl<F: Float> sim::Controller for ControllerLoop<F> {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl<F: Float> ControllerLoop<F> {
+    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let t = self.k as f64 / self.fs_hz;
         self.k += 1;
         let d: f64 = self
@@ -1185,7 +1184,7 @@ impl<F: Float> sim::Controller for ControllerLoop<F> {
         let n = self.noise.as_mut().map_or(0.0, |(s, rng)| *s * rng.gauss());
         let err = r.first().copied().unwrap_or(0.0) - (y.iter().sum::<f64>() + d + n);
         let err = F::from(err).unwrap_or_else(F::nan);
-        let out = self.ctl.tick(&mut self.state, err);
+        let out = self.ctl.process(&mut self.state, err);
         if let Some(e0) = e.first_mut() {
             *e0 = err.to_f64().unwrap_or(f64::NAN);
         }
@@ -1520,7 +1519,8 @@ fn simulate_loop<F: Float>(
     let bar = crate::progress::Progress::new(crate::progress::sim_steps(n), "simulate");
     let tr = sim::simulate(
         plant,
-        &mut crate::progress::Ticking::new(&mut ctl, &bar),
+        1,
+        crate::progress::ticking(&bar, |r, y, e, u| ctl.process(r, y, e, u)),
         1,
         |k, rr| rr[0] = r.get(k).copied().unwrap_or(0.0),
         n,

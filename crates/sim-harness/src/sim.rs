@@ -5,9 +5,10 @@
 //! 1. `y(k) = plant.output()` — the plant is strictly proper (ZOH-discretized plants have no
 //!    feedthrough), so `y(k)` depends on the state `x(k)` only;
 //! 2. `r(k)` from the reference;
-//! 3. `controller.step(r(k), y(k)) → (e(k), u(k))` — the controller forms its own error (a
-//!    DISO controller measures `y_lp + y_up`, a MIMO one a vector) and returns it for the
-//!    record;
+//! 3. `controller(r(k), y(k), e(k), u(k))` — the controller (any closure: a run-time block's
+//!    `process(&self, &mut state, x)` with its state, plus what the scenario adds to the
+//!    measurement) forms its own error (a DISO controller measures `y_lp + y_up`, a MIMO one a
+//!    vector) and writes it for the record with the commands;
 //! 4. record `t = k T_s`, `r(k)`, `e(k)`, `y(k)`, `u(k)` into preallocated buffers;
 //! 5. `plant.update(u(k))`: `x(k+1)` (the command is held over `[kT, (k+1)T)`).
 //!
@@ -29,15 +30,6 @@ pub trait Plant {
     fn output(&self, y: &mut [f64]);
     /// Advances the state to `k + 1` with the command `u(k)` (`len = inputs()`).
     fn update(&mut self, u: &[f64]);
-}
-
-/// A discrete-time controller run once per tick.
-pub trait Controller {
-    /// Number of error signals it records (e.g. 1 for a DISO loop).
-    fn errors(&self) -> usize;
-    /// One tick: reads `r(k)` and the plant outputs `y(k)`, writes the error(s) `e(k)` it
-    /// acted on and the commands `u(k)` (`len = plant.inputs()`).
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]);
 }
 
 impl<P: Plant + ?Sized> Plant for Box<P> {
@@ -87,10 +79,14 @@ impl Trace {
 }
 
 /// Runs `n_ticks` ticks of the loop (see the module docs for the order within a tick).
+/// `controller(r, y, e, u)` is one tick of the controller: it reads `r(k)` and the plant
+/// outputs `y(k)`, writes the `n_errors` error(s) `e(k)` it acted on (e.g. 1 for a DISO loop)
+/// and the commands `u(k)` (`len = plant.inputs()`); the simulator needs no controller trait
+/// of its own: a closure calls the run-time block's `process` with its state.
 /// `reference(k, r)` writes `r(k)` (`n_refs` values). Returns the trace.
 ///
 /// ```
-/// use sim_harness::sim::{simulate, Controller, Plant};
+/// use sim_harness::sim::{simulate, Plant};
 /// // y(k+1) = 0.5 y(k) + u(k), u = e = r − y: a first-order loop, DC gain 1/(1 + 1/0.5) = 2/3
 /// struct P(f64);
 /// impl Plant for P {
@@ -99,21 +95,18 @@ impl Trace {
 ///     fn output(&self, y: &mut [f64]) { y[0] = self.0 }
 ///     fn update(&mut self, u: &[f64]) { self.0 = 0.5 * self.0 + u[0] }
 /// }
-/// struct C;
-/// impl Controller for C {
-///     fn errors(&self) -> usize { 1 }
-///     fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-///         e[0] = r[0] - y[0];
-///         u[0] = e[0];
-///     }
-/// }
-/// let tr = simulate(&mut P(0.0), &mut C, 1, |_, r| r[0] = 1.0, 100, 1e-3);
+/// let unit_gain = |r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]| {
+///     e[0] = r[0] - y[0];
+///     u[0] = e[0];
+/// };
+/// let tr = simulate(&mut P(0.0), 1, unit_gain, 1, |_, r| r[0] = 1.0, 100, 1e-3);
 /// assert_eq!(tr.len(), 100);
 /// assert!((tr.y[0][99] - 2.0 / 3.0).abs() < 1e-12);
 /// ```
 pub fn simulate<P, C, R>(
     plant: &mut P,
-    controller: &mut C,
+    n_errors: usize,
+    mut controller: C,
     n_refs: usize,
     mut reference: R,
     n_ticks: usize,
@@ -121,10 +114,10 @@ pub fn simulate<P, C, R>(
 ) -> Trace
 where
     P: Plant + ?Sized,
-    C: Controller + ?Sized,
+    C: FnMut(&[f64], &[f64], &mut [f64], &mut [f64]),
     R: FnMut(usize, &mut [f64]),
 {
-    let (ny, nu, ne) = (plant.outputs(), plant.inputs(), controller.errors());
+    let (ny, nu, ne) = (plant.outputs(), plant.inputs(), n_errors);
     let buffers = |n: usize| vec![Vec::with_capacity(n_ticks); n];
     let mut tr = Trace {
         ts,
@@ -142,7 +135,7 @@ where
     for k in 0..n_ticks {
         plant.output(&mut y);
         reference(k, &mut r);
-        controller.step(&r, &y, &mut e, &mut u);
+        controller(&r, &y, &mut e, &mut u);
         for (buf, v) in
             tr.r.iter_mut()
                 .zip(&r)

@@ -67,9 +67,10 @@ use crate::stages::hysteresis::{
     set_params, set_reference, simulate_stage, stationary_periods, AdaptiveController, Feedforward,
     FfController, HysteresisPlant, Periodic,
 };
+use afc_core::dsp_process::Split;
 use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
 use hysteresis::{
-    extremal_gain, AdaptiveCompensator, GainEstimator, Identifier, RlsConfig, DEFAULT_PROPOSE_EVERY,
+    extremal_gain, AdaptiveCompensator, GainEstimator, RlsConfig, DEFAULT_PROPOSE_EVERY,
 };
 use serde::Serialize;
 
@@ -215,30 +216,30 @@ pub fn online_gain(setup: &Setup, i: usize) -> Result<f64, String> {
     let r = set_reference(setup, i)?;
     let mut plant = HysteresisPlant::new(set_params(setup, i)?);
     let mut c = FfController::new(Feedforward::Linear { k: g.k0 });
-    c.gain = Some(
-        GainEstimator::new(
-            g.k0,
-            g.p0,
-            RlsConfig {
-                lambda: g.lambda,
-                r0: g.r0,
-                dt: setup.ts,
-            },
-        )
-        .map_err(|e| e.to_string())?,
-    );
+    let est = GainEstimator::new(
+        g.k0,
+        g.p0,
+        RlsConfig {
+            lambda: g.lambda,
+            r0: g.r0,
+            dt: setup.ts,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    c.gain = Some(Split::new(est, est.initial_state()));
     let periods = (g.duration_s * setup.fs_hz / r.len() as f64).ceil() as usize;
     for _ in 0..periods {
         let _ = simulate(
             &mut plant,
-            &mut c,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
             1,
             |k, v| v[0] = r.at(k),
             r.len(),
             setup.ts,
         );
     }
-    Ok(c.gain.map_or(f64::NAN, |g| g.gain()))
+    Ok(c.gain.map_or(f64::NAN, |g| GainEstimator::gain(&g.state)))
 }
 
 /// Identification results.
@@ -388,20 +389,22 @@ pub fn identify(
         plant = plant.with_noise(sigma, id.noise_seed);
     }
     let mut c = FfController::new(Feedforward::Linear { k: s.k });
-    c.id = Some(identifier(id, lambda, setup.ts)?);
+    let ident = identifier(id, lambda, setup.ts)?;
+    c.id = Some(Split::new(ident, ident.initial_state()));
     let periods = (seconds * setup.fs_hz / r.len() as f64).ceil() as usize;
     let mut out = Vec::with_capacity(periods);
     for n in 0..periods {
         // one period per call; plant and controller keep their state between calls
         let _ = simulate(
             &mut plant,
-            &mut c,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
             1,
             |k, v| v[0] = r.at(k),
             r.len(),
             setup.ts,
         );
-        let th = c.id.as_ref().map_or([0.0; 3], Identifier::theta);
+        let th = c.id.as_ref().map_or([0.0; 3], |id| id.state.theta());
         out.push((
             (n + 1) as f64 * r.len() as f64 * setup.ts,
             p.max_rel_error(th),
@@ -460,7 +463,7 @@ pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> 
     let start = ChCoefficients::from_ch(a, b, g).map_err(|e| e.to_string())?;
     let mut c = AdaptiveController::new(
         AdaptiveCompensator::new(
-            HysteresisCompensator::new(start, 0.0),
+            HysteresisCompensator::new(start),
             identifier(id, ad.lambda, setup.ts)?,
             DEFAULT_PROPOSE_EVERY,
         )
@@ -476,7 +479,8 @@ pub fn adaptive(setup: &Setup) -> Result<(AdaptiveResult, ErrorSeries), String> 
         }
         let tr = simulate(
             &mut plant,
-            &mut c,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
             1,
             |k, v| v[0] = r.at(k),
             r.len(),
@@ -516,8 +520,7 @@ pub fn realistic(setup: &Setup) -> Result<(f64, f64), String> {
                 .stationary_error(r.len()),
         )
     };
-    let comp =
-        HysteresisCompensator::new(set_params(setup, neighbour(setup, i))?.coefficients(), 0.0);
+    let comp = HysteresisCompensator::new(set_params(setup, neighbour(setup, i))?.coefficients());
     Ok((
         true_err(Feedforward::Linear { k })?,
         true_err(Feedforward::Compensated(comp))?,

@@ -33,7 +33,7 @@ use crate::export::{Convention, Format};
 use crate::report::{num, opt_num, Table};
 use crate::scenario_file::dual_stage::{DualStageSection, DualStageSetup, StageKind};
 use crate::scenario_file::{located, Scenario, ScenarioError};
-use crate::sim::{simulate, Controller, Plant, Trace};
+use crate::sim::{simulate, Plant, Trace};
 use crate::svg::{Axis, Figure, Panel, Series};
 use afc_core::Complex;
 use dcf::design::{
@@ -133,17 +133,16 @@ impl DsaLoop {
     }
 }
 
-impl Controller for DsaLoop {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl DsaLoop {
+    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let extra = self
             .measurement
             .get(self.modes.len())
             .copied()
             .unwrap_or(0.0);
-        let out = self.ctl.tick(&mut self.st, r[0], y[0] + y[1] + extra);
+        let out = self.ctl.process(&mut self.st, (r[0], y[0] + y[1] + extra));
         e[0] = out.e;
         u[0] = out.u1;
         u[1] = out.u2;
@@ -302,7 +301,8 @@ impl DualStageDesign {
         let last = r.last().copied().unwrap_or(0.0);
         let tr = simulate(
             &mut p,
-            &mut lp,
+            1,
+            |r, y, e, u| lp.process(r, y, e, u),
             1,
             |k, out| out[0] = r.get(k).copied().unwrap_or(last),
             n,

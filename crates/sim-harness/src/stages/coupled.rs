@@ -23,7 +23,8 @@ use crate::scenario_file::{
     located, unlocated, Plant as PlantSpec, PlantKind, Reference, ReferenceKind, Scenario,
     ScenarioError,
 };
-use crate::sim::{simulate, Controller, Plant};
+use crate::sim::{simulate, Plant};
+use afc_core::dsp_process::Process;
 use afc_core::frequency::poly_z_inv;
 use afc_core::playback::Playback;
 use afc_core::{Complex, Fir, Iir};
@@ -633,10 +634,9 @@ pub struct DfdcDesign {
 }
 
 /// The run-time two-axis loop ([`CoupledLoop`], the block the firmware runs) with its state,
-/// for a decoupler length chosen at run time.
-trait RunLoop {
-    fn tick(&mut self, y: [f64; 2]) -> [f64; 2];
-}
+/// for a decoupler length chosen at run time: a [`Process`] of `[y_x, y_y]` (µm) into
+/// `[u_x, u_y]` (V).
+type RunLoop = dyn Process<[f64; 2]>;
 
 /// A [`CoupledLoop`] of `M` taps (`M = 0`: no decoupler, `u_df = 0` exactly), boxed (its
 /// tables and period ring hold [`MAX_PERIOD`] samples each).
@@ -645,9 +645,9 @@ struct Coupled<const M: usize> {
     state: Box<CoupledLoopState<f64, M, MAX_PERIOD>>,
 }
 
-impl<const M: usize> RunLoop for Coupled<M> {
-    fn tick(&mut self, y: [f64; 2]) -> [f64; 2] {
-        self.ctl.tick(&mut self.state, y)
+impl<const M: usize> Process<[f64; 2]> for Coupled<M> {
+    fn process(&mut self, y: [f64; 2]) -> [f64; 2] {
+        self.ctl.process(&mut self.state, y)
     }
 }
 
@@ -656,7 +656,7 @@ fn make_loop<const M: usize>(
     taps: [&[f64]; 2],
     form: DecouplerForm,
     ff: [&[f64]; 2],
-) -> Result<Box<dyn RunLoop>, String> {
+) -> Result<Box<RunLoop>, String> {
     let fir = |t: &[f64]| -> Result<Fir<f64, M>, String> {
         let t: [f64; M] = t
             .try_into()
@@ -685,7 +685,7 @@ fn coupled_loop(
     taps: Option<[&[f64]; 2]>,
     form: DecouplerForm,
     ff: [&[f64]; 2],
-) -> Result<Box<dyn RunLoop>, String> {
+) -> Result<Box<RunLoop>, String> {
     let Some(taps) = taps else {
         return make_loop::<0>(controller, [&[], &[]], form, ff);
     };
@@ -709,18 +709,17 @@ pub fn fir_advanced_response(taps: &[f64], omega_t: f64) -> Complex<f64> {
 /// [`CoupledLoop`].
 struct Loop {
     dc_inv: [f64; 2],
-    coupled: Option<Box<dyn RunLoop>>,
+    coupled: Option<Box<RunLoop>>,
 }
 
-impl Controller for Loop {
-    fn errors(&self) -> usize {
-        2
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl Loop {
+    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (2 error
+    /// signals): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         e[0] = r[0] - y[0];
         e[1] = r[1] - y[1];
         let cmd = match &mut self.coupled {
-            Some(lp) => lp.tick([y[0], y[1]]),
+            Some(lp) => lp.process([y[0], y[1]]),
             None => [r[0] * self.dc_inv[0], r[1] * self.dc_inv[1]],
         };
         u[..2].copy_from_slice(&cmd);
@@ -797,7 +796,8 @@ pub fn trial(
     let mut plant = NoisyStage::new(&setup.stage, n, setup.noise_rms, seed);
     let tr = simulate(
         &mut plant,
-        &mut lp,
+        2,
+        |r, y, e, u| lp.process(r, y, e, u),
         2,
         |k, r| {
             r[0] = traj.x[k % p];
@@ -928,11 +928,10 @@ pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
         axis: usize,
         k: usize,
     }
-    impl Controller for Inject<'_> {
-        fn errors(&self) -> usize {
-            0
-        }
-        fn step(&mut self, _r: &[f64], _y: &[f64], _e: &mut [f64], u: &mut [f64]) {
+    impl Inject<'_> {
+        /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (0 error
+        /// signals): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+        pub fn process(&mut self, _r: &[f64], _y: &[f64], _e: &mut [f64], u: &mut [f64]) {
             u[0] = 0.0;
             u[1] = 0.0;
             u[self.axis] = self.s[self.k % self.s.len()];
@@ -948,7 +947,15 @@ pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
             seed ^ (run + 1).wrapping_mul(0x9e37),
         );
         let mut inj = Inject { s: &s, axis, k: 0 };
-        let tr = simulate(&mut plant, &mut inj, 0, |_, _| {}, n, setup.ts);
+        let tr = simulate(
+            &mut plant,
+            0,
+            |r, y, e, u| inj.process(r, y, e, u),
+            0,
+            |_, _| {},
+            n,
+            setup.ts,
+        );
         let avg = |i: usize| dfdc::synchronous_average(&tr.y[i], l, d.settle_periods, d.periods);
         outs.push([
             avg(0).map_err(|e| e.to_string())?,

@@ -17,12 +17,13 @@ pub mod trace;
 use crate::scenario_file::hysteresis::{
     IdentificationSettings, ParamSet, RealisticSettings, RunSettings, SetReference, Setup,
 };
-use crate::sim::{simulate, Controller, ModalPlant, Plant, Trace};
-use afc_core::hysteresis_compensator::HysteresisCompensator;
+use crate::sim::{simulate, ModalPlant, Plant, Trace};
+use afc_core::dsp_process::{Process, Split};
+use afc_core::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
 use diso_plant::{ModalSum, ModalZohPlant, Mode};
 use hysteresis::{
-    fit_gain, AdaptiveCompensator, ChParams, ChPlant, FilteredRegressor, GainEstimator, Identifier,
-    Rls, RlsConfig,
+    fit_gain, AdaptiveCompensator, AdaptiveState, ChParams, ChPlant, FilteredRegressor,
+    GainEstimator, Identifier, IdentifierState, Rls, RlsConfig, RlsState,
 };
 use signals::{prbs_period, Gauss, SmoothedTriangle};
 
@@ -172,10 +173,13 @@ pub fn identifier(
 pub struct FfController {
     /// The feed-forward law.
     pub ff: Feedforward,
-    /// Online identification, if any.
-    pub id: Option<Identifier<f64>>,
-    /// Online gain estimator of eq. (12); with linear feed-forward, `K` follows it each tick.
-    pub gain: Option<GainEstimator<f64>>,
+    /// Online identification with its state, if any.
+    pub id: Option<Split<Identifier<f64>, IdentifierState<f64>>>,
+    /// Online gain estimator of eq. (12) with its state; with linear feed-forward, `K` follows
+    /// it each tick.
+    pub gain: Option<Split<GainEstimator<f64>, RlsState<f64, 1>>>,
+    /// the state of a compensating feed-forward
+    comp: HysteresisCompensatorState<f64>,
     r_prev: f64,
     u_prev: f64,
 }
@@ -187,23 +191,23 @@ impl FfController {
             ff,
             id: None,
             gain: None,
+            comp: HysteresisCompensatorState::default(),
             r_prev: 0.0,
             u_prev: 0.0,
         }
     }
 }
 
-impl Controller for FfController {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl FfController {
+    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let (r, x) = (
             r.first().copied().unwrap_or(0.0),
             y.first().copied().unwrap_or(0.0),
         );
         if let Some(est) = &mut self.gain {
-            let k_hat = est.update(self.u_prev, x);
+            let k_hat = est.process((self.u_prev, x));
             if let Feedforward::Linear { k } = &mut self.ff {
                 if k_hat > 0.0 {
                     *k = k_hat;
@@ -211,11 +215,11 @@ impl Controller for FfController {
             }
         }
         if let Some(id) = &mut self.id {
-            id.tick(self.u_prev, x);
+            id.process((self.u_prev, x));
         }
         let cmd = match &mut self.ff {
             Feedforward::Linear { k } => r / *k,
-            Feedforward::Compensated(c) => c.tick(r),
+            Feedforward::Compensated(c) => c.process(&mut self.comp, r),
         };
         if let Some(v) = e.first_mut() {
             *v = self.r_prev - x;
@@ -235,26 +239,31 @@ impl Controller for FfController {
 pub struct AdaptiveController {
     /// The run-time block.
     pub ctl: AdaptiveCompensator<f64>,
+    /// its state
+    pub state: AdaptiveState<f64>,
     r_prev: f64,
 }
 
 impl AdaptiveController {
     /// The block, at rest.
     pub fn new(ctl: AdaptiveCompensator<f64>) -> Self {
-        Self { ctl, r_prev: 0.0 }
+        Self {
+            state: ctl.initial_state(0.0),
+            ctl,
+            r_prev: 0.0,
+        }
     }
 }
 
-impl Controller for AdaptiveController {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl AdaptiveController {
+    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let (r, x) = (
             r.first().copied().unwrap_or(0.0),
             y.first().copied().unwrap_or(0.0),
         );
-        let cmd = self.ctl.tick(r, x);
+        let cmd = self.ctl.process(&mut self.state, (r, x));
         if let Some(v) = e.first_mut() {
             *v = self.r_prev - x;
         }
@@ -312,7 +321,8 @@ pub fn run(
 ) -> Trace {
     simulate(
         plant,
-        ctrl,
+        1,
+        |r, y, e, u| ctrl.process(r, y, e, u),
         1,
         |k, r| r[0] = reference.at(k),
         periods * reference.len(),
@@ -376,7 +386,8 @@ pub fn simulate_stage(
     let mut c = FfController::new(ff);
     let trace = simulate(
         &mut p,
-        &mut c,
+        1,
+        |r, y, e, u| c.process(r, y, e, u),
         1,
         |k, r| r[0] = reference.at(k),
         ticks,
@@ -448,7 +459,7 @@ pub fn compensated_error(
     reference: &Periodic,
 ) -> Result<(f64, Trace), String> {
     let periods = stationary_periods(setup)?;
-    let comp = HysteresisCompensator::new(comp_params.coefficients(), 0.0);
+    let comp = HysteresisCompensator::new(comp_params.coefficients());
     let r = simulate_stage(
         setup,
         plant,
@@ -507,7 +518,6 @@ pub fn design_stage(setup: &Setup, run: &RunSettings) -> Result<StageDesign, Str
         Some(j) => (
             Feedforward::Compensated(HysteresisCompensator::new(
                 set_params(setup, j)?.coefficients(),
-                0.0,
             )),
             None,
         ),

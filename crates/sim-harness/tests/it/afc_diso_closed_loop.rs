@@ -216,7 +216,7 @@ fn paper_controllers_give_the_recorded_bits_in_f32_and_f64() {
                 100..=120 => 80.0 * (t * 0.1).sin(),
                 _ => 5.0 * (t * std::f64::consts::TAU / 200.0).sin() + 0.3 * (t * 0.77).cos(),
             };
-            let out = ctl.tick(&mut st, F::from(e).unwrap());
+            let out = ctl.process(&mut st, F::from(e).unwrap());
             clipped += u32::from(out.saturated.iter().any(|&s| s));
             for i in 0..2 {
                 word(out.commands[i].to_f64().unwrap().to_bits());

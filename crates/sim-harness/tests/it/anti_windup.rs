@@ -67,7 +67,8 @@ fn error_trace(s: &sf::Scenario, src: &str, anti_windup: bool) -> Vec<f64> {
     );
     let tr = sim::simulate(
         &mut sim::Diagonal(plants),
-        &mut ctl,
+        1,
+        |r, y, e, u| ctl.process(r, y, e, u),
         1,
         |k, rr| rr[0] = r[k],
         n,

@@ -465,7 +465,7 @@ fn non_finite_case(case: &str, out: &RunOutput) {
     let mut rust = vec![Vec::new(); n];
     let mut recovered = 0;
     for &x in &e {
-        let o = ctl.tick(&mut st, x);
+        let o = ctl.process(&mut st, x);
         for (r, &u) in rust.iter_mut().zip(&o.commands) {
             r.push(u);
         }
@@ -541,7 +541,7 @@ fn two_prefixes_link_into_one_program() {
     let mut st = ctl.new_state();
     let up: Vec<f32> = e
         .iter()
-        .map(|&x| ctl.tick(&mut st, x).commands[0])
+        .map(|&x| ctl.process(&mut st, x).commands[0])
         .collect();
     compare("two-prefixes piezo", &[up], &split(2, 3));
 }

@@ -35,7 +35,7 @@ fn bank_output(e: &Exported) -> Vec<u64> {
     (0..2 * bank.period())
         .map(|k| {
             let err = 5.0 * (2.0 * std::f64::consts::PI * h * f64::from(k) / m).sin();
-            bank.tick(&mut state, err).to_bits()
+            bank.process(&mut state, err).to_bits()
         })
         .collect()
 }

@@ -121,7 +121,7 @@ fn firmware_controller_is_the_simulated_f32_controller_bit_for_bit() {
     for k in 0..N_TICKS {
         let t = k as f32 / FS_HZ as f32;
         let e = 0.3 * (62.83 * t).sin() + 0.05 * (2.0 * 62.83 * t + 0.4).cos();
-        let (a, b) = (fw.tick(&mut s_fw, e), sim.tick(&mut s_sim, e));
+        let (a, b) = (fw.process(&mut s_fw, e), sim.process(&mut s_sim, e));
         for (x, y) in a.commands.iter().zip(&b.commands[..2]) {
             assert_eq!(x.to_bits(), y.to_bits(), "tick {k}: {x} vs {y}");
         }

@@ -406,11 +406,15 @@ fn export_json_round_trips_into_the_runtime_structs() {
     let stage::Feedforward::Compensated(designed) = design.feedforward else {
         panic!("the paper file's run uses a compensator");
     };
-    let mut a = designed;
-    let mut b = afc_core::HysteresisCompensator::new(back.compensator.unwrap(), 0.0);
+    let a = designed;
+    let b = afc_core::HysteresisCompensator::new(back.compensator.unwrap());
+    let (mut sa, mut sb) = (
+        Default::default(),
+        afc_core::HysteresisCompensatorState::new(0.0),
+    );
     for k in 0..20_000 {
         let r = design.reference.at(k);
-        assert_eq!(a.tick(r), b.tick(r));
+        assert_eq!(a.process(&mut sa, r), b.process(&mut sb, r));
     }
     let id = back.identification.unwrap();
     let lp = hysteresis::FirstOrderLowpass::new(id.regressor_cutoff_hz, setup.ts).unwrap();

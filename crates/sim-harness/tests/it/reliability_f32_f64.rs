@@ -4,7 +4,9 @@
 //! run; where `f32` cannot meet a figure the test says which and why.
 
 use crate::reliability_support::{harmonics, hyst_setup, to_f32, Adaptive, Loop};
-use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+use afc_core::hysteresis_compensator::{
+    ChCoefficients, HysteresisCompensator, HysteresisCompensatorState,
+};
 use dcf::design::{DisoPlant, TwoDofDesign};
 use dcf::{DsaController, DsaState};
 use num_traits::Float;
@@ -14,13 +16,21 @@ use sim_harness::scenarios::afc_diso::closed_loop::{
 };
 use sim_harness::scenarios::afc_diso::TS;
 use sim_harness::scenarios::dcf::{self as dcf_scn, DsaPlant};
-use sim_harness::sim::{simulate, Controller, Trace};
+use sim_harness::sim::{simulate, Trace};
 use sim_harness::stages::hysteresis::{set_reference, HysteresisPlant};
 
 fn afc_run<F: Float>(ctl: Box<sim_harness::run::SimController<F>>) -> Trace {
     let mut p = plant(0.0).unwrap();
     let mut c = Loop::new(ctl);
-    simulate(&mut p, &mut c, 1, |k, r| r[0] = square_wave(k), N_TICKS, TS)
+    simulate(
+        &mut p,
+        1,
+        |r, y, e, u| c.process(r, y, e, u),
+        1,
+        |k, r| r[0] = square_wave(k),
+        N_TICKS,
+        TS,
+    )
 }
 
 /// AFC-DISO (Tables 5–7): the 60 s square-wave run of the reproduction, previous scheme and
@@ -71,15 +81,19 @@ fn afc_diso_f32_matches_f64_harmonics_within_1e_3_um_and_sigma_within_1e_4() {
 /// The compensator alone (no identification) on the plant it was designed for.
 struct Comp<F: Float> {
     comp: HysteresisCompensator<F>,
+    state: HysteresisCompensatorState<F>,
     r_prev: f64,
 }
 
-impl<F: Float> Controller for Comp<F> {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        u[0] = self.comp.tick(F::from(r[0]).unwrap()).to_f64().unwrap();
+impl<F: Float> Comp<F> {
+    /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        u[0] = self
+            .comp
+            .process(&mut self.state, F::from(r[0]).unwrap())
+            .to_f64()
+            .unwrap();
         e[0] = self.r_prev - y[0];
         self.r_prev = r[0];
     }
@@ -92,17 +106,16 @@ fn matched_error<F: Float>() -> f64 {
     let [a, b, g] = hysteresis::TABLE_I[row].theta;
     let f = |x: f64| F::from(x).unwrap();
     let mut c = Comp {
-        comp: HysteresisCompensator::new(
-            ChCoefficients::from_ch(f(a), f(b), f(g)).unwrap(),
-            F::zero(),
-        ),
+        comp: HysteresisCompensator::new(ChCoefficients::from_ch(f(a), f(b), f(g)).unwrap()),
+        state: HysteresisCompensatorState::new(F::zero()),
         r_prev: 0.0,
     };
     let mut p = HysteresisPlant::new(hysteresis::TABLE_I[row].params().unwrap());
     let n = r.len();
     let tr = simulate(
         &mut p,
-        &mut c,
+        1,
+        |r, y, e, u| c.process(r, y, e, u),
         1,
         |k, v| v[0] = r.at(k),
         setup.stationary_periods.unwrap() * n,
@@ -137,7 +150,15 @@ fn adaptive_theta<F: Float + num_traits::FloatConst>(seconds: f64) -> ([f64; 3],
     let periods = (seconds / (r.len() as f64 * setup.ts)).round() as usize;
     let mut e = 0.0;
     for _ in 0..periods {
-        let tr = simulate(&mut p, &mut c, 1, |k, v| v[0] = r.at(k), r.len(), setup.ts);
+        let tr = simulate(
+            &mut p,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
+            1,
+            |k, v| v[0] = r.at(k),
+            r.len(),
+            setup.ts,
+        );
         e = tr.e[0].iter().fold(0.0, |m: f64, x| m.max(x.abs()));
     }
     (c.theta(), e)
@@ -178,13 +199,12 @@ struct Dsa<F: Float> {
     st: DsaState<F>,
 }
 
-impl<F: Float> Controller for Dsa<F> {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl<F: Float> Dsa<F> {
+    /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let f = |x: f64| F::from(x).unwrap();
-        let o = self.ctl.tick(&mut self.st, f(r[0]), f(y[0] + y[1]));
+        let o = self.ctl.process(&mut self.st, (f(r[0]), f(y[0] + y[1])));
         e[0] = r[0] - (y[0] + y[1]);
         u[0] = o.u1.to_f64().unwrap();
         u[1] = o.u2.to_f64().unwrap();
@@ -204,7 +224,15 @@ fn dcf_step<F: Float>(step: f64) -> Trace {
         st: DsaState::default(),
     };
     let n = (0.5 / dcf_scn::TS).round() as usize;
-    simulate(&mut p, &mut c, 1, |_, r| r[0] = step, n, dcf_scn::TS)
+    simulate(
+        &mut p,
+        1,
+        |r, y, e, u| c.process(r, y, e, u),
+        1,
+        |_, r| r[0] = step,
+        n,
+        dcf_scn::TS,
+    )
 }
 
 /// DCF paper, Table 1: settling time (±1 µm) and cost `J` of the dual-stage steps. Tolerances:

@@ -18,7 +18,7 @@ use sim_harness::scenarios::afc_diso::closed_loop::{
 };
 use sim_harness::scenarios::afc_diso::{FS_HZ, TS};
 use sim_harness::scenarios::dcf::{self as dcf_scn, DsaPlant};
-use sim_harness::sim::{simulate, Controller};
+use sim_harness::sim::simulate;
 
 /// Stroke of the fine piezo during the saturation phase, µm.
 const CUT_STROKE_UM: f64 = 5.0;
@@ -73,7 +73,8 @@ fn saturation_run(scheme: Scheme, sat_s: usize, cap: Option<f64>) -> SatRun {
     let mut c_ref = Loop::new(nominal.clone());
     simulate(
         &mut p_ref,
-        &mut c_ref,
+        1,
+        |r, y, e, u| c_ref.process(r, y, e, u),
         1,
         |k, r| r[0] = square_wave(k),
         PHASE,
@@ -88,7 +89,15 @@ fn saturation_run(scheme: Scheme, sat_s: usize, cap: Option<f64>) -> SatRun {
     let mut c = Loop::new(with_upper_stroke(&nominal, CUT_STROKE_UM));
     let mut a_every_10s = Vec::new();
     for _ in 0..sat_s / 10 {
-        simulate(&mut p, &mut c, 1, |j, r| r[0] = square_wave(j), PHASE, TS);
+        simulate(
+            &mut p,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
+            1,
+            |j, r| r[0] = square_wave(j),
+            PHASE,
+            TS,
+        );
         let a = max_amplitude(&c);
         assert!(a.is_finite());
         a_every_10s.push(a);
@@ -96,7 +105,15 @@ fn saturation_run(scheme: Scheme, sat_s: usize, cap: Option<f64>) -> SatRun {
     let clipped = c.saturated_ticks();
     c.inner
         .set_controller(with_upper_stroke(&nominal, UPPER_STROKE_UM));
-    let tr = simulate(&mut p, &mut c, 1, |j, r| r[0] = square_wave(j), PHASE, TS);
+    let tr = simulate(
+        &mut p,
+        1,
+        |r, y, e, u| c.process(r, y, e, u),
+        1,
+        |j, r| r[0] = square_wave(j),
+        PHASE,
+        TS,
+    );
     let recovery_s = convergence_time(&tr.e[0], FS_HZ, &HARMONICS_HZ, CRITERION_UM, 2000, PERIOD);
     let r = SatRun {
         clipped,
@@ -162,18 +179,17 @@ fn afc_diso_proposed_redesigned_fine_stroke_5um_120s_bounded_and_recovers_within
     assert!(r.recovery_s.unwrap() <= 2.0);
 }
 
-/// The DSA controller as a [`Controller`] (measures `y = y₁ + y₂`).
+/// The DSA controller as the loop's controller (measures `y = y₁ + y₂`).
 struct Dsa {
     ctl: DsaController<f64>,
     st: DsaState<f64>,
 }
 
-impl Controller for Dsa {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        let o = self.ctl.tick(&mut self.st, r[0], y[0] + y[1]);
+impl Dsa {
+    /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        let o = self.ctl.process(&mut self.st, (r[0], y[0] + y[1]));
         e[0] = o.e;
         u[0] = o.u1;
         u[1] = o.u2;
@@ -204,7 +220,15 @@ fn dcf_u2_limited_to_1v_stays_stable_and_settles() {
             ctl,
             st: DsaState::default(),
         };
-        let tr = simulate(&mut p, &mut c, 1, |_, r| r[0] = step, n, dcf_scn::TS);
+        let tr = simulate(
+            &mut p,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
+            1,
+            |_, r| r[0] = step,
+            n,
+            dcf_scn::TS,
+        );
         let clipped = tr.u[1]
             .iter()
             .filter(|u| (u.abs() - 1.0).abs() < 1e-12)

@@ -43,7 +43,15 @@ fn afc_diso_f32_24h_at_2khz_harmonics_and_afc_coefficients_do_not_drift() {
     let mut at_hour = Vec::new();
     let mut worst_abs_e: f64 = 0.0;
     for m in 1..=MINUTES {
-        let tr = simulate(&mut p, &mut c, 1, |k, r| r[0] = square_wave(k), MINUTE, TS);
+        let tr = simulate(
+            &mut p,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
+            1,
+            |k, r| r[0] = square_wave(k),
+            MINUTE,
+            TS,
+        );
         let e = &tr.e[0];
         assert!(
             e.iter().all(|v| v.is_finite()),

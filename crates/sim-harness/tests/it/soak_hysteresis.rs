@@ -40,7 +40,8 @@ fn per_minute<F: num_traits::Float + num_traits::FloatConst>(
         for _ in 0..per_min {
             let tr = simulate(
                 &mut plant,
-                &mut c,
+                1,
+                |r, y, e, u| c.process(r, y, e, u),
                 1,
                 |k, v| v[0] = r.at(k),
                 r.len(),

@@ -275,7 +275,15 @@ impl Setup {
     ) -> Result<(Trace, usize), String> {
         let mut p = self.plant(mu)?;
         let mut c = ControllerLoop::new(ctl, Vec::new(), None, self.fs_hz);
-        let tr = sim::simulate(&mut p, &mut c, 1, reference, n_ticks, self.ts);
+        let tr = sim::simulate(
+            &mut p,
+            1,
+            |r, y, e, u| c.process(r, y, e, u),
+            1,
+            reference,
+            n_ticks,
+            self.ts,
+        );
         Ok((tr, c.clipped_ticks))
     }
 

@@ -1,13 +1,12 @@
 //! Shared helpers of the reliability tests (`reliability_*.rs`, `soak_*.rs`): the AFC-DISO
 //! controller of the reproduction rebuilt in `f32` from the same design, and that controller as a
-//! [`sim_harness::sim::Controller`] (the plant stays `f64`: it is the physics, the controller
+//! the controller of [`sim_harness::sim::simulate`] (the plant stays `f64`: it is the physics, the controller
 //! is what the firmware runs).
 
 use sim_harness::metrics::harmonic_amplitude;
 use sim_harness::run::{ControllerLoop, SimController};
 use sim_harness::scenarios::afc_diso::closed_loop::{Ctl, HARMONICS_HZ};
 use sim_harness::scenarios::afc_diso::FS_HZ;
-use sim_harness::sim::Controller;
 
 /// The AFC-DISO controller in `f32`: the same `afc_core::MisoController` with every
 /// coefficient rounded once to `f32` (`nanoservo run --float f32`, what the firmware runs).
@@ -18,7 +17,7 @@ pub fn to_f32(ctl: &Ctl) -> Box<Ctl32> {
     Box::new(ctl.cast().unwrap())
 }
 
-/// A controller of float type `F` as a [`Controller`] (`nanoservo run`'s loop: `e = r −
+/// A controller of float type `F` as the loop's controller (`nanoservo run`'s loop: `e = r −
 /// (y_lp + y_up)` formed in `f64` and rounded to `F`, commands widened to `f64`), with the
 /// learned coefficients readable.
 pub struct Loop<F: num_traits::Float> {
@@ -52,12 +51,11 @@ impl<F: num_traits::Float> Loop<F> {
     }
 }
 
-impl<F: num_traits::Float> Controller for Loop<F> {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
-        self.inner.step(r, y, e, u);
+impl<F: num_traits::Float> Loop<F> {
+    /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+        self.inner.process(r, y, e, u);
     }
 }
 
@@ -73,11 +71,13 @@ pub fn harmonics(window: &[f64]) -> Vec<f64> {
 /// The adaptive hysteresis loop of the reproduction (`scenarios::hysteresis::adaptive`: the
 /// run-time block `hysteresis::AdaptiveCompensator` — regressor filters (18)–(20), the RLS of
 /// Appendix A, `θ̂` proposed to the compensator of eqs. (14)/(17) every
-/// `DEFAULT_PROPOSE_EVERY` ticks) in float type `F`, as a [`Controller`]. Records
+/// `DEFAULT_PROPOSE_EVERY` ticks) in float type `F`, as the loop's controller. Records
 /// `e(k) = r(k−1) − x(k)` like the reproduction's `AdaptiveController`.
 pub struct Adaptive<F: num_traits::Float> {
     /// the run-time block
     pub ctl: hysteresis::AdaptiveCompensator<F>,
+    /// its state
+    pub state: hysteresis::AdaptiveState<F>,
     r_prev: F,
 }
 
@@ -110,21 +110,22 @@ impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
         );
         let comp = afc_core::HysteresisCompensator::new(
             afc_core::ChCoefficients::from_ch(f(a), f(b), f(g)).unwrap(),
-            F::zero(),
         );
+        let ctl = hysteresis::AdaptiveCompensator::new(
+            comp,
+            identifier,
+            hysteresis::DEFAULT_PROPOSE_EVERY,
+        )
+        .unwrap();
         Self {
-            ctl: hysteresis::AdaptiveCompensator::new(
-                comp,
-                identifier,
-                hysteresis::DEFAULT_PROPOSE_EVERY,
-            )
-            .unwrap(),
+            state: ctl.initial_state(F::zero()),
+            ctl,
             r_prev: F::zero(),
         }
     }
     /// `θ̂ = (α̂, β̂, γ̂)` widened to `f64`.
     pub fn theta(&self) -> [f64; 3] {
-        self.ctl.theta().map(|v| v.to_f64().unwrap())
+        self.state.theta().map(|v| v.to_f64().unwrap())
     }
 }
 
@@ -134,14 +135,13 @@ pub fn hyst_setup() -> sim_harness::scenario_file::hysteresis::Setup {
     sim_harness::scenarios::hysteresis::paper_setup().unwrap()
 }
 
-impl<F: num_traits::Float + num_traits::FloatConst> Controller for Adaptive<F> {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
+    /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let (r64, x64) = (r[0], y[0]);
         let (r, x) = (F::from(r64).unwrap(), F::from(x64).unwrap());
-        let cmd = self.ctl.tick(r, x);
+        let cmd = self.ctl.process(&mut self.state, (r, x));
         e[0] = self.r_prev.to_f64().unwrap() - x64;
         u[0] = cmd.to_f64().unwrap();
         self.r_prev = r;
