@@ -10,7 +10,9 @@
 mod common;
 
 use afc_core::afc::{AfcBankState, AfcChannelState};
-use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+use afc_core::hysteresis_compensator::{
+    ChCoefficients, HysteresisCompensator, HysteresisCompensatorState,
+};
 use afc_core::ptos::Ptos;
 use afc_core::{Fir, FirState, IirState};
 use common::{f, input, previous, BLOCK};
@@ -29,7 +31,7 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
         let mut st = AfcChannelState::<F>::new();
         b.iter(|| {
             for &v in &x {
-                black_box(ch.tick(&mut st, black_box(v)));
+                black_box(ch.process(&mut st, black_box(v)));
             }
         })
     });
@@ -37,7 +39,7 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
         let mut st = AfcBankState::<F, 11>::new();
         b.iter(|| {
             for &v in &x {
-                black_box(bank.tick(&mut st, black_box(v)));
+                black_box(bank.process(&mut st, black_box(v)));
             }
         })
     });
@@ -71,10 +73,11 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
     g.bench_function(
         BenchmarkId::new("nanoservo", "hysteresis_compensator"),
         |b| {
-            let mut comp = HysteresisCompensator::new(k, F::zero());
+            let comp = HysteresisCompensator::new(k);
+            let mut st = HysteresisCompensatorState::new(F::zero());
             b.iter(|| {
                 for &v in &x {
-                    black_box(comp.tick(black_box(v)));
+                    black_box(comp.process(&mut st, black_box(v)));
                 }
             })
         },

@@ -24,7 +24,7 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
         let mut st = previous.new_state();
         b.iter(|| {
             for &v in &x {
-                black_box(previous.tick(&mut st, black_box(v)));
+                black_box(previous.process(&mut st, black_box(v)));
             }
         })
     });
@@ -32,7 +32,7 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
         let mut st = proposed.new_state();
         b.iter(|| {
             for &v in &x {
-                black_box(proposed.tick(&mut st, black_box(v)));
+                black_box(proposed.process(&mut st, black_box(v)));
             }
         })
     });
@@ -40,7 +40,7 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
         let mut st = none.new_state();
         b.iter(|| {
             for &v in &x {
-                black_box(none.tick(&mut st, black_box(v)));
+                black_box(none.process(&mut st, black_box(v)));
             }
         })
     });

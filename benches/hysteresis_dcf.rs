@@ -19,7 +19,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use dcf::design::TwoDofDesign;
 use dcf::{DsaController, DsaState};
 use hysteresis::{
-    AdaptiveCompensator, FilteredRegressor, Identifier, Rls, RlsConfig, DEFAULT_PROPOSE_EVERY,
+    AdaptiveCompensator, FilteredRegressor, FilteredRegressorState, Identifier, Rls, RlsConfig,
+    DEFAULT_PROPOSE_EVERY,
 };
 use num_traits::{Float, FloatConst};
 use std::hint::black_box;
@@ -39,18 +40,18 @@ fn bench<F: Float + FloatConst + 'static>(c: &mut Criterion, name: &str) {
     let mut g = c.benchmark_group(format!("hysteresis_dcf_{name}"));
     g.throughput(Throughput::Elements(BLOCK as u64));
     g.bench_function(BenchmarkId::new("nanoservo", "rls3"), |b| {
-        let mut r = rls;
+        let mut st = rls.initial_state();
         b.iter(|| {
             for &v in &x {
-                black_box(r.update([v, half * v, v * v], black_box(v * scale)));
+                black_box(rls.process(&mut st, ([v, half * v, v * v], black_box(v * scale))));
             }
         })
     });
     g.bench_function(BenchmarkId::new("nanoservo", "regressor"), |b| {
-        let mut fl = filt;
+        let mut st = FilteredRegressorState::default();
         b.iter(|| {
             for &v in &x {
-                black_box(fl.tick(black_box(v), v * scale));
+                black_box(filt.process(&mut st, (black_box(v), v * scale)));
             }
         })
     });
@@ -58,13 +59,13 @@ fn bench<F: Float + FloatConst + 'static>(c: &mut Criterion, name: &str) {
         ("hysteresis_tick", DEFAULT_PROPOSE_EVERY),
         ("hysteresis_tick_with_propose", 1),
     ] {
-        let comp = HysteresisCompensator::new(k, F::zero());
+        let comp = HysteresisCompensator::new(k);
         let ad = AdaptiveCompensator::new(comp, Identifier::new(filt, rls), every).expect("k");
         g.bench_function(BenchmarkId::new("nanoservo", name), |b| {
-            let mut a = ad;
+            let mut st = ad.initial_state(F::zero());
             b.iter(|| {
                 for &v in &x {
-                    black_box(a.tick(black_box(v), v * scale));
+                    black_box(ad.process(&mut st, (black_box(v), v * scale)));
                 }
             })
         });
@@ -78,7 +79,7 @@ fn bench<F: Float + FloatConst + 'static>(c: &mut Criterion, name: &str) {
         let mut st = DsaState::<F>::default();
         b.iter(|| {
             for &v in &x {
-                black_box(ctl.tick(&mut st, target, black_box(target + v)));
+                black_box(ctl.process(&mut st, (target, black_box(target + v))));
             }
         })
     });

@@ -48,7 +48,7 @@ fn simulation(c: &mut Criterion) {
                 let y = lp.output(&xl) + up.output(&xu);
                 let r = if k % 200 < 100 { 5.0 } else { -5.0 };
                 let e = r - y;
-                let [u_lp, u_up] = ctl.tick(&mut st, e).commands;
+                let [u_lp, u_up] = ctl.process(&mut st, e).commands;
                 lp.step(&mut xl, u_lp);
                 up.step(&mut xu, u_up);
                 acc += e * e;

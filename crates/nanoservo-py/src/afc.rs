@@ -142,13 +142,13 @@ impl AfcBank {
         Ok(match &mut self.run {
             Run::F32(b, s) => map_samples::<f32>(py, e, |e, u| {
                 for (u, &e) in u.iter_mut().zip(e) {
-                    *u = b.tick(s, e);
+                    *u = b.process(s, e);
                 }
             })?
             .into_any(),
             Run::F64(b, s) => map_samples::<f64>(py, e, |e, u| {
                 for (u, &e) in u.iter_mut().zip(e) {
-                    *u = b.tick(s, e);
+                    *u = b.process(s, e);
                 }
             })?
             .into_any(),
@@ -267,13 +267,13 @@ impl AfcChannel {
         Ok(match &mut self.run {
             ChannelRun::F32(c, s) => map_samples::<f32>(py, e, |e, u| {
                 for (u, &e) in u.iter_mut().zip(e) {
-                    *u = c.tick(s, e);
+                    *u = c.process(s, e);
                 }
             })?
             .into_any(),
             ChannelRun::F64(c, s) => map_samples::<f64>(py, e, |e, u| {
                 for (u, &e) in u.iter_mut().zip(e) {
-                    *u = c.tick(s, e);
+                    *u = c.process(s, e);
                 }
             })?
             .into_any(),

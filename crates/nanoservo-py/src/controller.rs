@@ -26,7 +26,7 @@ fn run<F: num_traits::Float>(
     out: &mut [F],
 ) {
     for (&e, row) in e.iter().zip(out.chunks_exact_mut(n.max(1))) {
-        let o = ctl.tick(state, e);
+        let o = ctl.process(state, e);
         for (r, &c) in row.iter_mut().zip(&o.commands) {
             *r = c;
         }
@@ -185,11 +185,11 @@ impl MisoController {
         let n = self.names.len();
         match &mut self.ctl {
             Ctl::F32(c, s) => {
-                let o = c.tick(s, e as f32);
+                let o = c.process(s, e as f32);
                 o.commands.iter().take(n).map(|&v| f64::from(v)).collect()
             }
             Ctl::F64(c, s) => {
-                let o = c.tick(s, e);
+                let o = c.process(s, e);
                 o.commands.iter().take(n).copied().collect()
             }
         }

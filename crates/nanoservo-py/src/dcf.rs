@@ -442,12 +442,12 @@ impl DsaController {
         match &mut self.run {
             Dsa::F32(b) => {
                 let (c, s) = &mut **b;
-                let o = c.tick(s, r as f32, y as f32);
+                let o = c.process(s, (r as f32, y as f32));
                 (f64::from(o.u1), f64::from(o.u2), mode_name(o.mode))
             }
             Dsa::F64(b) => {
                 let (c, s) = &mut **b;
-                let o = c.tick(s, r, y);
+                let o = c.process(s, (r, y));
                 (o.u1, o.u2, mode_name(o.mode))
             }
         }

@@ -2,14 +2,20 @@
 //! numpy arrays, in `f32` or `f64`.
 
 use crate::arrays::{map_samples, parse_dtype, value_error, Float};
-use afc_core::{ChCoefficients, CompensatorStatus};
+use afc_core::{ChCoefficients, CompensatorStatus, HysteresisCompensatorState};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The compensator in the arithmetic chosen at construction.
 enum Compensator {
-    F32(afc_core::HysteresisCompensator<f32>),
-    F64(afc_core::HysteresisCompensator<f64>),
+    F32(
+        afc_core::HysteresisCompensator<f32>,
+        HysteresisCompensatorState<f32>,
+    ),
+    F64(
+        afc_core::HysteresisCompensator<f64>,
+        HysteresisCompensatorState<f64>,
+    ),
 }
 
 /// Inverse Coleman-Hodgdon hysteresis compensator (hysteresis paper, eqs. (14)/(17)), one
@@ -44,7 +50,10 @@ pub fn status_text(s: CompensatorStatus) -> String {
 impl HysteresisCompensator {
     fn build(coeffs: ChCoefficients<f64>, r0: f64, float: Float) -> PyResult<Compensator> {
         Ok(match float {
-            Float::F64 => Compensator::F64(afc_core::HysteresisCompensator::new(coeffs, r0)),
+            Float::F64 => Compensator::F64(
+                afc_core::HysteresisCompensator::new(coeffs),
+                HysteresisCompensatorState::new(r0),
+            ),
             Float::F32 => {
                 let k = ChCoefficients::<f32>::new(
                     coeffs.a() as f32,
@@ -52,7 +61,10 @@ impl HysteresisCompensator {
                     coeffs.c() as f32,
                 )
                 .map_err(value_error)?;
-                Compensator::F32(afc_core::HysteresisCompensator::new(k, r0 as f32))
+                Compensator::F32(
+                    afc_core::HysteresisCompensator::new(k),
+                    HysteresisCompensatorState::new(r0 as f32),
+                )
             }
         })
     }
@@ -60,11 +72,11 @@ impl HysteresisCompensator {
     /// `(a, b, c, β, γ)` in use, as f64 (for a float32 block, its f32 values).
     fn coefficients64(&self) -> [f64; 5] {
         match &self.comp {
-            Compensator::F64(c) => {
+            Compensator::F64(c, _) => {
                 let k = c.coefficients();
                 [k.a(), k.b(), k.c(), k.beta(), k.gamma()]
             }
-            Compensator::F32(c) => {
+            Compensator::F32(c, _) => {
                 let k = c.coefficients();
                 [k.a(), k.b(), k.c(), k.beta(), k.gamma()].map(f64::from)
             }
@@ -102,26 +114,20 @@ impl HysteresisCompensator {
         r: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         Ok(match &mut self.comp {
-            Compensator::F32(c) => map_samples::<f32>(py, r, |r, u| {
-                for (u, &r) in u.iter_mut().zip(r) {
-                    *u = c.tick(r);
-                }
-            })?
-            .into_any(),
-            Compensator::F64(c) => map_samples::<f64>(py, r, |r, u| {
-                for (u, &r) in u.iter_mut().zip(r) {
-                    *u = c.tick(r);
-                }
-            })?
-            .into_any(),
+            Compensator::F32(c, s) => {
+                map_samples::<f32>(py, r, |r, u| c.process_block(s, r, u))?.into_any()
+            }
+            Compensator::F64(c, s) => {
+                map_samples::<f64>(py, r, |r, u| c.process_block(s, r, u))?.into_any()
+            }
         })
     }
 
     /// One tick: reference `r` (µm) in, command `u_h` (V) out.
     fn tick(&mut self, r: f64) -> f64 {
         match &mut self.comp {
-            Compensator::F32(c) => f64::from(c.tick(r as f32)),
-            Compensator::F64(c) => c.tick(r),
+            Compensator::F32(c, s) => f64::from(c.process(s, r as f32)),
+            Compensator::F64(c, s) => c.process(s, r),
         }
     }
 
@@ -129,14 +135,14 @@ impl HysteresisCompensator {
     /// "initial", refusal count 0.
     fn reset(&mut self) {
         self.comp = match &self.comp {
-            Compensator::F32(c) => Compensator::F32(afc_core::HysteresisCompensator::new(
-                c.coefficients(),
-                self.r0 as f32,
-            )),
-            Compensator::F64(c) => Compensator::F64(afc_core::HysteresisCompensator::new(
-                c.coefficients(),
-                self.r0,
-            )),
+            Compensator::F32(c, _) => Compensator::F32(
+                afc_core::HysteresisCompensator::new(c.coefficients()),
+                HysteresisCompensatorState::new(self.r0 as f32),
+            ),
+            Compensator::F64(c, _) => Compensator::F64(
+                afc_core::HysteresisCompensator::new(c.coefficients()),
+                HysteresisCompensatorState::new(self.r0),
+            ),
         };
     }
 
@@ -146,8 +152,8 @@ impl HysteresisCompensator {
     /// and the last valid set is kept.
     fn propose(&mut self, alpha: f64, beta: f64, gamma: f64) -> bool {
         let s = match &mut self.comp {
-            Compensator::F32(c) => c.propose(alpha as f32, beta as f32, gamma as f32),
-            Compensator::F64(c) => c.propose(alpha, beta, gamma),
+            Compensator::F32(c, s) => c.propose(s, alpha as f32, beta as f32, gamma as f32),
+            Compensator::F64(c, s) => c.propose(s, alpha, beta, gamma),
         };
         s == CompensatorStatus::Accepted
     }
@@ -156,8 +162,8 @@ impl HysteresisCompensator {
     #[getter]
     fn status(&self) -> String {
         status_text(match &self.comp {
-            Compensator::F32(c) => c.status(),
-            Compensator::F64(c) => c.status(),
+            Compensator::F32(c, _) => c.status(),
+            Compensator::F64(c, _) => c.status(),
         })
     }
 
@@ -165,8 +171,8 @@ impl HysteresisCompensator {
     #[getter]
     fn rejected_count(&self) -> u32 {
         match &self.comp {
-            Compensator::F32(c) => c.rejected_count(),
-            Compensator::F64(c) => c.rejected_count(),
+            Compensator::F32(c, _) => c.rejected_count(),
+            Compensator::F64(c, _) => c.rejected_count(),
         }
     }
 
@@ -174,8 +180,8 @@ impl HysteresisCompensator {
     #[getter]
     fn w_h(&self) -> f64 {
         match &self.comp {
-            Compensator::F32(c) => f64::from(c.w_h()),
-            Compensator::F64(c) => c.w_h(),
+            Compensator::F32(_, s) => f64::from(s.w_h()),
+            Compensator::F64(_, s) => s.w_h(),
         }
     }
 

@@ -5,7 +5,8 @@
 use crate::arrays::{parse_dtype, value_error, vec_f64, Float};
 use afc_core::ChCoefficients;
 use hysteresis::{
-    AdaptiveCompensator, FilteredRegressor, Identifier, Rls, RlsConfig, StationaryLoop,
+    AdaptiveCompensator, AdaptiveState, FilteredRegressor, Identifier, IdentifierState, Rls,
+    RlsConfig, StationaryLoop,
 };
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -99,8 +100,8 @@ pub fn ch_linear_ff_max_error(
 }
 
 enum Id {
-    F32(Box<Identifier<f32>>, Box<Identifier<f32>>),
-    F64(Box<Identifier<f64>>, Box<Identifier<f64>>),
+    F32(Box<Identifier<f32>>, Box<IdentifierState<f32>>),
+    F64(Box<Identifier<f64>>, Box<IdentifierState<f64>>),
 }
 
 fn identifier<F: num_traits::Float + num_traits::FloatConst>(
@@ -165,11 +166,11 @@ impl HysteresisIdentifier {
         let id = match float {
             Float::F32 => {
                 let i = identifier::<f32>(fc_hz, ts, theta0, p0, cfg)?;
-                Id::F32(Box::new(i), Box::new(i))
+                Id::F32(Box::new(i), Box::new(i.initial_state()))
             }
             Float::F64 => {
                 let i = identifier::<f64>(fc_hz, ts, theta0, p0, cfg)?;
-                Id::F64(Box::new(i), Box::new(i))
+                Id::F64(Box::new(i), Box::new(i.initial_state()))
             }
         };
         Ok(Self { id, float })
@@ -193,18 +194,22 @@ impl HysteresisIdentifier {
             )));
         }
         Ok(match &mut self.id {
-            Id::F32(i, _) => {
+            Id::F32(i, s) => {
                 let e: Vec<f32> = py.detach(|| {
                     u.iter()
                         .zip(&x)
-                        .map(|(&u, &x)| i.tick(u as f32, x as f32))
+                        .map(|(&u, &x)| i.process(s, (u as f32, x as f32)))
                         .collect()
                 });
                 e.into_pyarray(py).into_any()
             }
-            Id::F64(i, _) => {
-                let e: Vec<f64> =
-                    py.detach(|| u.iter().zip(&x).map(|(&u, &x)| i.tick(u, x)).collect());
+            Id::F64(i, s) => {
+                let e: Vec<f64> = py.detach(|| {
+                    u.iter()
+                        .zip(&x)
+                        .map(|(&u, &x)| i.process(s, (u, x)))
+                        .collect()
+                });
                 e.into_pyarray(py).into_any()
             }
         })
@@ -213,8 +218,8 @@ impl HysteresisIdentifier {
     /// Back to the initial estimate and covariance, filters at rest.
     fn reset(&mut self) {
         match &mut self.id {
-            Id::F32(i, i0) => **i = **i0,
-            Id::F64(i, i0) => **i = **i0,
+            Id::F32(i, s) => **s = i.initial_state(),
+            Id::F64(i, s) => **s = i.initial_state(),
         }
     }
 
@@ -222,8 +227,8 @@ impl HysteresisIdentifier {
     #[getter]
     fn theta(&self) -> (f64, f64, f64) {
         let t = match &self.id {
-            Id::F32(i, _) => i.theta().map(f64::from),
-            Id::F64(i, _) => i.theta(),
+            Id::F32(_, s) => s.theta().map(f64::from),
+            Id::F64(_, s) => s.theta(),
         };
         (t[0], t[1], t[2])
     }
@@ -232,14 +237,14 @@ impl HysteresisIdentifier {
     #[getter]
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let p: Vec<f64> = match &self.id {
-            Id::F32(i, _) => i
+            Id::F32(_, s) => s
                 .rls()
                 .covariance()
                 .iter()
                 .flatten()
                 .map(|&v| f64::from(v))
                 .collect(),
-            Id::F64(i, _) => i.rls().covariance().iter().flatten().copied().collect(),
+            Id::F64(_, s) => s.rls().covariance().iter().flatten().copied().collect(),
         };
         p.into_pyarray(py).reshape([3, 3])
     }
@@ -248,8 +253,8 @@ impl HysteresisIdentifier {
     #[getter]
     fn is_frozen(&self) -> bool {
         match &self.id {
-            Id::F32(i, _) => i.rls().is_frozen(),
-            Id::F64(i, _) => i.rls().is_frozen(),
+            Id::F32(_, s) => s.rls().is_frozen(),
+            Id::F64(_, s) => s.rls().is_frozen(),
         }
     }
 
@@ -263,8 +268,10 @@ impl HysteresisIdentifier {
 }
 
 enum Adaptive {
-    F32(Box<AdaptiveCompensator<f32>>, Box<AdaptiveCompensator<f32>>),
-    F64(Box<AdaptiveCompensator<f64>>, Box<AdaptiveCompensator<f64>>),
+    /// the block; its state and the state at construction (for `reset`)
+    F32(Box<AdaptiveCompensator<f32>>, Box<[AdaptiveState<f32>; 2]>),
+    /// the block; its state and the state at construction (for `reset`)
+    F64(Box<AdaptiveCompensator<f64>>, Box<[AdaptiveState<f64>; 2]>),
 }
 
 fn adaptive<F: num_traits::Float + num_traits::FloatConst>(
@@ -274,13 +281,14 @@ fn adaptive<F: num_traits::Float + num_traits::FloatConst>(
     fc_hz: f64,
     r_start: f64,
     propose_every: u32,
-) -> PyResult<AdaptiveCompensator<F>> {
+) -> PyResult<(AdaptiveCompensator<F>, AdaptiveState<F>)> {
     let f = |v: f64| F::from(v).unwrap_or_else(F::nan);
     let [a, b, g] = theta0.map(f);
     let coeffs = ChCoefficients::from_ch(a, b, g).map_err(value_error)?;
-    let comp = afc_core::HysteresisCompensator::new(coeffs, f(r_start));
+    let comp = afc_core::HysteresisCompensator::new(coeffs);
     let id = identifier::<F>(fc_hz, cfg.dt, theta0, p0, cfg)?;
-    AdaptiveCompensator::new(comp, id, propose_every).map_err(value_error)
+    let a = AdaptiveCompensator::new(comp, id, propose_every).map_err(value_error)?;
+    Ok((a, a.initial_state(f(r_start))))
 }
 
 /// The hysteresis paper's on-line scheme (Section III.B with Appendix A;
@@ -331,12 +339,12 @@ impl AdaptiveHysteresisCompensator {
         };
         let run = match float {
             Float::F32 => {
-                let a = adaptive::<f32>(theta0, p0, cfg, fc_hz, r_start, propose_every)?;
-                Adaptive::F32(Box::new(a), Box::new(a))
+                let (a, s) = adaptive::<f32>(theta0, p0, cfg, fc_hz, r_start, propose_every)?;
+                Adaptive::F32(Box::new(a), Box::new([s, s]))
             }
             Float::F64 => {
-                let a = adaptive::<f64>(theta0, p0, cfg, fc_hz, r_start, propose_every)?;
-                Adaptive::F64(Box::new(a), Box::new(a))
+                let (a, s) = adaptive::<f64>(theta0, p0, cfg, fc_hz, r_start, propose_every)?;
+                Adaptive::F64(Box::new(a), Box::new([s, s]))
             }
         };
         Ok(Self { run, float })
@@ -347,16 +355,16 @@ impl AdaptiveHysteresisCompensator {
     /// policies (no motion; held measurement), so `u` is always finite.
     fn tick(&mut self, r: f64, x: f64) -> f64 {
         match &mut self.run {
-            Adaptive::F32(a, _) => f64::from(a.tick(r as f32, x as f32)),
-            Adaptive::F64(a, _) => a.tick(r, x),
+            Adaptive::F32(a, s) => f64::from(a.process(&mut s[0], (r as f32, x as f32))),
+            Adaptive::F64(a, s) => a.process(&mut s[0], (r, x)),
         }
     }
 
     /// Back to the state at construction (θ̂ = theta0, compensator at rest at r_start).
     fn reset(&mut self) {
         match &mut self.run {
-            Adaptive::F32(a, a0) => **a = **a0,
-            Adaptive::F64(a, a0) => **a = **a0,
+            Adaptive::F32(_, s) => s[0] = s[1],
+            Adaptive::F64(_, s) => s[0] = s[1],
         }
     }
 
@@ -365,8 +373,8 @@ impl AdaptiveHysteresisCompensator {
     #[getter]
     fn theta(&self) -> (f64, f64, f64) {
         let t = match &self.run {
-            Adaptive::F32(a, _) => a.theta().map(f64::from),
-            Adaptive::F64(a, _) => a.theta(),
+            Adaptive::F32(_, s) => s[0].theta().map(f64::from),
+            Adaptive::F64(_, s) => s[0].theta(),
         };
         (t[0], t[1], t[2])
     }
@@ -375,12 +383,12 @@ impl AdaptiveHysteresisCompensator {
     #[getter]
     fn theta_in_use(&self) -> (f64, f64, f64) {
         match &self.run {
-            Adaptive::F32(a, _) => {
-                let k = a.compensator().coefficients();
+            Adaptive::F32(_, s) => {
+                let k = s[0].compensator().coefficients();
                 (f64::from(k.a()), f64::from(k.beta()), f64::from(k.gamma()))
             }
-            Adaptive::F64(a, _) => {
-                let k = a.compensator().coefficients();
+            Adaptive::F64(_, s) => {
+                let k = s[0].compensator().coefficients();
                 (k.a(), k.beta(), k.gamma())
             }
         }
@@ -390,8 +398,8 @@ impl AdaptiveHysteresisCompensator {
     #[getter]
     fn status(&self) -> String {
         crate::hysteresis::status_text(match &self.run {
-            Adaptive::F32(a, _) => a.compensator().status(),
-            Adaptive::F64(a, _) => a.compensator().status(),
+            Adaptive::F32(_, s) => s[0].compensator().status(),
+            Adaptive::F64(_, s) => s[0].compensator().status(),
         })
     }
 
