@@ -18,7 +18,7 @@ fuzz_target!(|x: (u32, u32, [f32; 4], Vec<f32>)| {
     }
     let mut s = AfcChannelState::new();
     for e in es.into_iter().take(256) {
-        let u = ch.tick(&mut s, e);
+        let u = ch.process(&mut s, e);
         assert!(u.is_finite() && s.p().is_finite() && s.q().is_finite());
     }
 });

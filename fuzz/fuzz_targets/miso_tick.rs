@@ -70,7 +70,7 @@ fuzz_target!(|x: Input| {
     };
     let mut s = ctl.new_state();
     for e in es.into_iter().take(512) {
-        let out = ctl.tick(&mut s, e);
+        let out = ctl.process(&mut s, e);
         assert!(out.commands.iter().all(|u| u.is_finite()), "{out:?}");
         for (u, bound) in out.commands.iter().zip([bound_a, bound_b]) {
             assert!(

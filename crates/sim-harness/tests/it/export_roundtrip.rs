@@ -35,7 +35,7 @@ fn input(k: u32) -> f32 {
 const N: u32 = 4000;
 
 /// The C program: controller gain + sections, then the notch cascade, transposed DF2 with the
-/// same association as `Biquad::step`; `--convention` selects how the header's a1, a2 are read.
+/// same association as `Biquad::process_unchecked`; `--convention` selects how the header's a1, a2 are read.
 fn c_program(cmsis: bool) -> String {
     let sign = if cmsis { "-" } else { "" };
     format!(

@@ -28,13 +28,13 @@ const COS_COEFFS: [f64; 4] = [
 pub fn helpers(cmsis: bool) -> Vec<(&'static str, String)> {
     let section = if cmsis {
         "/* One section as arm_biquad_cascade_df2T_f32 computes it, k = {b0, b1, b2, -a1, -a2}: the\n \
-         * values of afc_core::Biquad::step (x + (-a) y is x - a y exactly). */\n\
+         * values of afc_core::Biquad::process_unchecked (x + (-a) y is x - a y exactly). */\n\
          static float @_section(const float *k, float *r, float x)\n{\n    \
          const float y = k[0] * x + r[0];\n    \
          r[0] = (k[1] * x + r[1]) + k[3] * y;\n    \
          r[1] = k[2] * x + k[4] * y;\n    return y;\n}\n"
     } else {
-        "/* One section, transposed direct form II (afc_core::Biquad::step), k = {b0, b1, b2, a1, a2},\n \
+        "/* One section, transposed direct form II (afc_core::Biquad::process_unchecked), k = {b0, b1, b2, a1, a2},\n \
          * r = {s1, s2}. */\n\
          static float @_section(const float *k, float *r, float x)\n{\n    \
          const float y = r[0] + k[0] * x;\n    \
@@ -53,7 +53,7 @@ pub fn helpers(cmsis: bool) -> Vec<(&'static str, String)> {
         ("@_section(", section.into()),
         (
             "@_cascade(",
-            "/* n sections in order (afc_core::SosCascade::step_summing): x in, the last output out,\n \
+            "/* n sections in order (afc_core::SosCascade::process_unchecked_summing): x in, the last output out,\n \
              * each section's new s1 + s2 added to *sum (the tick's one finiteness check). */\n\
              static float @_cascade(const float *k, float *r, uint32_t n, float x, float *sum)\n{\n    \
              uint32_t i;\n    for (i = 0u; i < n; ++i) {\n        \
@@ -63,7 +63,7 @@ pub fn helpers(cmsis: bool) -> Vec<(&'static str, String)> {
         ),
         (
             "@_register_sum(",
-            "/* sum + the s1 + s2 of each of n sections, in order (afc_core::SosCascade::step_summing's\n \
+            "/* sum + the s1 + s2 of each of n sections, in order (afc_core::SosCascade::process_unchecked_summing's\n \
              * sum: the tick's one finiteness check). */\n\
              static float @_register_sum(const float *r, uint32_t n, float sum)\n{\n    \
              uint32_t i;\n    for (i = 0u; i < n; ++i) {\n        \
@@ -84,7 +84,7 @@ pub fn helpers(cmsis: bool) -> Vec<(&'static str, String)> {
         ),
         (
             "@_clamp(",
-            "/* afc_core::Saturation::apply: a NaN gives nan_value, anything else is clamped to [lo, hi]. */\n\
+            "/* afc_core::Saturation::process: a NaN gives nan_value, anything else is clamped to [lo, hi]. */\n\
              static float @_clamp(float v, float lo, float hi, float nan_value)\n{\n    \
              if (v != v) {\n        return nan_value;\n    }\n    \
              if (v < lo) {\n        return lo;\n    }\n    \
@@ -157,7 +157,7 @@ pub fn helpers(cmsis: bool) -> Vec<(&'static str, String)> {
         ),
         (
             "@_afc_tick(",
-            "/* One tick of a bank (afc_core::afc::AfcBank::tick_unchecked, every channel enabled): per\n \
+            "/* One tick of a bank (afc_core::afc::AfcBank::process_unchecked, every channel enabled): per\n \
              * channel, learn from e (eqs. (12)-(13), if learn) then output (eq. (11)); the outputs\n \
              * summed; the phases advanced. */\n\
              static float @_afc_tick(const @_afc_bank *b, float *pq, uint32_t *phase, uint32_t *gap_phase, float e, int learn)\n{\n    \
