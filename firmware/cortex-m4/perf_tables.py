@@ -26,7 +26,7 @@ BEGIN, END = "<!-- perf:m4f:begin -->", "<!-- perf:m4f:end -->"
 # (line name, what it is, budget or None)
 TICKS = [
     ("biquad", "one biquad, `Biquad::process` (checked, one notch section)", 14),
-    ("biquad_section", "one DF2T section without a check of its own (`Biquad::step`)", None),
+    ("biquad_section", "one DF2T section without a check of its own (`Biquad::process_unchecked`)", None),
     ("notch_cascade", "4-section notch cascade, `SosCascade::process` (checked once)", 60),
     ("c_m", "`C_mup` (eq. (6), 2 sections, checked)", None),
     ("afc_channel", "one AFC channel (Table 5, channel 1)", None),

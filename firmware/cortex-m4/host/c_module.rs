@@ -75,7 +75,7 @@ pub fn build(out: &Path) {
     let ctl = c_module::f32_controller(&d).expect("f32 controller");
     let mut st = ctl.new_state();
     let hash = (0..CHECK_TICKS).fold(0x811C_9DC5u32, |h, i| {
-        let o = ctl.tick(&mut st, input(i));
+        let o = ctl.process(&mut st, input(i));
         o.commands[..ctl.chains().len()]
             .iter()
             .fold(h, |h, u| fnv1a(h, u.to_bits()))

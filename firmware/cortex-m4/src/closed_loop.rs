@@ -281,7 +281,7 @@ pub fn tick(
 ) -> LoopTick {
     let y = c.plant_lp.output(&plants.lower) + c.plant_up.output(&plants.upper);
     let e = r_um - y;
-    let out = ctl.tick(ctl_state, e);
+    let out = ctl.process(ctl_state, e);
     let [u_lp, u_up] = out.commands;
     c.plant_lp.update(&mut plants.lower, u_lp);
     c.plant_up.update(&mut plants.upper, u_up);

@@ -228,7 +228,7 @@ mod ticks {
         Ctl, CtlState, ProposedCtl, ProposedState, ZohPlant, CONTROLLER_SECTIONS, UPPER_MODES,
     };
     use afc_core::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
-    use afc_core::hysteresis_compensator::HysteresisCompensator;
+    use afc_core::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
     use afc_core::ptos::Ptos;
     use afc_core::{Biquad, Df2tState, Fir, FirState, Iir, IirState, SosCascade, SosState};
 
@@ -237,11 +237,11 @@ mod ticks {
     pub fn biquad(c: &Biquad<f32>, s: &mut Df2tState<f32>, x: f32) -> f32 {
         c.process(s, x)
     }
-    /// One DF2T section without a policy of its own (`Biquad::step`): what each section of a
+    /// One DF2T section without a policy of its own (`Biquad::process_unchecked`): what each section of a
     /// cascade or controller costs, and what the peers (CMSIS-DSP, idsp) compute.
     #[inline(never)]
     pub fn biquad_section(c: &Biquad<f32>, s: &mut Df2tState<f32>, x: f32) -> f32 {
-        c.step(s, x)
+        c.process_unchecked(s, x)
     }
     #[inline(never)]
     pub fn notch_cascade(c: &SosCascade<f32, 4>, s: &mut SosState<f32, 4>, x: f32) -> f32 {
@@ -257,20 +257,20 @@ mod ticks {
     }
     #[inline(never)]
     pub fn afc_channel(c: &AfcChannel<f32>, s: &mut AfcChannelState<f32>, x: f32) -> f32 {
-        c.tick(s, x)
+        c.process(s, x)
     }
     #[inline(never)]
     pub fn afc_bank11(c: &AfcBank<f32, 11>, s: &mut AfcBankState<f32, 11>, x: f32) -> f32 {
-        c.tick(s, x)
+        c.process(s, x)
     }
     #[inline(never)]
     pub fn afc_diso_tick(c: &Ctl, s: &mut CtlState, x: f32) -> f32 {
-        let [u_lp, u_up] = c.tick(s, x).commands;
+        let [u_lp, u_up] = c.process(s, x).commands;
         u_lp + u_up
     }
     #[inline(never)]
     pub fn afc_diso_proposed_tick(c: &ProposedCtl, s: &mut ProposedState, x: f32) -> f32 {
-        let [u_lp, u_up] = c.tick(s, x).commands;
+        let [u_lp, u_up] = c.process(s, x).commands;
         u_lp + u_up
     }
     #[inline(never)]
@@ -278,8 +278,12 @@ mod ticks {
         c.process(s, x)
     }
     #[inline(never)]
-    pub fn hysteresis_compensator(_c: &(), s: &mut HysteresisCompensator<f32>, x: f32) -> f32 {
-        s.tick(x)
+    pub fn hysteresis_compensator(
+        c: &HysteresisCompensator<f32>,
+        s: &mut HysteresisCompensatorState<f32>,
+        x: f32,
+    ) -> f32 {
+        c.process(s, x)
     }
     #[inline(never)]
     pub fn ptos(c: &Ptos<f32>, s: &mut f32, x: f32) -> f32 {
@@ -288,14 +292,17 @@ mod ticks {
         *s = 100.0 * x;
         u
     }
+    /// A block bound to its state in one value, as an ISR holds a block whose coefficients
+    /// are few next to its state (one static, one base address): `dsp_process::Split`.
+    pub type Bound<C, S> = afc_core::dsp_process::Split<C, S>;
     /// The regressor filters of eqs. (18)–(20) alone (`u = x`, measured displacement `0.9 x`).
     #[inline(never)]
     pub fn hysteresis_regressor(
         _c: &(),
-        s: &mut hysteresis::FilteredRegressor<f32>,
+        s: &mut Bound<hysteresis::FilteredRegressor<f32>, hysteresis::FilteredRegressorState<f32>>,
         x: f32,
     ) -> f32 {
-        let f = s.tick(x, 0.9 * x);
+        let f = s.config.process(&mut s.state, (x, 0.9 * x));
         core::hint::black_box(f.phi);
         f.z
     }
@@ -305,17 +312,26 @@ mod ticks {
     /// to the compensator, and the compensator (eqs. (14)/(17)) on the reference. Reference
     /// `x`, measured displacement `0.9 x`.
     #[inline(never)]
-    pub fn hysteresis_tick(_c: &(), s: &mut hysteresis::AdaptiveCompensator<f32>, x: f32) -> f32 {
-        s.tick(x, 0.9 * x)
+    pub fn hysteresis_tick(
+        _c: &(),
+        s: &mut Bound<hysteresis::AdaptiveCompensator<f32>, hysteresis::AdaptiveState<f32>>,
+        x: f32,
+    ) -> f32 {
+        s.config.process(&mut s.state, (x, 0.9 * x))
     }
     #[inline(never)]
-    pub fn rls3(_c: &(), s: &mut hysteresis::Rls<f32, 3>, x: f32) -> f32 {
-        s.update([x, 0.5 * x, x * x], 0.3 * x)
+    pub fn rls3(
+        _c: &(),
+        s: &mut Bound<hysteresis::Rls<f32, 3>, hysteresis::RlsState<f32, 3>>,
+        x: f32,
+    ) -> f32 {
+        s.config
+            .process(&mut s.state, ([x, 0.5 * x, x * x], 0.3 * x))
     }
     #[inline(never)]
     pub fn dcf_tick(c: &dcf::DsaController<f32>, s: &mut dcf::DsaState<f32>, x: f32) -> f32 {
         // r = 20 µm step target, y the excitation around it
-        let o = c.tick(s, 20.0, 20.0 + x);
+        let o = c.process(s, (20.0, 20.0 + x));
         o.u1 + o.u2
     }
     /// The MIIC paper's two-axis run-time loop (Fig. 1, `ilc::CoupledLoop`): feed-forward
@@ -328,7 +344,7 @@ mod ticks {
     /// The MIIC controller tick of both axes (x, y): `y_x = x`, `y_y = −x` as measurements.
     #[inline(never)]
     pub fn miic_tick(c: &Miic, s: &mut MiicState, x: f32) -> f32 {
-        let [u_x, u_y] = c.tick(s, [x, -x]);
+        let [u_x, u_y] = c.process(s, [x, -x]);
         u_x + u_y
     }
     #[inline(never)]
@@ -345,7 +361,9 @@ mod ticks {
 
 #[inline(never)]
 fn benches(c: &LoopCoefficients) {
-    use afc_core::hysteresis_compensator::{ChCoefficients, HysteresisCompensator};
+    use afc_core::hysteresis_compensator::{
+        ChCoefficients, HysteresisCompensator, HysteresisCompensatorState,
+    };
     use afc_core::ptos::Ptos;
     use afc_core::{Fir, FirState, Iir};
     let e = measure(&(), &mut (), empty);
@@ -398,8 +416,8 @@ fn benches(c: &LoopCoefficients) {
     if let Ok(k) = ChCoefficients::from_ch(2.10e-2_f32, 1.47e-1, 4.29e-3) {
         run!(
             hysteresis_compensator,
-            (),
-            HysteresisCompensator::new(k, 0.0)
+            HysteresisCompensator::new(k),
+            HysteresisCompensatorState::new(0.0)
         );
     }
     if let Ok(p) = Ptos::new(0.0024_f32, 2.2e-5, 1.5e7, 1.0) {
@@ -416,22 +434,31 @@ fn benches(c: &LoopCoefficients) {
         hysteresis::FilteredRegressor::new(2500.0_f32, 2e-5),
         hysteresis::Rls::new([2.10e-2_f32, 1.47e-1, 4.29e-3], [1.0; 3], cfg),
     ) {
-        run!(rls3, (), rls);
-        run!(hysteresis_regressor, (), filt);
+        run!(rls3, (), ticks::Bound::new(rls, rls.initial_state()));
+        run!(
+            hysteresis_regressor,
+            (),
+            ticks::Bound::new(filt, Default::default())
+        );
         let adaptive = |every| {
             hysteresis::AdaptiveCompensator::new(
-                HysteresisCompensator::new(k, 0.0),
+                HysteresisCompensator::new(k),
                 hysteresis::Identifier::new(filt, rls),
                 every,
             )
         };
         // the average tick: ITERS is a multiple of the proposal period
         const { assert!(ITERS.is_multiple_of(hysteresis::DEFAULT_PROPOSE_EVERY)) };
-        if let Ok(s) = adaptive(hysteresis::DEFAULT_PROPOSE_EVERY) {
-            run!(hysteresis_tick, (), s);
+        if let Ok(a) = adaptive(hysteresis::DEFAULT_PROPOSE_EVERY) {
+            run!(
+                hysteresis_tick,
+                (),
+                ticks::Bound::new(a, a.initial_state(0.0))
+            );
         }
         // the worst single tick, the one in which `propose` runs: propose on every tick
-        if let Ok(mut s) = adaptive(1) {
+        if let Ok(a) = adaptive(1) {
+            let mut s = ticks::Bound::new(a, a.initial_state(0.0));
             let counts = measure(&(), &mut s, ticks::hysteresis_tick);
             report("hysteresis_tick_with_propose", counts, e);
         }
@@ -467,7 +494,7 @@ fn benches(c: &LoopCoefficients) {
 #[inline(never)]
 fn sizes() {
     use afc_core::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
-    use afc_core::hysteresis_compensator::HysteresisCompensator;
+    use afc_core::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
     use afc_core::ptos::Ptos;
     use afc_core::{Biquad, Df2tState, Fir, FirState, Iir, IirState, SosCascade, SosState};
     use closed_loop::{Ctl, CtlState, ProposedCtl, ProposedState};
@@ -500,10 +527,14 @@ fn sizes() {
         Fir<f32, 60>,
         FirState<f32, 60>,
         HysteresisCompensator<f32>,
+        HysteresisCompensatorState<f32>,
         Ptos<f32>,
         hysteresis::Rls<f32, 3>,
+        hysteresis::RlsState<f32, 3>,
         hysteresis::FilteredRegressor<f32>,
+        hysteresis::FilteredRegressorState<f32>,
         hysteresis::AdaptiveCompensator<f32>,
+        hysteresis::AdaptiveState<f32>,
         dcf::DsaController<f32>,
         dcf::DsaState<f32>,
         ilc::FirDecoupler<f32, 60, 64>,
