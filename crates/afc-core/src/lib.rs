@@ -31,7 +31,7 @@ mod testing;
 
 pub use afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState, AfcError, AfcLearning};
 pub use biquad::{Biquad, Df2tState};
-/// The tick trait every run-time block implements ([`process`](crate::process)), re-exported so
+/// The tick trait every run-time block implements ([`process`]), re-exported so
 /// that a user composes blocks without a dependency of its own.
 pub use dsp_process;
 pub use error::FilterError;

@@ -316,7 +316,7 @@ fn theta_for_path_converges_and_its_negative_diverges_in_a_delay_loop() {
         for k in 0..40_000usize {
             let d = (w0 * k as f64).sin();
             let e = d - 0.8 * u_hist[2];
-            let u = ch.tick(&mut st, e);
+            let u = ch.process(&mut st, e);
             u_hist = [u, u_hist[0], u_hist[1]];
             if k >= 40_000 - 200 {
                 last_max = last_max.max(e.abs());

@@ -109,7 +109,7 @@ impl Plant for DsaPlant {
     }
 }
 
-/// [`DsaController`] as a [`Controller`]: measures `y = y₁ + y₂` plus an optional additive
+/// [`DsaController`] as the controller of [`simulate`]: measures `y = y₁ + y₂` plus an optional additive
 /// measurement term per tick (noise, disturbances; µm), records the mode of every tick.
 #[derive(Clone, Debug)]
 pub struct DsaLoop {
@@ -134,7 +134,7 @@ impl DsaLoop {
 }
 
 impl DsaLoop {
-    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// One tick of the loop, the controller of [`simulate`] (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let extra = self

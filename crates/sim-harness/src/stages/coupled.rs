@@ -713,7 +713,7 @@ struct Loop {
 }
 
 impl Loop {
-    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (2 error
+    /// One tick of the loop, the controller of [`simulate`] (2 error
     /// signals): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         e[0] = r[0] - y[0];
@@ -929,7 +929,7 @@ pub fn design_dfdc(setup: &Setup, seed: u64) -> Result<DfdcResult, String> {
         k: usize,
     }
     impl Inject<'_> {
-        /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (0 error
+        /// One tick of the loop, the controller of [`simulate`] (0 error
         /// signals): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
         pub fn process(&mut self, _r: &[f64], _y: &[f64], _e: &mut [f64], u: &mut [f64]) {
             u[0] = 0.0;

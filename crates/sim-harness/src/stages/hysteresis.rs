@@ -199,7 +199,7 @@ impl FfController {
 }
 
 impl FfController {
-    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// One tick of the loop, the controller of [`simulate`] (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let (r, x) = (
@@ -256,7 +256,7 @@ impl AdaptiveController {
 }
 
 impl AdaptiveController {
-    /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
+    /// One tick of the loop, the controller of [`simulate`] (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let (r, x) = (
