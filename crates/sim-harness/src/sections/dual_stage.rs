@@ -32,7 +32,7 @@ use super::SectionOutput;
 use crate::export::{Convention, ExportError, Format};
 use crate::scenario_file::dual_stage::{DualStageSection, DualStageSetup, StageKind};
 use crate::scenario_file::{located, unlocated, Scenario, ScenarioError};
-use crate::sim::{simulate, Controller, Plant, Trace};
+use crate::sim::{simulate, Plant, Trace};
 use afc_core::Complex;
 use dcf::design::DcfError;
 use dcf::design::{
@@ -133,7 +133,7 @@ impl Plant for DsaPlant {
     }
 }
 
-/// [`DsaController`] as a [`Controller`]: measures `y = y₁ + y₂` plus an optional additive
+/// [`DsaController`] as the controller of [`simulate`]: measures `y = y₁ + y₂` plus an optional additive
 /// measurement term per tick (noise, disturbances; µm), records the mode of every tick.
 #[derive(Clone, Debug)]
 pub struct DsaLoop {
@@ -157,17 +157,16 @@ impl DsaLoop {
     }
 }
 
-impl Controller for DsaLoop {
-    fn errors(&self) -> usize {
-        1
-    }
-    fn step(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
+impl DsaLoop {
+    /// One tick of the loop, the controller of [`simulate`] (1 error
+    /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
+    pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
         let extra = self
             .measurement
             .get(self.modes.len())
             .copied()
             .unwrap_or(0.0);
-        let out = self.ctl.tick(&mut self.st, r[0], y[0] + y[1] + extra);
+        let out = self.ctl.process(&mut self.st, (r[0], y[0] + y[1] + extra));
         e[0] = out.e;
         u[0] = out.u1;
         u[1] = out.u2;
@@ -325,7 +324,8 @@ impl DualStageDesign {
         let last = r.last().copied().unwrap_or(0.0);
         let tr = simulate(
             &mut p,
-            &mut lp,
+            1,
+            |r, y, e, u| lp.process(r, y, e, u),
             1,
             |k, out| out[0] = r.get(k).copied().unwrap_or(last),
             n,
