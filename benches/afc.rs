@@ -88,7 +88,7 @@ fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
         b.iter(|| {
             let mut v_prev = F::zero();
             for &v in &x {
-                black_box(p.output(black_box(v * e_scale), v_prev));
+                black_box(p.process(&mut (), (black_box(v * e_scale), v_prev)));
                 v_prev = v * v_scale;
             }
         })

@@ -58,7 +58,7 @@ pub struct PlaybackState {
 }
 
 impl PlaybackState {
-    /// The index of the sample the next [`Playback::next`] returns.
+    /// The index of the sample the next [`Playback::process`] returns.
     pub fn index(&self) -> usize {
         self.idx
     }
@@ -75,7 +75,7 @@ impl<F: Float, const N: usize> Playback<F, N> {
     /// use afc_core::playback::{Playback, PlaybackState};
     /// let p = Playback::<f32, 8>::new(&[1.0, 2.0, 3.0]).unwrap();
     /// let mut s = PlaybackState::default();
-    /// let y: Vec<f32> = (0..7).map(|_| p.next(&mut s)).collect();
+    /// let y: Vec<f32> = (0..7).map(|_| p.process(&mut s, ())).collect();
     /// assert_eq!(y, [1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0]);
     /// assert!(Playback::<f32, 2>::new(&[1.0, 2.0, 3.0]).is_err());
     /// ```
@@ -122,7 +122,7 @@ impl<F: Float, const N: usize> Playback<F, N> {
 
     /// The sample at `state`'s index; advances it (wrapping at the period).
     #[inline]
-    pub fn next(&self, state: &mut PlaybackState) -> F {
+    pub fn process(&self, state: &mut PlaybackState, (): ()) -> F {
         if state.idx >= self.len {
             state.idx = 0;
         }
@@ -144,12 +144,16 @@ mod tests {
         let mut p = Playback::<f64, 4>::new(&[1.0, 2.0, 3.0, 4.0]).unwrap();
         let mut s = PlaybackState::default();
         for _ in 0..3 {
-            p.next(&mut s);
+            p.process(&mut s, ());
         }
         p.load(&[7.0, 8.0]).unwrap();
         // index 3 is beyond the new period: wraps
         assert_eq!(
-            [p.next(&mut s), p.next(&mut s), p.next(&mut s)],
+            [
+                p.process(&mut s, ()),
+                p.process(&mut s, ()),
+                p.process(&mut s, ())
+            ],
             [7.0, 8.0, 7.0]
         );
     }

@@ -20,6 +20,8 @@
 //! | [`MisoController`] | [`MisoState`] | `e → MisoOutput` | [`MisoController::process`] | — |
 //! | [`Saturation`] | `()` | `F → F` | [`Saturation::process`] | [`Saturation::process_block`] |
 //! | [`HysteresisCompensator`] | [`HysteresisCompensatorState`] | `r → u_h` | [`HysteresisCompensator::process`] | [`HysteresisCompensator::process_block`] |
+//! | [`Ptos`] | `()` | `(e, v) → u` | [`Ptos::process`] | — |
+//! | [`Playback`] | [`PlaybackState`] | `() → r` | [`Playback::process`] | — |
 //!
 //! Blocks then compose generically, e.g. the tuple `(notch, fir)` is the series connection
 //! with state `(Df2tState, FirState)` (`dsp_process`'s composition), and a simulator or a
@@ -42,6 +44,8 @@
 use crate::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
 use crate::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
 use crate::miso::{MisoController, MisoOutput, MisoState};
+use crate::playback::{Playback, PlaybackState};
+use crate::ptos::Ptos;
 use crate::{Biquad, Df2tState, Fir, FirState, Saturation, SosCascade, SosState};
 use dsp_process::{SplitInplace, SplitProcess};
 use num_traits::Float;
@@ -111,6 +115,20 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
     #[inline(always)]
     fn process(&self, state: &mut MisoState<F, A, C, NN, B, S>, e: F) -> MisoOutput<F, A> {
         MisoController::process(self, state, e)
+    }
+}
+
+impl<F: Float> SplitProcess<(F, F), F> for Ptos<F> {
+    #[inline(always)]
+    fn process(&self, state: &mut (), x: (F, F)) -> F {
+        Ptos::process(self, state, x)
+    }
+}
+
+impl<F: Float, const N: usize> SplitProcess<(), F, PlaybackState> for Playback<F, N> {
+    #[inline(always)]
+    fn process(&self, state: &mut PlaybackState, x: ()) -> F {
+        Playback::process(self, state, x)
     }
 }
 

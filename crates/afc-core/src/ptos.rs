@@ -110,7 +110,7 @@ impl<F: Float> Ptos<F> {
     /// // DCF paper, Section III-C: [h1 h2] = [0.0024, 2.2e-5], k1 = 1.5e7, ū = 1 V
     /// let p = Ptos::<f64>::new(0.0024, 2.2e-5, 1.5e7, 1.0)?;
     /// assert!((p.linear_region() - 416.67).abs() < 0.01); // printed 416 µm
-    /// assert_eq!(p.output(2000.0, 0.0), 1.0);             // far from target: saturated
+    /// assert_eq!(p.process(&mut (), (2000.0, 0.0)), 1.0);             // far from target: saturated
     /// # Ok::<(), afc_core::ptos::PtosError>(())
     /// ```
     pub fn new(h1: F, h2: F, k1: F, u_max: F) -> Result<Self, PtosError> {
@@ -194,11 +194,11 @@ impl<F: Float> Ptos<F> {
     /// ```
     /// use afc_core::ptos::Ptos;
     /// let p = Ptos::new(0.0024_f32, 2.2e-5, 1.5e7, 1.0)?;
-    /// assert!((p.output(10.0, 100.0) - (0.0024 * 10.0 - 2.2e-5 * 100.0)).abs() < 1e-6);
-    /// assert_eq!(p.output(f32::NAN, 0.0), 0.0);
+    /// assert!((p.process(&mut (), (10.0, 100.0)) - (0.0024 * 10.0 - 2.2e-5 * 100.0)).abs() < 1e-6);
+    /// assert_eq!(p.process(&mut (), (f32::NAN, 0.0)), 0.0);
     /// # Ok::<(), afc_core::ptos::PtosError>(())
     /// ```
-    pub fn output(&self, e: F, v: F) -> F {
+    pub fn process(&self, _state: &mut (), (e, v): (F, F)) -> F {
         self.output_with_feedthrough(e, v, F::zero())
     }
 
@@ -214,7 +214,7 @@ impl<F: Float> Ptos<F> {
     /// let p = Ptos::<f64>::new(0.0024, 2.2e-5, 1.5e7, 1.0)?;
     /// let (e, v0, g) = (10.0, 50.0, 1500.0);
     /// let u = p.output_with_feedthrough(e, v0, g);
-    /// assert!((u - p.output(e, v0 + g * u)).abs() < 1e-12); // consistent with v = v0 + g u
+    /// assert!((u - p.process(&mut (), (e, v0 + g * u))).abs() < 1e-12); // consistent with v = v0 + g u
     /// # Ok::<(), afc_core::ptos::PtosError>(())
     /// ```
     pub fn output_with_feedthrough(&self, e: F, v0: F, g: F) -> F {
@@ -282,7 +282,7 @@ mod tests {
         let p = paper();
         for (e, v) in [(10.0, 0.0), (-200.0, 3000.0), (400.0, 40_000.0)] {
             let lin: f64 = 0.0024 * e - 2.2e-5 * v;
-            assert!((p.output(e, v) - lin.clamp(-1.0, 1.0)).abs() < 1e-12);
+            assert!((p.process(&mut (), (e, v)) - lin.clamp(-1.0, 1.0)).abs() < 1e-12);
         }
     }
 
@@ -294,9 +294,9 @@ mod tests {
         let e = 1000.0;
         let f = (2.0 * 1.5e7 * alpha(0.0024, 2.2e-5, 1.5e7) * e).sqrt() - 1.0 / 2.2e-5;
         assert!((p.target_velocity(e) - f).abs() < 1e-9 * f);
-        assert_eq!(p.output(e, 0.0), 1.0);
-        assert_eq!(p.output(-e, 0.0), -1.0);
-        assert_eq!(p.output(e, 1e7), -1.0);
+        assert_eq!(p.process(&mut (), (e, 0.0)), 1.0);
+        assert_eq!(p.process(&mut (), (-e, 0.0)), -1.0);
+        assert_eq!(p.process(&mut (), (e, 1e7)), -1.0);
     }
 
     /// The block keeps the six constants its tick reads (slope, h2, ū, y_l, braking constant,
@@ -311,12 +311,12 @@ mod tests {
     #[test]
     fn non_finite_inputs_give_zero() {
         let p = paper();
-        assert_eq!(p.output(f64::NAN, 0.0), 0.0);
-        assert_eq!(p.output(1.0, f64::INFINITY), 0.0);
+        assert_eq!(p.process(&mut (), (f64::NAN, 0.0)), 0.0);
+        assert_eq!(p.process(&mut (), (1.0, f64::INFINITY)), 0.0);
         assert_eq!(p.target_velocity(f64::NEG_INFINITY), 0.0);
         assert_eq!(
             p.output_with_feedthrough(1.0, 0.0, f64::NAN),
-            p.output(1.0, 0.0)
+            p.process(&mut (), (1.0, 0.0))
         );
     }
 

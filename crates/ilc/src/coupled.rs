@@ -282,8 +282,8 @@ impl<F: Float, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M,
         let ([c_x, c_y], [s_x, s_y]) = (&self.feedback, &mut state.feedback);
         let ([d_x, d_y], [f_x, f_y]) = (&self.decoupler, &mut state.decoupler);
         let [y_x, y_y] = y;
-        let e_x = finite_or_zero(ff_x.next(pb_x) - y_x);
-        let e_y = finite_or_zero(ff_y.next(pb_y) - y_y);
+        let e_x = finite_or_zero(ff_x.process(pb_x, ()) - y_x);
+        let e_y = finite_or_zero(ff_y.process(pb_y, ()) - y_y);
         let (v_x, sum) = c_x.process_unchecked(s_x, e_x);
         let (v_y, sum) = c_y.process_unchecked_summing(s_y, e_y, sum);
         // D_x is fed with the y axis' command, D_y with the x axis'

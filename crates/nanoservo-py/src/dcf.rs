@@ -348,7 +348,7 @@ impl Ptos {
                 let vs = vs.try_readonly()?.as_slice()?.to_vec();
                 map_samples::<f32>(py, &e, |e, u| {
                     for ((u, &e), &v) in u.iter_mut().zip(e).zip(&vs) {
-                        *u = p.output(e, v);
+                        *u = p.process(&mut (), (e, v));
                     }
                 })?
                 .into_any()
@@ -358,7 +358,7 @@ impl Ptos {
                 let vs = vs.try_readonly()?.as_slice()?.to_vec();
                 map_samples::<f64>(py, &e, |e, u| {
                     for ((u, &e), &v) in u.iter_mut().zip(e).zip(&vs) {
-                        *u = p.output(e, v);
+                        *u = p.process(&mut (), (e, v));
                     }
                 })?
                 .into_any()

@@ -288,7 +288,7 @@ mod ticks {
     #[inline(never)]
     pub fn ptos(c: &Ptos<f32>, s: &mut f32, x: f32) -> f32 {
         // e in µm (±1000), v in µm/s (the previous input)
-        let u = c.output(1000.0 * x, *s);
+        let u = c.process(&mut (), (1000.0 * x, *s));
         *s = 100.0 * x;
         u
     }

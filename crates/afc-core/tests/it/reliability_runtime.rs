@@ -325,7 +325,7 @@ proptest! {
     #[test]
     fn ptos_output_is_finite_within_limit_non_finite_gives_zero(e in sample(), v in sample(), g in sample()) {
         let p = Ptos::new(4.0e3, 60.0, 2.0e5, 3.0).unwrap();
-        for u in [p.output(e, v), p.output_with_feedthrough(e, v, g)] {
+        for u in [p.process(&mut (), (e, v)), p.output_with_feedthrough(e, v, g)] {
             prop_assert!(u.is_finite() && u.abs() <= 3.0);
             if !(e.is_finite() && v.is_finite()) {
                 prop_assert_eq!(u, 0.0);
@@ -348,7 +348,7 @@ proptest! {
             }
             let mut s = PlaybackState::default();
             for i in 0..2 * valid.len() {
-                let y = p.next(&mut s);
+                let y = p.process(&mut s, ());
                 prop_assert!(y.is_finite());
                 prop_assert_eq!(y.to_bits(), valid[i % valid.len()].to_bits());
             }

@@ -1,5 +1,5 @@
 //! [`CoupledLoop`] is the composition of its parts: the same operations in the same order as
-//! `Playback::next`, `e = u_ff − y`, `Iir::process`, `FirDecoupler::process` on the other
+//! `Playback::process`, `e = u_ff − y`, `Iir::process`, `FirDecoupler::process` on the other
 //! axis' command and `u = v − u_df` run by hand, so its commands are bit-identical to theirs
 //! (the parts' own checks never fire on these inputs, and a non-finite measurement is `e = 0`
 //! in both: the controller's `process` treats a non-finite input as 0).
@@ -85,7 +85,7 @@ fn check<F: Float + core::fmt::Debug>(form: DecouplerForm) {
     for k in 0..5 * P {
         let y = measured::<F>(k);
         let v: [F; 2] =
-            core::array::from_fn(|i| c.process(&mut cs[i], ff[i].next(&mut pb[i]) - y[i]));
+            core::array::from_fn(|i| c.process(&mut cs[i], ff[i].process(&mut pb[i], ()) - y[i]));
         let df = [
             dec[0].process(&mut ds[0], v[1]),
             dec[1].process(&mut ds[1], v[0]),
@@ -131,7 +131,7 @@ fn coupled_loop_without_taps_is_the_feedback_alone() {
     for k in 0..2 * P {
         let y = measured::<f64>(k);
         let v: [f64; 2] =
-            core::array::from_fn(|i| c.process(&mut cs[i], ff[i].next(&mut pb[i]) - y[i]));
+            core::array::from_fn(|i| c.process(&mut cs[i], ff[i].process(&mut pb[i], ()) - y[i]));
         assert_eq!(lp.process(&mut s, y), v, "tick {k}");
     }
 }
