@@ -405,8 +405,23 @@ fn dispatch(
             sets,
         } => {
             let (sc, text) = load_scenario(file, sets)?;
-            let [h, c] = sim_harness::export::c_module::export(&sc, file, &text.text, options)
+            let m = sim_harness::export::c_module::export(&sc, file, &text.text, options)
                 .map_err(|e| RunError::Scenario(text.relocate(e)))?;
+            let names = [
+                format!("{}.h", options.prefix),
+                format!("{}.c", options.prefix),
+            ];
+            // all or nothing, as every --out folder
+            report::staging::write_staged(&options.out, |tmp| -> Result<(), OutputError> {
+                for (name, text) in names.iter().zip([&m.header, &m.source]) {
+                    std::fs::write(tmp.join(name), text).map_err(|source| OutputError::Write {
+                        name: name.clone(),
+                        source,
+                    })?;
+                }
+                Ok(())
+            })?;
+            let [h, c] = names.map(|n| options.out.join(n));
             Ok(format!("wrote {} and {}\n", h.display(), c.display()))
         }
         Command::Sweep {

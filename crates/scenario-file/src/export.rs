@@ -273,22 +273,6 @@ pub enum ExportError {
         /// The channel's index in it.
         channel: usize,
     },
-    /// The C module's folder could not be created.
-    #[error("cannot create {}: {source}", .path.display())]
-    CreateFolder {
-        /// The `--out` folder.
-        path: std::path::PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// A file of the C module could not be written.
-    #[error("cannot write {}: {source}", .path.display())]
-    WriteFile {
-        /// The file.
-        path: std::path::PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
 }
 
 /// One exported table: `(identifier, rows of numbers, comment)`.

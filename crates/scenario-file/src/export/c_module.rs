@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 pub struct CModuleOptions {
     /// `--prefix P`: the C identifier every macro (upper case), type and function starts with
     pub prefix: String,
-    /// `--out DIR`: where `P.h` and `P.c` are written
+    /// `--out DIR`: where the command line writes `P.h` and `P.c`
     pub out: PathBuf,
     /// `--cmsis`: the cascades call CMSIS-DSP's `arm_biquad_cascade_df2T_f32`
     pub cmsis: bool,
@@ -248,14 +248,14 @@ pub fn check_supported(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     }
 }
 
-/// Designs the parsed scenario `s` (from `file`, source `src`) and writes `P.h` and `P.c`
-/// into `opts.out` (created); returns the paths written.
+/// Designs the parsed scenario `s` (from `file`, source `src`) and renders its module: the
+/// texts of `P.h` and `P.c` (`nanoservo export --format c-module` writes them into `--out`).
 pub fn export(
     s: &Scenario,
     file: &Path,
     src: &str,
     opts: &CModuleOptions,
-) -> Result<[PathBuf; 2], ScenarioError> {
+) -> Result<CModule, ScenarioError> {
     let name = file.display().to_string();
     let fail = |e: ExportError| ScenarioError {
         file: name.clone(),
@@ -271,22 +271,5 @@ pub fn export(
     } else {
         s.name.clone()
     };
-    let m = render(&d, &title, &name, &opts.prefix, opts.cmsis).map_err(fail)?;
-    std::fs::create_dir_all(&opts.out).map_err(|source| {
-        fail(ExportError::CreateFolder {
-            path: opts.out.clone(),
-            source,
-        })
-    })?;
-    let h = opts.out.join(format!("{}.h", opts.prefix));
-    let c = opts.out.join(format!("{}.c", opts.prefix));
-    for (path, text) in [(&h, &m.header), (&c, &m.source)] {
-        std::fs::write(path, text).map_err(|source| {
-            fail(ExportError::WriteFile {
-                path: path.clone(),
-                source,
-            })
-        })?;
-    }
-    Ok([h, c])
+    render(&d, &title, &name, &opts.prefix, opts.cmsis).map_err(fail)
 }
