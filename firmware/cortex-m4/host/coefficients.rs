@@ -2,7 +2,7 @@
 //! designs for `scenarios/afc_diso.toml` (sim-harness's `run::design` through the AFC-DISO
 //! reproduction's [`Setup`]): its f64 run-time blocks rounded once to `f32`, exactly as
 //! `MisoController::cast::<f32>` rounds them (`nanoservo run --float f32`). Included (with
-//! `#[path]`) by the firmware's `build.rs`, by `crates/papers/tests/it/firmware_reference.rs`
+//! `#[path]`) by the firmware's `build.rs`, by `crates/nanoservo-cli/tests/it/firmware_reference.rs`
 //! and by the simulation bench; expects `closed_loop` (src/closed_loop.rs) to be a sibling
 //! module.
 

@@ -1,7 +1,7 @@
 //! The AFC-DISO closed loop in `f32`, `no_std`, shared by the firmware (`src/main.rs`, the
 //! control-only image `src/bin/control.rs`), its build script (which runs it on the host to
 //! produce the expected numbers) and the host test
-//! `crates/papers/tests/it/firmware_reference.rs` (which ties it to `nanoservo run`).
+//! `crates/nanoservo-cli/tests/it/firmware_reference.rs` (which ties it to `nanoservo run`).
 //!
 //! The loop is the one of `sim_harness::sim::simulate` (one tick: `y(k)` from the plant state,
 //! `e(k) = r(k) − (y_lp + y_up)`, controller tick, plant update with `u(k)`), with the plants of

@@ -1,6 +1,7 @@
 //! Writes the library crates' paper constants from the paper files (`scenarios/*.toml`):
 //! `cargo run -p papers --bin sourcegen`. Prints each file it rewrote; an unchanged file is
-//! left untouched. The `sourcegen_*` tests of this crate fail while a file is out of date.
+//! left untouched. The `sourcegen_*` tests (`crates/nanoservo-cli/tests/it/`) fail while a file
+//! is out of date.
 
 use std::process::ExitCode;
 

@@ -4,7 +4,7 @@
 //! (the reproduction, the reliability and soak tests) reads the file
 //! ([`crate::hysteresis::paper_setup`]).
 //!
-//! Checked by `crates/papers/tests/it/sourcegen_hysteresis.rs`.
+//! Checked by `crates/nanoservo-cli/tests/it/sourcegen_hysteresis.rs`.
 
 use super::{lit, lit_array, SourcegenError, HEADER};
 use crate::hysteresis::paper_setup;
