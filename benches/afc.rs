@@ -17,10 +17,9 @@ use afc_core::ptos::Ptos;
 use afc_core::{Fir, FirState, IirState};
 use common::{f, input, previous, BLOCK};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use num_traits::Float;
 use std::hint::black_box;
 
-fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
+fn bench<F: afc_core::Sample + 'static>(c: &mut Criterion, name: &str) {
     let x: Vec<F> = input();
     let ctl = previous::<F>();
     let bank = *ctl.shared_bank();

@@ -10,10 +10,9 @@ mod common;
 
 use common::{input, no_afc, previous, proposed, BLOCK};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use num_traits::Float;
 use std::hint::black_box;
 
-fn bench<F: Float + 'static>(c: &mut Criterion, name: &str) {
+fn bench<F: afc_core::Sample + 'static>(c: &mut Criterion, name: &str) {
     let x: Vec<F> = input();
     let (previous, proposed) = (previous::<F>(), proposed::<F>());
     let none = no_afc::<F>();

@@ -22,10 +22,10 @@ use hysteresis::{
     AdaptiveCompensator, FilteredRegressor, FilteredRegressorState, Identifier, Rls, RlsConfig,
     DEFAULT_PROPOSE_EVERY,
 };
-use num_traits::{Float, FloatConst};
+use num_traits::FloatConst;
 use std::hint::black_box;
 
-fn bench<F: Float + FloatConst + 'static>(c: &mut Criterion, name: &str) {
+fn bench<F: afc_core::Sample + FloatConst + 'static>(c: &mut Criterion, name: &str) {
     let x: Vec<F> = input();
     let theta0 = [f(2.10e-2), f(1.47e-1), f(4.29e-3)];
     let cfg = RlsConfig {

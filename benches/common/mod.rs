@@ -6,14 +6,13 @@
 #![allow(dead_code)]
 
 use afc_core::miso::MisoController;
-use num_traits::Float;
 use papers::afc_diso::closed_loop::{controller, Scheme};
 
 /// Ticks per benchmark iteration.
 pub const BLOCK: usize = 1024;
 
 /// Deterministic excitation: a linear congruential sequence in [-1, 1).
-pub fn input<F: Float>() -> Vec<F> {
+pub fn input<F: afc_core::Sample>() -> Vec<F> {
     let mut s: u32 = 0x1234_5678;
     (0..BLOCK)
         .map(|_| {
@@ -24,12 +23,12 @@ pub fn input<F: Float>() -> Vec<F> {
 }
 
 /// `v` in `F`.
-pub fn f<F: Float>(v: f64) -> F {
+pub fn f<F: afc_core::Sample>(v: f64) -> F {
     F::from(v).expect("representable")
 }
 
 /// The controller of `scheme` at capacities `B` (each actuator's bank) and `S` (shared bank).
-fn scheme<F: Float, const B: usize, const S: usize>(
+fn scheme<F: afc_core::Sample, const B: usize, const S: usize>(
     scheme: Scheme,
 ) -> MisoController<F, 2, 2, 4, B, S> {
     controller(scheme)
@@ -39,16 +38,16 @@ fn scheme<F: Float, const B: usize, const S: usize>(
 }
 
 /// Previous scheme: Table 5, 11 shared channels at the controller input.
-pub fn previous<F: Float>() -> MisoController<F, 2, 2, 4, 0, 11> {
+pub fn previous<F: afc_core::Sample>() -> MisoController<F, 2, 2, 4, 0, 11> {
     scheme(Scheme::Previous)
 }
 
 /// Proposed scheme: Table 6, 6 (lower) and 5 (upper) channels before the notches.
-pub fn proposed<F: Float>() -> MisoController<F, 2, 2, 4, 6, 0> {
+pub fn proposed<F: afc_core::Sample>() -> MisoController<F, 2, 2, 4, 6, 0> {
     scheme(Scheme::Proposed)
 }
 
 /// No AFC (Section III of the AFC-DISO paper).
-pub fn no_afc<F: Float>() -> MisoController<F, 2, 2, 4, 0, 0> {
+pub fn no_afc<F: afc_core::Sample>() -> MisoController<F, 2, 2, 4, 0, 0> {
     scheme(Scheme::None)
 }

@@ -12,9 +12,9 @@
 
 use crate::error::FilterError;
 use crate::frequency::{poly_z_inv, FrequencyResponse};
+use crate::kernel::{portable, Block, Sample};
 use crate::sample::finite_or_zero;
 use num_complex::Complex;
-use num_traits::Float;
 
 /// Coefficients of `H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`.
 ///
@@ -24,6 +24,7 @@ use num_traits::Float;
 /// unit the input has; the coefficients are dimensionless. `size_of::<Biquad<f32>>()` is 20 B:
 /// exactly what a tick reads.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -31,14 +32,15 @@ use num_traits::Float;
         try_from = "BiquadFields<F>",
         into = "BiquadFields<F>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + serde::Deserialize<'de>"
+            serialize = "F: Sample + serde::Serialize",
+            deserialize = "F: Sample + serde::Deserialize<'de>"
         )
     )
 )]
 pub struct Biquad<F> {
-    b: [F; 3],
-    a: [F; 2],
+    // `#[repr(C)]`: `b0 b1 b2 a1 a2` in this order, one `vldm` for the Arm kernel
+    pub(crate) b: [F; 3],
+    pub(crate) a: [F; 2],
 }
 
 /// The serialized form of a [`Biquad`] (`{"b": [b0, b1, b2], "a": [1, a1, a2]}`, the shape
@@ -54,7 +56,7 @@ pub struct BiquadFields<F> {
 }
 
 #[cfg(feature = "serde")]
-impl<F: Float> TryFrom<BiquadFields<F>> for Biquad<F> {
+impl<F: Sample> TryFrom<BiquadFields<F>> for Biquad<F> {
     type Error = FilterError;
     fn try_from(f: BiquadFields<F>) -> Result<Self, FilterError> {
         Self::new(f.b, f.a)
@@ -62,7 +64,7 @@ impl<F: Float> TryFrom<BiquadFields<F>> for Biquad<F> {
 }
 
 #[cfg(feature = "serde")]
-impl<F: Float> From<Biquad<F>> for BiquadFields<F> {
+impl<F: Sample> From<Biquad<F>> for BiquadFields<F> {
     fn from(bq: Biquad<F>) -> Self {
         let [a1, a2] = bq.a;
         Self {
@@ -78,12 +80,13 @@ impl<F: Float> From<Biquad<F>> for BiquadFields<F> {
 /// `y = b0 x + s1`, `s1 ← b1 x − a1 y + s2`, `s2 ← b2 x − a2 y`.
 /// `Default` is the zero (rest) state.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Df2tState<F> {
-    s1: F,
-    s2: F,
+    pub(crate) s1: F,
+    pub(crate) s2: F,
 }
 
-impl<F: Float> Default for Df2tState<F> {
+impl<F: Sample> Default for Df2tState<F> {
     fn default() -> Self {
         Self {
             s1: F::zero(),
@@ -92,7 +95,7 @@ impl<F: Float> Default for Df2tState<F> {
     }
 }
 
-impl<F: Float> Df2tState<F> {
+impl<F: Sample> Df2tState<F> {
     /// Back to the zero (rest) state; the same as `*self = Df2tState::default()`.
     #[inline]
     pub fn reset(&mut self) {
@@ -130,7 +133,7 @@ impl<F: Float> Df2tState<F> {
     }
 }
 
-impl<F: Float> Biquad<F> {
+impl<F: Sample> Biquad<F> {
     /// Coefficients from `b = [b0, b1, b2]` and `a = [a0, a1, a2]`; everything is divided by `a0`.
     ///
     /// Errors: [`FilterError::NonFinite`] for a NaN/inf coefficient (also after the division
@@ -272,7 +275,7 @@ impl<F: Float> Biquad<F> {
     /// let big = Biquad::new([1e300_f64, 0.0, 0.0], [1.0, 0.0, 0.0]).unwrap();
     /// assert!(big.cast::<f32>().is_none());
     /// ```
-    pub fn cast<G: Float>(&self) -> Option<Biquad<G>> {
+    pub fn cast<G: Sample>(&self) -> Option<Biquad<G>> {
         let c = |v: F| G::from(v).filter(|g| g.is_finite());
         let [b0, b1, b2] = self.b;
         let [a1, a2] = self.a;
@@ -281,7 +284,9 @@ impl<F: Float> Biquad<F> {
             a: [c(a1)?, c(a2)?],
         })
     }
+}
 
+impl<F: Sample> Biquad<F> {
     /// One tick of transposed direct form II **without** the non-finite policy: `x` in, `y`
     /// out, the state updated in place (see [`Df2tState`]). A NaN/±inf `x` or an overflow
     /// leaves a non-finite state: this is the section step of a block ([`crate::SosCascade`],
@@ -296,13 +301,8 @@ impl<F: Float> Biquad<F> {
     /// ```
     #[inline(always)]
     pub fn process_unchecked(&self, state: &mut Df2tState<F>, x: F) -> F {
-        let [b0, b1, b2] = self.b;
-        let [a1, a2] = self.a;
-        // Association matters for speed: the terms that do not depend on `y` are summed
-        // first, so the loop-carried chain per sample is one add, one multiply, one subtract.
-        let y = state.s1 + b0 * x;
-        state.s1 = (state.s2 + b1 * x) - a1 * y;
-        state.s2 = b2 * x - a2 * y;
+        let (y, next) = portable::df2t(self, *state, x);
+        *state = next;
         y
     }
 
@@ -315,7 +315,8 @@ impl<F: Float> Biquad<F> {
     /// Cost: the section step, one add (`s1 + s2`; a non-finite output always makes `s1`
     /// non-finite) and one predicted branch. The new state is written only after the check,
     /// so the rare recovery (cold path) still sees the old state and the input needs no test
-    /// of its own.
+    /// of its own. In `f32` on a Cortex-M4F/M7 this is the assembly kernel of
+    /// [`crate::kernel`] (15 instructions, the same bits).
     ///
     /// ```
     /// use afc_core::{biquad::Df2tState, Biquad};
@@ -327,8 +328,13 @@ impl<F: Float> Biquad<F> {
     /// ```
     #[inline]
     pub fn process(&self, state: &mut Df2tState<F>, x: F) -> F {
-        let mut next = *state;
-        let y = self.process_unchecked(&mut next, x);
+        F::biquad_tick(self, state, x)
+    }
+
+    /// [`process`](Self::process) in plain Rust ([`crate::kernel::portable::biquad_tick`]).
+    #[inline(always)]
+    pub(crate) fn process_portable(&self, state: &mut Df2tState<F>, x: F) -> F {
+        let (y, next) = portable::df2t(self, *state, x);
         // A non-finite `y` always makes `s1` non-finite (`a1 · y` is NaN even for `a1 = 0`).
         if next.sum().is_finite() {
             *state = next;
@@ -346,9 +352,8 @@ impl<F: Float> Biquad<F> {
     /// [`process`](Self::process) when its fast path saw a non-finite value.
     #[cold]
     #[inline(never)]
-    fn recover(&self, state: Df2tState<F>, x: F) -> (F, Df2tState<F>) {
-        let mut next = state;
-        let y = self.process_unchecked(&mut next, finite_or_zero(x));
+    pub(crate) fn recover(&self, state: Df2tState<F>, x: F) -> (F, Df2tState<F>) {
+        let (y, next) = portable::df2t(self, state, finite_or_zero(x));
         // The fast path's check, so that a non-finite `x` is processed exactly as 0 would be.
         if next.sum().is_finite() {
             (y, next)
@@ -406,34 +411,29 @@ impl<F: Float> Biquad<F> {
         input: &[F],
         output: &mut [F],
     ) {
-        let mut s = *state;
-        if FROM_INPUT {
-            for (y, &x) in output.iter_mut().zip(input) {
-                *y = self.process_unchecked(&mut s, x);
-            }
+        let block = if FROM_INPUT {
+            Block::From(input, output)
         } else {
-            for y in output.iter_mut() {
-                *y = self.process_unchecked(&mut s, *y);
-            }
-        }
-        *state = s;
+            Block::InPlace(output)
+        };
+        F::df2t_block(self, state, block);
     }
 }
 
-impl<F: Float> Default for Biquad<F> {
+impl<F: Sample> Default for Biquad<F> {
     /// The pass-through section ([`Biquad::identity`]).
     fn default() -> Self {
         Self::identity()
     }
 }
 
-impl<F: Float> FrequencyResponse<F> for Biquad<F> {
+impl<F: Sample> FrequencyResponse<F> for Biquad<F> {
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         poly_z_inv(&self.b, omega_t) / poly_z_inv(&self.a(), omega_t)
     }
 }
 
-fn check_finite<F: Float>(what: &'static str, v: &[F]) -> Result<(), FilterError> {
+fn check_finite<F: Sample>(what: &'static str, v: &[F]) -> Result<(), FilterError> {
     match v.iter().position(|c| !c.is_finite()) {
         Some(index) => Err(FilterError::NonFinite { what, index }),
         None => Ok(()),
@@ -512,7 +512,7 @@ mod tests {
         let marg = Biquad::new([1.0, 0.0, 0.0], [1.0, 0.0, -1.0]).unwrap();
         assert_eq!(marg.max_pole_magnitude(), 1.0);
         assert!(!marg.is_stable());
-        let int = Biquad::first_order([1.0, 0.0], [1.0, -1.0]).unwrap();
+        let int = Biquad::<f64>::first_order([1.0, 0.0], [1.0, -1.0]).unwrap();
         assert!(!int.dc_gain().is_finite());
         assert!(!Biquad::new([1.0, 2.0, 1.0], [1.0, 0.0, 0.0])
             .unwrap()
@@ -558,7 +558,7 @@ mod tests {
         assert_eq!(id.freq_response(0.7), Complex::new(1.0, 0.0));
     }
 
-    fn check_non_finite_policy<F: Float + core::fmt::Debug>(bq: Biquad<F>, huge: F) {
+    fn check_non_finite_policy<F: Sample + core::fmt::Debug>(bq: Biquad<F>, huge: F) {
         let input = |k: usize| F::from((k as f64 * 0.37).sin()).unwrap();
         // NaN / ±inf count as zero: compare with a run that sees zeros there.
         let mut st = Df2tState::default();

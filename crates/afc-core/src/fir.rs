@@ -2,9 +2,9 @@
 
 use crate::error::FilterError;
 use crate::frequency::{poly_z_inv, FrequencyResponse};
+use crate::kernel::Sample;
 use crate::sample::finite_or_zero;
 use num_complex::Complex;
-use num_traits::Float;
 
 /// `H(z) = h0 + h1 z^-1 + ... + h_{N-1} z^-(N-1)`: `N` taps, `y[k] = Σ_i h_i x[k-i]`.
 ///
@@ -19,8 +19,8 @@ use num_traits::Float;
         try_from = "crate::serde_array::TapsFields<F, N>",
         into = "crate::serde_array::TapsFields<F, N>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + serde::Deserialize<'de>"
+            serialize = "F: Sample + serde::Serialize",
+            deserialize = "F: Sample + serde::Deserialize<'de>"
         )
     )
 )]
@@ -37,7 +37,7 @@ pub struct FirState<F, const N: usize> {
     pos: usize,
 }
 
-impl<F: Float, const N: usize> Default for FirState<F, N> {
+impl<F: Sample, const N: usize> Default for FirState<F, N> {
     fn default() -> Self {
         Self {
             buf: [[F::zero(); N]; 2],
@@ -46,7 +46,7 @@ impl<F: Float, const N: usize> Default for FirState<F, N> {
     }
 }
 
-impl<F: Float, const N: usize> FirState<F, N> {
+impl<F: Sample, const N: usize> FirState<F, N> {
     /// Back to the zero (rest) state.
     #[inline]
     pub fn reset(&mut self) {
@@ -77,16 +77,6 @@ impl<F: Float, const N: usize> FirState<F, N> {
         self.pos.wrapping_sub(1).min(N.saturating_sub(1))
     }
 
-    /// The `N − 1` samples that stay in the window when one is pushed at `next` (newest
-    /// first).
-    #[inline(always)]
-    fn kept(&self, next: usize) -> &[F] {
-        self.buf
-            .as_flattened()
-            .get(next + 1..next + N)
-            .unwrap_or(&[])
-    }
-
     /// Writes `x` at `next` in both halves and makes it the newest sample.
     #[inline(always)]
     fn push_at(&mut self, next: usize, x: F) {
@@ -99,7 +89,7 @@ impl<F: Float, const N: usize> FirState<F, N> {
     }
 }
 
-impl<F: Float, const N: usize> Fir<F, N> {
+impl<F: Sample, const N: usize> Fir<F, N> {
     /// Taps `h_0 … h_{N-1}` (dimensionless; `h_0` multiplies the newest sample).
     ///
     /// Errors: [`FilterError::NonFinite`] (`what = "taps"`) for a NaN/inf tap.
@@ -124,12 +114,16 @@ impl<F: Float, const N: usize> Fir<F, N> {
     pub fn taps(&self) -> &[F; N] {
         &self.taps
     }
+}
 
+impl<F: Sample, const N: usize> Fir<F, N> {
     /// Filters one sample. A NaN/±inf `x` is stored as 0 (crate policy); if the sum
     /// overflows, the delay line is reset and 0 is returned. The dot product runs newest
     /// sample first with one accumulator (`y = ((h_0 x_k + h_1 x_{k-1}) + …)`), unrolled by four,
     /// with `x` from its register; `x` is stored only once `y` is found finite (a non-finite
     /// `x` always makes `y` non-finite, `0 · inf` being NaN), so the input needs no test.
+    /// In `f32` on a Cortex-M4F/M7 the output is the assembly kernel of [`crate::kernel`]
+    /// (seven taps per pair of `vldm`, the same bits).
     ///
     /// ```
     /// use afc_core::{fir::FirState, Fir};
@@ -165,10 +159,7 @@ impl<F: Float, const N: usize> Fir<F, N> {
     /// `h_0 x + Σ_{i≥1} h_i w_i` over the samples kept when `x` goes to `next`.
     #[inline(always)]
     fn output(&self, state: &FirState<F, N>, next: usize, x: F) -> F {
-        match self.taps.split_first() {
-            Some((&h0, rest)) => dot(h0 * x, rest, state.kept(next)),
-            None => F::zero(),
-        }
+        F::fir_output(&self.taps, &state.buf, next, x)
     }
 
     /// [`process`](Self::process) after its fast path saw a non-finite output.
@@ -188,23 +179,7 @@ impl<F: Float, const N: usize> Fir<F, N> {
     }
 }
 
-/// `acc + Σ_i h_i w_i` in index order with one accumulator, four terms per loop iteration.
-#[inline(always)]
-fn dot<F: Float>(acc: F, h: &[F], w: &[F]) -> F {
-    let (h4, h_rest) = h.as_chunks::<4>();
-    let (w4, w_rest) = w.as_chunks::<4>();
-    let acc = h4.iter().zip(w4).fold(acc, |acc, (h, w)| {
-        let [h0, h1, h2, h3] = *h;
-        let [w0, w1, w2, w3] = *w;
-        acc + h0 * w0 + h1 * w1 + h2 * w2 + h3 * w3
-    });
-    h_rest
-        .iter()
-        .zip(w_rest)
-        .fold(acc, |acc, (&h, &w)| acc + h * w)
-}
-
-impl<F: Float, const N: usize> FrequencyResponse<F> for Fir<F, N> {
+impl<F: Sample, const N: usize> FrequencyResponse<F> for Fir<F, N> {
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         poly_z_inv(&self.taps, omega_t)
     }
@@ -223,7 +198,7 @@ mod tests {
     /// so the write position wraps several times), f32 and f64.
     #[test]
     fn double_length_window_sum_is_bit_identical_to_the_fold_over_history() {
-        fn check<F: Float + core::fmt::Debug>() {
+        fn check<F: Sample + core::fmt::Debug>() {
             let taps: [F; 7] =
                 core::array::from_fn(|i| F::from(0.37 / (1.0 + i as f64) - 0.05).unwrap());
             let fir = Fir::new(taps).unwrap();
@@ -302,7 +277,7 @@ mod tests {
         assert_eq!(h, [4.0, 3.0, 2.0]);
     }
 
-    fn check_policy<F: Float + core::fmt::Debug>(huge: F) {
+    fn check_policy<F: Sample + core::fmt::Debug>(huge: F) {
         let taps: [F; 60] = taps60().map(|t| F::from(t).unwrap());
         let fir = Fir::new(taps).unwrap();
         let input = |k: usize| F::from((k as f64 * 0.31).cos()).unwrap();

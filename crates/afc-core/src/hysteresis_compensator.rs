@@ -46,8 +46,8 @@
 //! `v + c ln|v| = −a r + const`, `v = ∓a ŵ_h − b`, is implicit and costs more). The hot path
 //! checks finiteness once (the new `ŵ_h` and the command together).
 
+use crate::kernel::Sample;
 use core::fmt;
-use num_traits::Float;
 
 /// Why a Coleman-Hodgdon parameter set `(α, β, γ)` is not admissible (eq. (1), Section II.A).
 ///
@@ -117,7 +117,7 @@ impl fmt::Display for ChParamError {
     }
 }
 
-fn to64<F: Float>(x: F) -> f64 {
+fn to64<F: Sample>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
 }
 
@@ -133,7 +133,7 @@ fn to64<F: Float>(x: F) -> f64 {
 ///     Err(ChParamError::RatioAboveTwoBeta { .. })
 /// ));
 /// ```
-pub fn check_ch_params<F: Float>(alpha: F, beta: F, gamma: F) -> Result<(), ChParamError> {
+pub fn check_ch_params<F: Sample>(alpha: F, beta: F, gamma: F) -> Result<(), ChParamError> {
     for (name, v) in [("alpha", alpha), ("beta", beta), ("gamma", gamma)] {
         if !v.is_finite() {
             return Err(ChParamError::NonFinite {
@@ -175,7 +175,7 @@ pub fn check_ch_params<F: Float>(alpha: F, beta: F, gamma: F) -> Result<(), ChPa
     feature = "serde",
     serde(
         try_from = "RawChCoefficients<F>",
-        bound(deserialize = "F: Float + serde::Deserialize<'de>")
+        bound(deserialize = "F: Sample + serde::Deserialize<'de>")
     )
 )]
 pub struct ChCoefficients<F> {
@@ -194,14 +194,14 @@ struct RawChCoefficients<F> {
 }
 
 #[cfg(feature = "serde")]
-impl<F: Float> TryFrom<RawChCoefficients<F>> for ChCoefficients<F> {
+impl<F: Sample> TryFrom<RawChCoefficients<F>> for ChCoefficients<F> {
     type Error = ChParamError;
     fn try_from(r: RawChCoefficients<F>) -> Result<Self, ChParamError> {
         Self::new(r.a, r.b, r.c)
     }
 }
 
-impl<F: Float> ChCoefficients<F> {
+impl<F: Sample> ChCoefficients<F> {
     /// Host-computed reformulated coefficients `a` (1/V), `b`, `c` (µm/V), validated against
     /// the same constraints as [`check_ch_params`] in their eq. (4) form: finite, `α = a > 0`,
     /// `β = c − b > 0`, `γ/α = c > β` (i.e. `b > 0`) and `c ≤ 2β` (i.e. `b ≤ c − b`). No
@@ -311,7 +311,7 @@ pub enum CompensatorStatus {
 /// `w` clamped into `[−bound, bound]` with plain comparisons (no `fmaxf`/`fminf` call; a NaN
 /// `w` is returned unchanged).
 #[inline(always)]
-fn clamp_w_h<F: Float>(w: F, bound: F) -> F {
+fn clamp_w_h<F: Sample>(w: F, bound: F) -> F {
     if w > bound {
         bound
     } else if w < -bound {
@@ -354,13 +354,13 @@ pub struct HysteresisCompensatorState<F> {
     r_prev: F,
 }
 
-impl<F: Float> Default for HysteresisCompensatorState<F> {
+impl<F: Sample> Default for HysteresisCompensatorState<F> {
     fn default() -> Self {
         Self::new(F::zero())
     }
 }
 
-impl<F: Float> HysteresisCompensatorState<F> {
+impl<F: Sample> HysteresisCompensatorState<F> {
     /// At rest (`ŵ_h = 0`), previous reference `r0` (µm; a non-finite `r0` counts as 0).
     pub fn new(r0: F) -> Self {
         Self {
@@ -380,7 +380,7 @@ impl<F: Float> HysteresisCompensatorState<F> {
     }
 }
 
-impl<F: Float> HysteresisCompensator<F> {
+impl<F: Sample> HysteresisCompensator<F> {
     /// A compensator with `coeffs` (its state: [`HysteresisCompensatorState::new`]).
     ///
     /// ```

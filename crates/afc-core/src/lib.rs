@@ -15,6 +15,7 @@ pub mod fir;
 pub mod frequency;
 pub mod hysteresis_compensator;
 pub mod iir;
+pub mod kernel;
 pub mod miso;
 pub mod playback;
 pub mod process;
@@ -42,6 +43,7 @@ pub use hysteresis_compensator::{
     HysteresisCompensatorState,
 };
 pub use iir::{Iir, IirState};
+pub use kernel::Sample;
 pub use miso::{
     ActuatorChain, ChainState, Injection, MisoController, MisoError, MisoOutput, MisoState,
 };

@@ -61,11 +61,11 @@
 //! O(sections + channels) per tick, fixed; no allocation, never panics.
 
 use crate::afc::{AfcBank, AfcBankState};
+use crate::kernel::Sample;
 use crate::sample::finite_or_zero;
 use crate::saturation::Saturation;
 use crate::sos::{SosCascade, SosState};
 use core::fmt;
-use num_traits::Float;
 
 /// Why a controller or actuator chain could not be constructed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -171,7 +171,7 @@ pub struct ChainState<F, const C: usize, const NN: usize, const B: usize> {
     clipped: bool,
 }
 
-impl<F: Float, const C: usize, const NN: usize, const B: usize> Default
+impl<F: Sample, const C: usize, const NN: usize, const B: usize> Default
     for ChainState<F, C, NN, B>
 {
     fn default() -> Self {
@@ -184,7 +184,7 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> Default
     }
 }
 
-impl<F: Float, const C: usize, const NN: usize, const B: usize> ChainState<F, C, NN, B> {
+impl<F: Sample, const C: usize, const NN: usize, const B: usize> ChainState<F, C, NN, B> {
     /// The main controller's state.
     pub fn controller(&self) -> &SosState<F, C> {
         &self.controller
@@ -218,11 +218,11 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> ChainState<F, C,
     }
 }
 
-fn report<F: Float>(x: F) -> f64 {
+fn report<F: Sample>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
 }
 
-impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F, C, NN, B> {
+impl<F: Sample, const C: usize, const NN: usize, const B: usize> ActuatorChain<F, C, NN, B> {
     /// Chain `C → N` without AFC, without a command limit, anti-windup on.
     ///
     /// ```
@@ -345,7 +345,7 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F,
 
     /// The same chain in another float type and capacities (`None` if a coefficient does not
     /// fit the type or a block does not fit its capacity).
-    pub fn cast<G: Float, const C2: usize, const NN2: usize, const B2: usize>(
+    pub fn cast<G: Sample, const C2: usize, const NN2: usize, const B2: usize>(
         &self,
     ) -> Option<ActuatorChain<G, C2, NN2, B2>> {
         let limit = match self.limit() {
@@ -367,7 +367,7 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F,
     }
 }
 
-impl<F: Float, const C: usize, const NN: usize, const B: usize> crate::FrequencyResponse<F>
+impl<F: Sample, const C: usize, const NN: usize, const B: usize> crate::FrequencyResponse<F>
     for ActuatorChain<F, C, NN, B>
 {
     /// `C(e^{jωT}) · N(e^{jωT})` (the AFC-DISO paper's eqs. (3)/(5)), `omega_t` in
@@ -429,16 +429,28 @@ pub struct MisoOutput<F, const A: usize> {
     pub error_was_finite: bool,
 }
 
-impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, const S: usize>
-    Default for MisoState<F, A, C, NN, B, S>
+impl<
+        F: Sample,
+        const A: usize,
+        const C: usize,
+        const NN: usize,
+        const B: usize,
+        const S: usize,
+    > Default for MisoState<F, A, C, NN, B, S>
 {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, const S: usize>
-    MisoState<F, A, C, NN, B, S>
+impl<
+        F: Sample,
+        const A: usize,
+        const C: usize,
+        const NN: usize,
+        const B: usize,
+        const S: usize,
+    > MisoState<F, A, C, NN, B, S>
 {
     /// Rest: zero filter states, fresh banks (learning on, all channels enabled), no clip.
     ///
@@ -491,8 +503,14 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
     }
 }
 
-impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, const S: usize>
-    MisoController<F, A, C, NN, B, S>
+impl<
+        F: Sample,
+        const A: usize,
+        const C: usize,
+        const NN: usize,
+        const B: usize,
+        const S: usize,
+    > MisoController<F, A, C, NN, B, S>
 {
     /// A controller of `chains` (`1 ≤ len ≤ A`) and a shared bank (`AfcBank::empty()` for
     /// none) entering every chain at `shared_injection`.
@@ -555,7 +573,7 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
     /// does not fit or a block does not fit its capacity): e.g. a design made in `f64` run in
     /// the firmware's `f32`.
     pub fn cast<
-        G: Float,
+        G: Sample,
         const A2: usize,
         const C2: usize,
         const NN2: usize,
@@ -662,7 +680,7 @@ struct Shared<F> {
 /// One chain's outputs of a tick: its command, its AFC signal, its clip flag.
 type ChainOut<'a, F> = ((&'a mut F, &'a mut F), &'a mut bool);
 
-impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F, C, NN, B> {
+impl<F: Sample, const C: usize, const NN: usize, const B: usize> ActuatorChain<F, C, NN, B> {
     /// One tick of this chain inside [`MisoController::process`], without the non-finite check:
     /// writes its outputs, updates its clip flag, returns the running register `sum` and
     /// whether any chain clipped so far.
@@ -725,7 +743,7 @@ impl<F: Float, const C: usize, const NN: usize, const B: usize> ActuatorChain<F,
 /// `(controller-input addend, before-notch addend)` of a bank output `a` entering at `at`
 /// (the other one −0, the identity of `+`).
 #[inline(always)]
-fn split<F: Float>(at: Injection, a: F) -> (F, F) {
+fn split<F: Sample>(at: Injection, a: F) -> (F, F) {
     match at {
         Injection::ControllerInput => (a, F::neg_zero()),
         Injection::BeforeNotch => (F::neg_zero(), a),
@@ -736,7 +754,7 @@ fn split<F: Float>(at: Injection, a: F) -> (F, F) {
 /// the violated limit (`> 0` above the maximum); `true` (keep the `old` controller state) when
 /// the zero-input response from the `new` state moved further in that direction.
 #[inline(always)]
-fn winds_up<F: Float, const C: usize>(
+fn winds_up<F: Sample, const C: usize>(
     controller: &SosCascade<F, C>,
     new: &SosState<F, C>,
     old: &SosState<F, C>,

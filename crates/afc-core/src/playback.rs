@@ -5,8 +5,8 @@
 //! [`Playback`]; each tick returns the next sample and wraps at the period. `O(1)` per tick,
 //! no allocation, never panics.
 
+use crate::kernel::Sample;
 use core::fmt;
-use num_traits::Float;
 
 /// Why a [`Playback`] table could not be loaded.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,7 +68,7 @@ impl PlaybackState {
     }
 }
 
-impl<F: Float, const N: usize> Playback<F, N> {
+impl<F: Sample, const N: usize> Playback<F, N> {
     /// A table holding `samples` (one period, `1 ≤ len ≤ N`, all finite).
     ///
     /// ```

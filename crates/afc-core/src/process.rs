@@ -43,14 +43,14 @@
 
 use crate::afc::{AfcBank, AfcBankState, AfcChannel, AfcChannelState};
 use crate::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
+use crate::kernel::Sample;
 use crate::miso::{MisoController, MisoOutput, MisoState};
 use crate::playback::{Playback, PlaybackState};
 use crate::ptos::Ptos;
 use crate::{Biquad, Df2tState, Fir, FirState, Saturation, SosCascade, SosState};
 use dsp_process::{SplitInplace, SplitProcess};
-use num_traits::Float;
 
-impl<F: Float> SplitProcess<F, F, Df2tState<F>> for Biquad<F> {
+impl<F: Sample> SplitProcess<F, F, Df2tState<F>> for Biquad<F> {
     #[inline(always)]
     fn process(&self, state: &mut Df2tState<F>, x: F) -> F {
         Biquad::process(self, state, x)
@@ -61,7 +61,7 @@ impl<F: Float> SplitProcess<F, F, Df2tState<F>> for Biquad<F> {
     }
 }
 
-impl<F: Float, const N: usize> SplitProcess<F, F, SosState<F, N>> for SosCascade<F, N> {
+impl<F: Sample, const N: usize> SplitProcess<F, F, SosState<F, N>> for SosCascade<F, N> {
     #[inline(always)]
     fn process(&self, state: &mut SosState<F, N>, x: F) -> F {
         SosCascade::process(self, state, x)
@@ -77,7 +77,7 @@ impl<F: Float, const N: usize> SplitProcess<F, F, SosState<F, N>> for SosCascade
 /// `block`.
 macro_rules! sample_by_sample {
     ($($block:ty, $state:ty, [$($g:tt)*];)*) => {$(
-        impl<F: Float $($g)*> $block {
+        impl<F: Sample $($g)*> $block {
             /// Runs `input` into `output` (`min(len)` samples), exactly
             /// [`process`](Self::process) sample by sample (e.g. a DMA buffer).
             pub fn process_block(&self, state: &mut $state, input: &[F], output: &mut [F]) {
@@ -87,7 +87,7 @@ macro_rules! sample_by_sample {
             }
         }
 
-        impl<F: Float $($g)*> SplitProcess<F, F, $state> for $block {
+        impl<F: Sample $($g)*> SplitProcess<F, F, $state> for $block {
             #[inline(always)]
             fn process(&self, state: &mut $state, x: F) -> F {
                 <$block>::process(self, state, x)
@@ -108,8 +108,14 @@ sample_by_sample! {
     HysteresisCompensator<F>, HysteresisCompensatorState<F>, [];
 }
 
-impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, const S: usize>
-    SplitProcess<F, MisoOutput<F, A>, MisoState<F, A, C, NN, B, S>>
+impl<
+        F: Sample,
+        const A: usize,
+        const C: usize,
+        const NN: usize,
+        const B: usize,
+        const S: usize,
+    > SplitProcess<F, MisoOutput<F, A>, MisoState<F, A, C, NN, B, S>>
     for MisoController<F, A, C, NN, B, S>
 {
     #[inline(always)]
@@ -118,14 +124,14 @@ impl<F: Float, const A: usize, const C: usize, const NN: usize, const B: usize, 
     }
 }
 
-impl<F: Float> SplitProcess<(F, F), F> for Ptos<F> {
+impl<F: Sample> SplitProcess<(F, F), F> for Ptos<F> {
     #[inline(always)]
     fn process(&self, state: &mut (), x: (F, F)) -> F {
         Ptos::process(self, state, x)
     }
 }
 
-impl<F: Float, const N: usize> SplitProcess<(), F, PlaybackState> for Playback<F, N> {
+impl<F: Sample, const N: usize> SplitProcess<(), F, PlaybackState> for Playback<F, N> {
     #[inline(always)]
     fn process(&self, state: &mut PlaybackState, x: ()) -> F {
         Playback::process(self, state, x)
@@ -136,7 +142,7 @@ impl<F: Float, const N: usize> SplitProcess<(), F, PlaybackState> for Playback<F
 /// the default per-sample loop over the checked tick.
 macro_rules! in_place {
     ($($block:ty, $state:ty, [$($g:tt)*];)*) => {$(
-        impl<F: Float $($g)*> SplitInplace<F, $state> for $block {}
+        impl<F: Sample $($g)*> SplitInplace<F, $state> for $block {}
     )*};
 }
 

@@ -26,8 +26,8 @@
 //! **Non-finite inputs.** The block has no state. A NaN/±inf `e` or `v` gives `u = 0` (no
 //! drive), the crate's "admissible value closest to 0".
 
+use crate::kernel::Sample;
 use core::fmt;
-use num_traits::Float;
 
 /// Why a [`Ptos`] could not be built. Values are reported as `f64`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,7 +74,7 @@ impl core::error::Error for PtosError {}
 /// let a = afc_core::ptos::alpha(0.0024_f64, 2.2e-5, 1.5e7);
 /// assert!((a - 0.661).abs() < 5e-4); // printed 0.661
 /// ```
-pub fn alpha<F: Float>(h1: F, h2: F, k1: F) -> F {
+pub fn alpha<F: Sample>(h1: F, h2: F, k1: F) -> F {
     (F::one() + F::one()) * h1 / (k1 * h2 * h2)
 }
 
@@ -97,7 +97,7 @@ pub struct Ptos<F> {
     v_offset: F,
 }
 
-impl<F: Float> Ptos<F> {
+impl<F: Sample> Ptos<F> {
     /// Builds the law from the linear-region gains `h₁` (V/µm), `h₂` (V/(µm/s)), the actuator
     /// gain `k₁` (µm/(s²·V)) and the input limit `ū` (V); `α` and `y_l` follow from eq. (41).
     /// Cheap (four divisions), so firmware can call it at start-up.
@@ -251,7 +251,7 @@ mod tests {
     #[test]
     fn eq41_alpha_and_linear_region_match_paper() {
         let p = paper();
-        let a = alpha(0.0024, 2.2e-5, 1.5e7);
+        let a: f64 = alpha(0.0024, 2.2e-5, 1.5e7);
         assert!((a - 0.661).abs() < 5e-4, "{a}");
         assert!((p.linear_region() - 416.0).abs() < 1.0);
     }
@@ -291,7 +291,7 @@ mod tests {
     #[test]
     fn far_region_saturates_and_follows_braking_curve() {
         let p = paper();
-        let e = 1000.0;
+        let e: f64 = 1000.0;
         let f = (2.0 * 1.5e7 * alpha(0.0024, 2.2e-5, 1.5e7) * e).sqrt() - 1.0 / 2.2e-5;
         assert!((p.target_velocity(e) - f).abs() < 1e-9 * f);
         assert_eq!(p.process(&mut (), (e, 0.0)), 1.0);

@@ -1,7 +1,7 @@
 //! Output limiter `[min, max]`.
 
 use crate::error::FilterError;
-use num_traits::Float;
+use crate::kernel::Sample;
 
 /// Clamps a signal to `[min, max]` (same unit as the signal, e.g. V of actuator drive).
 ///
@@ -15,8 +15,8 @@ use num_traits::Float;
         try_from = "crate::serde_array::LimitFields<F>",
         into = "crate::serde_array::LimitFields<F>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + serde::Deserialize<'de>"
+            serialize = "F: Sample + serde::Serialize",
+            deserialize = "F: Sample + serde::Deserialize<'de>"
         )
     )
 )]
@@ -26,7 +26,7 @@ pub struct Saturation<F> {
     nan_value: F,
 }
 
-impl<F: Float> Saturation<F> {
+impl<F: Sample> Saturation<F> {
     /// A limiter to `[min, max]`; `min == max` is allowed (constant output).
     ///
     /// Errors: [`FilterError::NonFinite`] (`what = "min"` / `"max"`) for NaN/inf limits,

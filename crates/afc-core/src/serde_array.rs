@@ -134,8 +134,8 @@ impl<'de, T: Copy + Default + Deserialize<'de>, const N: usize> Deserialize<'de>
 /// `"gain": g` (default 1), folded on the way in.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound(
-    serialize = "F: num_traits::Float + Serialize",
-    deserialize = "F: num_traits::Float + Deserialize<'de>"
+    serialize = "F: crate::Sample + Serialize",
+    deserialize = "F: crate::Sample + Deserialize<'de>"
 ))]
 pub struct CascadeFields<F, const N: usize> {
     /// overall gain (dimensionless, input only)
@@ -145,20 +145,18 @@ pub struct CascadeFields<F, const N: usize> {
     pub sections: Prefix<crate::Biquad<F>, N>,
 }
 
-fn one<F: num_traits::Float>() -> F {
+fn one<F: crate::Sample>() -> F {
     F::one()
 }
 
-impl<F: num_traits::Float, const N: usize> TryFrom<CascadeFields<F, N>>
-    for crate::SosCascade<F, N>
-{
+impl<F: crate::Sample, const N: usize> TryFrom<CascadeFields<F, N>> for crate::SosCascade<F, N> {
     type Error = crate::FilterError;
     fn try_from(f: CascadeFields<F, N>) -> Result<Self, crate::FilterError> {
         Self::from_sections(f.gain, f.sections.as_slice())
     }
 }
 
-impl<F: num_traits::Float, const N: usize> From<crate::SosCascade<F, N>> for CascadeFields<F, N> {
+impl<F: crate::Sample, const N: usize> From<crate::SosCascade<F, N>> for CascadeFields<F, N> {
     fn from(c: crate::SosCascade<F, N>) -> Self {
         let mut sections = Prefix {
             items: [crate::Biquad::identity(); N],
@@ -178,8 +176,8 @@ impl<F: num_traits::Float, const N: usize> From<crate::SosCascade<F, N>> for Cas
 /// [`crate::Fir::new`] on the way in.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound(
-    serialize = "F: num_traits::Float + Serialize",
-    deserialize = "F: num_traits::Float + Deserialize<'de>"
+    serialize = "F: crate::Sample + Serialize",
+    deserialize = "F: crate::Sample + Deserialize<'de>"
 ))]
 pub struct TapsFields<F, const N: usize> {
     /// `h_0 … h_{N-1}`
@@ -187,14 +185,14 @@ pub struct TapsFields<F, const N: usize> {
     pub taps: [F; N],
 }
 
-impl<F: num_traits::Float, const N: usize> TryFrom<TapsFields<F, N>> for crate::Fir<F, N> {
+impl<F: crate::Sample, const N: usize> TryFrom<TapsFields<F, N>> for crate::Fir<F, N> {
     type Error = crate::FilterError;
     fn try_from(f: TapsFields<F, N>) -> Result<Self, crate::FilterError> {
         Self::new(f.taps)
     }
 }
 
-impl<F: num_traits::Float, const N: usize> From<crate::Fir<F, N>> for TapsFields<F, N> {
+impl<F: crate::Sample, const N: usize> From<crate::Fir<F, N>> for TapsFields<F, N> {
     fn from(f: crate::Fir<F, N>) -> Self {
         Self { taps: *f.taps() }
     }
@@ -210,14 +208,14 @@ pub struct LimitFields<F> {
     pub max: F,
 }
 
-impl<F: num_traits::Float> TryFrom<LimitFields<F>> for crate::Saturation<F> {
+impl<F: crate::Sample> TryFrom<LimitFields<F>> for crate::Saturation<F> {
     type Error = crate::FilterError;
     fn try_from(f: LimitFields<F>) -> Result<Self, crate::FilterError> {
         Self::new(f.min, f.max)
     }
 }
 
-impl<F: num_traits::Float> From<crate::Saturation<F>> for LimitFields<F> {
+impl<F: crate::Sample> From<crate::Saturation<F>> for LimitFields<F> {
     fn from(s: crate::Saturation<F>) -> Self {
         let (min, max) = s.limits();
         Self { min, max }
@@ -240,7 +238,7 @@ pub struct ChannelFields<F> {
     pub max_amplitude: Option<F>,
 }
 
-impl<F: num_traits::Float> ChannelFields<F> {
+impl<F: crate::Sample> ChannelFields<F> {
     fn of(harmonic: u32, l: &crate::AfcLearning<F>) -> Self {
         Self {
             harmonic,
@@ -276,14 +274,14 @@ pub struct AfcChannelFields<F> {
     pub channel: ChannelFields<F>,
 }
 
-impl<F: num_traits::Float> TryFrom<AfcChannelFields<F>> for crate::AfcChannel<F> {
+impl<F: crate::Sample> TryFrom<AfcChannelFields<F>> for crate::AfcChannel<F> {
     type Error = crate::AfcError;
     fn try_from(f: AfcChannelFields<F>) -> Result<Self, crate::AfcError> {
         f.channel.channel(f.period)
     }
 }
 
-impl<F: num_traits::Float> From<crate::AfcChannel<F>> for AfcChannelFields<F> {
+impl<F: crate::Sample> From<crate::AfcChannel<F>> for AfcChannelFields<F> {
     fn from(c: crate::AfcChannel<F>) -> Self {
         Self {
             period: c.oscillator().period(),
@@ -296,8 +294,8 @@ impl<F: num_traits::Float> From<crate::AfcChannel<F>> for AfcChannelFields<F> {
 /// bank has no channels), validated by [`crate::AfcBank::new`] on the way in.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound(
-    serialize = "F: num_traits::Float + Serialize",
-    deserialize = "F: num_traits::Float + Default + Deserialize<'de>"
+    serialize = "F: crate::Sample + Serialize",
+    deserialize = "F: crate::Sample + Default + Deserialize<'de>"
 ))]
 pub struct AfcBankFields<F, const N: usize> {
     /// period `M`, samples
@@ -306,7 +304,7 @@ pub struct AfcBankFields<F, const N: usize> {
     pub channels: Prefix<ChannelFields<F>, N>,
 }
 
-impl<F: num_traits::Float, const N: usize> TryFrom<AfcBankFields<F, N>> for crate::AfcBank<F, N> {
+impl<F: crate::Sample, const N: usize> TryFrom<AfcBankFields<F, N>> for crate::AfcBank<F, N> {
     type Error = crate::AfcError;
     fn try_from(f: AfcBankFields<F, N>) -> Result<Self, crate::AfcError> {
         let mut channels = [crate::AfcChannel::new(
@@ -320,7 +318,7 @@ impl<F: num_traits::Float, const N: usize> TryFrom<AfcBankFields<F, N>> for crat
     }
 }
 
-impl<F: num_traits::Float, const N: usize> From<crate::AfcBank<F, N>> for AfcBankFields<F, N> {
+impl<F: crate::Sample, const N: usize> From<crate::AfcBank<F, N>> for AfcBankFields<F, N> {
     fn from(b: crate::AfcBank<F, N>) -> Self {
         let mut channels = Prefix {
             items: [ChannelFields {

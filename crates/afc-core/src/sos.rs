@@ -3,9 +3,9 @@
 use crate::biquad::{Biquad, Df2tState};
 use crate::error::FilterError;
 use crate::frequency::FrequencyResponse;
+use crate::kernel::{portable, Sample};
 use crate::sample::finite_or_zero;
 use num_complex::Complex;
-use num_traits::Float;
 
 /// `H(z) = ∏_i H_i(z)`, `H_i` the [`Biquad`] sections in the order they are run.
 ///
@@ -26,23 +26,26 @@ use num_traits::Float;
         try_from = "crate::serde_array::CascadeFields<F, N>",
         into = "crate::serde_array::CascadeFields<F, N>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + serde::Deserialize<'de>"
+            serialize = "F: Sample + serde::Serialize",
+            deserialize = "F: Sample + serde::Deserialize<'de>"
         )
     )
 )]
+#[repr(C)]
 pub struct SosCascade<F, const N: usize> {
+    // `#[repr(C)]`: the sections first, where the Arm kernel reads them
     sections: [Biquad<F>; N],
     len: usize,
 }
 
 /// State of an `N`-section cascade: one [`Df2tState`] per section. `Default` is rest.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct SosState<F, const N: usize> {
     sections: [Df2tState<F>; N],
 }
 
-impl<F: Float, const N: usize> Default for SosState<F, N> {
+impl<F: Sample, const N: usize> Default for SosState<F, N> {
     fn default() -> Self {
         Self {
             sections: [Df2tState::default(); N],
@@ -50,7 +53,7 @@ impl<F: Float, const N: usize> Default for SosState<F, N> {
     }
 }
 
-impl<F: Float, const N: usize> SosState<F, N> {
+impl<F: Sample, const N: usize> SosState<F, N> {
     /// Back to the zero (rest) state.
     #[inline]
     pub fn reset(&mut self) {
@@ -76,7 +79,7 @@ impl<F: Float, const N: usize> SosState<F, N> {
     }
 }
 
-impl<F: Float, const N: usize> SosCascade<F, N> {
+impl<F: Sample, const N: usize> SosCascade<F, N> {
     /// A cascade `gain · sections[0] · sections[1] · ...` using all `N` sections (the gain
     /// folded into `sections[0]`).
     ///
@@ -202,7 +205,7 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
 
     /// The same cascade in another float type and capacity `M ≥ len`; `None` if a coefficient
     /// does not fit `G` or the sections do not fit `M`.
-    pub fn cast<G: Float, const M: usize>(&self) -> Option<SosCascade<G, M>> {
+    pub fn cast<G: Sample, const M: usize>(&self) -> Option<SosCascade<G, M>> {
         let mut sections = [Biquad::identity(); M];
         if self.len > M {
             return None;
@@ -215,7 +218,9 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
             len: self.len,
         })
     }
+}
 
+impl<F: Sample, const N: usize> SosCascade<F, N> {
     /// Filters one sample through the `N` sections; returns the last section's output.
     ///
     /// Non-finite samples (crate policy), checked **once for the cascade** (one sum of the new
@@ -225,6 +230,11 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     /// registers until the check passes, so the input needs no test of its own, and the
     /// output needs none either: a non-finite output of a section always makes its new
     /// registers non-finite (`s1 ← s2 + b1 x − a1 y` holds `a1 · y`, NaN even for `a1 = 0`).
+    ///
+    /// In `f32` on a Cortex-M4F/M7 the tick is the assembly kernel of [`crate::kernel`]
+    /// (the same bits): it checks the input once at entry instead, so that it can store each
+    /// section's new state as it goes; an overflow from a finite input then resets the state
+    /// and returns 0, exactly as here.
     ///
     /// ```
     /// use afc_core::{sos::SosState, Biquad, SosCascade};
@@ -236,8 +246,13 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     /// ```
     #[inline]
     pub fn process(&self, state: &mut SosState<F, N>, x: F) -> F {
-        let mut next = state.sections;
-        let (y, sum) = run_sections(&self.sections, &mut next, x, None);
+        F::cascade_tick(self, state, x)
+    }
+
+    /// [`process`](Self::process) in plain Rust ([`crate::kernel::portable::cascade_tick`]).
+    #[inline(always)]
+    pub(crate) fn process_portable(&self, state: &mut SosState<F, N>, x: F) -> F {
+        let (y, sum, next) = run_sections(&self.sections, &state.sections, x, None);
         // Without any section the output is the only value to check.
         if (if N == 0 { y } else { sum }).is_finite() {
             state.sections = next;
@@ -257,7 +272,8 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     #[inline(never)]
     fn recover(&self, mut state: SosState<F, N>, x: F) -> (F, SosState<F, N>) {
         let x = finite_or_zero(x);
-        let (y, sum) = self.process_unchecked(&mut state, x);
+        let (y, sum, next) = run_sections(&self.sections, &state.sections, x, None);
+        state.sections = next;
         // The fast path's check, so that a non-finite `x` is processed exactly as 0 would be.
         if (if N == 0 { y } else { sum }).is_finite() {
             (y, state)
@@ -273,21 +289,24 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
     /// whenever `x`, `y` or a new register is (for `N ≥ 1`), or on overflow of the sum.
     #[inline(always)]
     pub fn process_unchecked(&self, state: &mut SosState<F, N>, x: F) -> (F, F) {
-        run_sections(&self.sections, &mut state.sections, x, None)
+        let (y, sum, next) = run_sections(&self.sections, &state.sections, x, None);
+        state.sections = next;
+        (y, sum)
     }
 
     /// [`process_unchecked`](Self::process_unchecked) with the registers added to a running `sum`: `(y, sum + Σ new
     /// registers)`, one add per register (what a controller's one check accumulates).
     #[inline(always)]
     pub fn process_unchecked_summing(&self, state: &mut SosState<F, N>, x: F, sum: F) -> (F, F) {
-        run_sections(&self.sections, &mut state.sections, x, Some(sum))
+        let (y, sum, next) = run_sections(&self.sections, &state.sections, x, Some(sum));
+        state.sections = next;
+        (y, sum)
     }
 
     /// The output the cascade would give for `x = 0` from `state`, without changing it (its
     /// zero-input response one tick ahead; used by the controllers' anti-windup).
     pub fn zero_input_output(&self, state: &SosState<F, N>) -> F {
-        let mut s = *state;
-        self.process_unchecked(&mut s, F::zero()).0
+        run_sections(&self.sections, &state.sections, F::zero(), None).0
     }
 
     /// Filters `input` into `output` (`min(len)` samples), exactly as
@@ -360,7 +379,7 @@ impl<F: Float, const N: usize> SosCascade<F, N> {
 /// operations in the same order as [`SosCascade::process`]): from `input` into `output`
 /// (`FROM_INPUT`, equal lengths) or in place over `output`.
 #[inline(always)]
-fn pair_block<F: Float, const FROM_INPUT: bool>(
+fn pair_block<F: Sample, const FROM_INPUT: bool>(
     sec: &[Biquad<F>; 2],
     st: &mut [Df2tState<F>; 2],
     input: &[F],
@@ -368,7 +387,13 @@ fn pair_block<F: Float, const FROM_INPUT: bool>(
 ) {
     let [a, b] = sec;
     let [mut sa, mut sb] = *st;
-    let mut two = |x: F| b.process_unchecked(&mut sb, a.process_unchecked(&mut sa, x));
+    // the portable step on every target: the two states stay in registers over the block
+    let mut two = |x: F| {
+        let (v, next_a) = portable::df2t(a, sa, x);
+        let (y, next_b) = portable::df2t(b, sb, v);
+        (sa, sb) = (next_a, next_b);
+        y
+    };
     if FROM_INPUT {
         for (y, &x) in output.iter_mut().zip(input) {
             *y = two(x);
@@ -381,7 +406,7 @@ fn pair_block<F: Float, const FROM_INPUT: bool>(
     *st = [sa, sb];
 }
 
-impl<F: Float, const N: usize> FrequencyResponse<F> for SosCascade<F, N> {
+impl<F: Sample, const N: usize> FrequencyResponse<F> for SosCascade<F, N> {
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         self.sections()
             .iter()
@@ -391,26 +416,30 @@ impl<F: Float, const N: usize> FrequencyResponse<F> for SosCascade<F, N> {
     }
 }
 
-/// Runs `x` through `sections` (paired with `states` by position, updated in place) without
-/// the non-finite policy; returns `(y_last, sum + Σ new registers)` (`sum` 0 if `None`; the
-/// first register starts the sum when there is none, saving an add).
+/// Runs `x` through `sections` from the states `old` (paired by position, not written)
+/// without the non-finite policy; returns `(y_last, sum + Σ new registers, new states)`
+/// (`sum` 0 if `None`; the first register starts the sum when there is none, saving an add).
 #[inline(always)]
-fn run_sections<F: Float>(
-    sections: &[Biquad<F>],
-    states: &mut [Df2tState<F>],
+fn run_sections<F: Sample, const N: usize>(
+    sections: &[Biquad<F>; N],
+    old: &[Df2tState<F>; N],
     x: F,
     sum: Option<F>,
-) -> (F, F) {
+) -> (F, F, [Df2tState<F>; N]) {
+    // every entry is overwritten below (the stores of the zeros are dead)
+    let mut next = [Df2tState::default(); N];
     let mut y = x;
     let mut check = sum;
-    for (section, state) in sections.iter().zip(states.iter_mut()) {
-        y = section.process_unchecked(state, y);
+    for ((section, state), slot) in sections.iter().zip(old).zip(next.iter_mut()) {
+        let (out, new) = portable::df2t(section, *state, y);
+        *slot = new;
+        y = out;
         check = Some(match check {
-            Some(c) => c + state.sum(),
-            None => state.sum(),
+            Some(c) => c + new.sum(),
+            None => new.sum(),
         });
     }
-    (y, check.unwrap_or_else(F::zero))
+    (y, check.unwrap_or_else(F::zero), next)
 }
 
 #[cfg(test)]

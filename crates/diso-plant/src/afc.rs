@@ -68,7 +68,7 @@
 use afc_core::afc::{AfcBank, AfcChannel, AfcError, AfcLearning, Oscillator, MAX_PERIOD};
 use afc_core::{Biquad, FilterError, FrequencyResponse};
 use num_complex::Complex;
-use num_traits::{Float, FloatConst};
+use num_traits::FloatConst;
 
 /// The learning constants `λ cos θ`, `λ sin θ` of a channel with step size `lambda` (`λ > 0`,
 /// dimensionless) and phase `theta_rad` (rad, any finite value), computed in `f64`.
@@ -108,7 +108,7 @@ pub fn learning(lambda: f64, theta_rad: f64) -> Result<AfcLearning<f64>, AfcErro
 /// let (lambda, theta) = diso_plant::afc::lambda_theta(&l);
 /// assert!((lambda - 2.5e-3).abs() < 1e-18 && (theta + 0.2).abs() < 1e-15);
 /// ```
-pub fn lambda_theta<F: Float>(learning: &AfcLearning<F>) -> (f64, f64) {
+pub fn lambda_theta<F: afc_core::Sample>(learning: &AfcLearning<F>) -> (f64, f64) {
     let c = learning.lambda_cos_theta().to_f64().unwrap_or(f64::NAN);
     let s = learning.lambda_sin_theta().to_f64().unwrap_or(f64::NAN);
     (c.hypot(s), s.atan2(c))
@@ -253,7 +253,9 @@ pub fn bank_hz<const N: usize>(
 /// assert!((bq.b()[0] - 0.5).abs() < 1e-15 && bq.b()[1].abs() < 1e-15);
 /// assert!(bq.a()[1].abs() < 1e-15 && bq.a()[2] == 1.0);
 /// ```
-pub fn lti_equivalent<F: Float>(channel: &AfcChannel<F>) -> Result<Biquad<f64>, FilterError> {
+pub fn lti_equivalent<F: afc_core::Sample>(
+    channel: &AfcChannel<F>,
+) -> Result<Biquad<f64>, FilterError> {
     let wt = channel.oscillator().omega_t();
     let l = channel.learning();
     let c = l.lambda_cos_theta().to_f64().unwrap_or(f64::NAN);
@@ -263,7 +265,7 @@ pub fn lti_equivalent<F: Float>(channel: &AfcChannel<F>) -> Result<Biquad<f64>, 
 }
 
 /// Every channel's [`lti_equivalent`] of a bank, in channel order.
-pub fn lti_equivalents<F: Float, const N: usize>(
+pub fn lti_equivalents<F: afc_core::Sample, const N: usize>(
     bank: &AfcBank<F, N>,
 ) -> Result<Vec<Biquad<f64>>, FilterError> {
     (0..bank.len())
@@ -288,7 +290,7 @@ pub struct Feedback<A, L> {
     pub loop_gain: L,
 }
 
-impl<F: Float, A: FrequencyResponse<F>, L: FrequencyResponse<F>> FrequencyResponse<F>
+impl<F: afc_core::Sample, A: FrequencyResponse<F>, L: FrequencyResponse<F>> FrequencyResponse<F>
     for Feedback<A, L>
 {
     fn freq_response(&self, omega_t: F) -> Complex<F> {
@@ -309,7 +311,7 @@ impl<F: Float, A: FrequencyResponse<F>, L: FrequencyResponse<F>> FrequencyRespon
 /// let t = Complex::from_polar(2.0, -w) / (1.0 + Complex::from_polar(2.0, -w));
 /// assert!((theta_eq15(&l, w) - t.arg()).abs() < 1e-12);
 /// ```
-pub fn theta_eq15<F: Float, L: FrequencyResponse<F>>(l_tp: &L, omega_t: F) -> F {
+pub fn theta_eq15<F: afc_core::Sample, L: FrequencyResponse<F>>(l_tp: &L, omega_t: F) -> F {
     let t = Feedback {
         forward: l_tp,
         loop_gain: l_tp,
@@ -331,7 +333,7 @@ pub fn theta_eq15<F: Float, L: FrequencyResponse<F>>(l_tp: &L, omega_t: F) -> F 
 /// let g = Complex::from_polar(1.0, -w) / (1.0 + Complex::from_polar(3.0, -w));
 /// assert!((theta_eq20(&p, &l, w) - g.arg()).abs() < 1e-12);
 /// ```
-pub fn theta_eq20<F: Float, P: FrequencyResponse<F>, L: FrequencyResponse<F>>(
+pub fn theta_eq20<F: afc_core::Sample, P: FrequencyResponse<F>, L: FrequencyResponse<F>>(
     plant: &P,
     l_own: &L,
     omega_t: F,
@@ -352,7 +354,7 @@ pub fn theta_eq20<F: Float, P: FrequencyResponse<F>, L: FrequencyResponse<F>>(
 /// let g = FnResponse(|w: f64| Complex::from_polar(0.8, -3.0 * w)); // 0.8 z^-3
 /// assert!((theta_for_path(&g, 0.5) + 1.5).abs() < 1e-12);
 /// ```
-pub fn theta_for_path<F: Float, G: FrequencyResponse<F>>(path: &G, omega_t: F) -> F {
+pub fn theta_for_path<F: afc_core::Sample, G: FrequencyResponse<F>>(path: &G, omega_t: F) -> F {
     path.freq_response(omega_t).arg()
 }
 
@@ -365,7 +367,7 @@ pub fn theta_for_path<F: Float, G: FrequencyResponse<F>>(path: &G, omega_t: F) -
 /// let g = FnResponse(|_w: f64| Complex::from_polar(1.0, 3.0));
 /// assert!((phase_mismatch(&g, 0.1, -3.0) - (-6.0 + 2.0 * core::f64::consts::PI)).abs() < 1e-12);
 /// ```
-pub fn phase_mismatch<F: Float + FloatConst, G: FrequencyResponse<F>>(
+pub fn phase_mismatch<F: afc_core::Sample + FloatConst, G: FrequencyResponse<F>>(
     path: &G,
     omega_t: F,
     theta: F,
@@ -382,7 +384,11 @@ pub fn phase_mismatch<F: Float + FloatConst, G: FrequencyResponse<F>>(
 /// let g = FnResponse(|w: f64| Complex::from_polar(1.0, -w));
 /// assert!(converges(&g, 0.5, -0.5) && !converges(&g, 0.5, 2.5));
 /// ```
-pub fn converges<F: Float, G: FrequencyResponse<F>>(path: &G, omega_t: F, theta: F) -> bool {
+pub fn converges<F: afc_core::Sample, G: FrequencyResponse<F>>(
+    path: &G,
+    omega_t: F,
+    theta: F,
+) -> bool {
     (theta - theta_for_path(path, omega_t)).cos() > F::zero()
 }
 
@@ -392,7 +398,7 @@ pub fn converges<F: Float, G: FrequencyResponse<F>>(path: &G, omega_t: F, theta:
 /// use diso_plant::afc::wrap_pi;
 /// assert!((wrap_pi(3.0 * core::f64::consts::PI) + core::f64::consts::PI).abs() < 1e-12);
 /// ```
-pub fn wrap_pi<F: Float + FloatConst>(x: F) -> F {
+pub fn wrap_pi<F: afc_core::Sample + FloatConst>(x: F) -> F {
     let two_pi = F::TAU();
     let y = (x + F::PI()) % two_pi;
     let y = if y < F::zero() { y + two_pi } else { y };

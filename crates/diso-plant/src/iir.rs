@@ -30,7 +30,6 @@ mod roots;
 
 use afc_core::{Biquad, FilterError, FrequencyResponse, Iir};
 use num_complex::Complex;
-use num_traits::Float;
 use roots::{Monic, Roots, C64};
 
 /// The highest order [`IirDesign::new`] realizes (after trailing zeros are dropped).
@@ -344,7 +343,7 @@ fn check_finite(what: &'static str, p: &[f64]) -> Result<(), FilterError> {
     }
 }
 
-fn to_f<F: Float>(v: f64) -> Result<F, FilterError> {
+fn to_f<F: afc_core::Sample>(v: f64) -> Result<F, FilterError> {
     F::from(v)
         .filter(|x| x.is_finite())
         .ok_or(FilterError::NotRepresentable { value: v })
@@ -493,7 +492,7 @@ impl IirDesign {
     /// assert_eq!(c.len(), 2);
     /// assert!(d.realize::<f32, 1>().is_err());
     /// ```
-    pub fn realize<F: Float, const C: usize>(&self) -> Result<Iir<F, C>, FilterError> {
+    pub fn realize<F: afc_core::Sample, const C: usize>(&self) -> Result<Iir<F, C>, FilterError> {
         let mut sections = Vec::with_capacity(self.sections.len());
         for s in &self.sections {
             let worst = s
@@ -516,7 +515,7 @@ impl IirDesign {
 /// let c = diso_plant::iir::realize::<f64, 4>(&[1.0], &[1.0, -1.0]).unwrap(); // integrator
 /// assert_eq!(c.sections()[0].a(), [1.0, -1.0, 0.0]);
 /// ```
-pub fn realize<F: Float, const C: usize>(
+pub fn realize<F: afc_core::Sample, const C: usize>(
     num: &[f64],
     den: &[f64],
 ) -> Result<Iir<F, C>, FilterError> {
@@ -767,7 +766,7 @@ mod tests {
         assert_eq!(iir.sections()[0].b(), [0.0; 3]);
     }
 
-    fn check_policy<F: Float + core::fmt::Debug>(huge: F) {
+    fn check_policy<F: afc_core::Sample + core::fmt::Debug>(huge: F) {
         let c = cases().pop().unwrap(); // C_mlp: contains an integrator
         let iir = realize::<F, 4>(&c.num, &c.den).unwrap();
         let input = |k: usize| F::from((k as f64 * 0.41).sin()).unwrap();

@@ -16,7 +16,6 @@ use crate::error::{sample_time, PlantError};
 use crate::modal::ModalSum;
 use afc_core::{FilterError, FrequencyResponse};
 use num_complex::Complex;
-use num_traits::Float;
 
 /// One mode's ZOH block: `x⁺ = a x + b u`, `y = c·x` (`a` row-major 2×2).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,7 +44,7 @@ pub struct ModalZohState<F> {
     x: Vec<[F; 2]>,
 }
 
-impl<F: Float> ModalZohState<F> {
+impl<F: afc_core::Sample> ModalZohState<F> {
     /// The per-mode states `[x1, x2]` (scaled as in [`ModalSum::to_state_space`]).
     pub fn blocks(&self) -> &[[F; 2]] {
         &self.x
@@ -57,7 +56,7 @@ impl<F: Float> ModalZohState<F> {
     }
 }
 
-fn cast<F: Float>(v: f64) -> Result<F, PlantError> {
+fn cast<F: afc_core::Sample>(v: f64) -> Result<F, PlantError> {
     F::from(v)
         .filter(|x| x.is_finite())
         .ok_or(PlantError::Filter(FilterError::NotRepresentable {
@@ -65,7 +64,7 @@ fn cast<F: Float>(v: f64) -> Result<F, PlantError> {
         }))
 }
 
-impl<F: Float> ModalZohPlant<F> {
+impl<F: afc_core::Sample> ModalZohPlant<F> {
     /// Exact ZOH of `g` at sample time `ts` (s), mode by mode.
     ///
     /// Rejects `ts ≤ 0` or non-finite, and a coefficient not representable in `F`.
@@ -153,7 +152,7 @@ impl<F: Float> ModalZohPlant<F> {
     }
 }
 
-impl<F: Float> FrequencyResponse<F> for ModalZohPlant<F> {
+impl<F: afc_core::Sample> FrequencyResponse<F> for ModalZohPlant<F> {
     /// `Σ_i C_i (zI − A_i)^-1 B_i` at `z = e^{jωT}` (closed-form 2×2 inverse per mode).
     fn freq_response(&self, omega_t: F) -> Complex<F> {
         let z = Complex::from_polar(F::one(), omega_t);

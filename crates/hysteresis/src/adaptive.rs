@@ -24,7 +24,6 @@ use crate::filters::{FilteredRegressor, FilteredRegressorState};
 use crate::rls::{Rls, RlsState};
 use afc_core::hysteresis_compensator::{HysteresisCompensator, HysteresisCompensatorState};
 use core::fmt;
-use num_traits::Float;
 
 /// Ticks between two proposals of `θ̂` to the compensator unless set otherwise: 50, i.e. 1 ms
 /// at the paper's 50 kHz (see the module docs).
@@ -64,7 +63,7 @@ pub struct IdentifierState<F> {
     rls: RlsState<F, 3>,
 }
 
-impl<F: Float> IdentifierState<F> {
+impl<F: afc_core::Sample> IdentifierState<F> {
     /// `θ̂ = (α̂, β̂, γ̂)` in 1/V, µm/V, µm/V².
     pub fn theta(&self) -> [F; 3] {
         self.rls.theta()
@@ -79,7 +78,7 @@ impl<F: Float> IdentifierState<F> {
     }
 }
 
-impl<F: Float> Identifier<F> {
+impl<F: afc_core::Sample> Identifier<F> {
     /// `regressor` and `rls` at the same sample time (the caller's contract: the regressor's
     /// `ts` is the RLS's `dt`).
     pub fn new(regressor: FilteredRegressor<F>, rls: Rls<F, 3>) -> Self {
@@ -134,7 +133,7 @@ pub struct AdaptiveState<F> {
     u_prev: F,
 }
 
-impl<F: Float> AdaptiveState<F> {
+impl<F: afc_core::Sample> AdaptiveState<F> {
     /// The compensator in use (coefficients, status of the last proposal).
     pub fn compensator(&self) -> &HysteresisCompensator<F> {
         &self.compensator
@@ -153,7 +152,7 @@ impl<F: Float> AdaptiveState<F> {
     }
 }
 
-impl<F: Float> AdaptiveCompensator<F> {
+impl<F: afc_core::Sample> AdaptiveCompensator<F> {
     /// The compensator (its set is used until the first proposal), the identifier and the
     /// proposal period `propose_every` (ticks, `≥ 1`; [`DEFAULT_PROPOSE_EVERY`]). The first
     /// proposal is at tick `propose_every`.
@@ -250,21 +249,21 @@ mod split {
     use crate::rls::GainEstimator;
     use afc_core::dsp_process::SplitProcess;
 
-    impl<F: Float> SplitProcess<(F, F), F, AdaptiveState<F>> for AdaptiveCompensator<F> {
+    impl<F: afc_core::Sample> SplitProcess<(F, F), F, AdaptiveState<F>> for AdaptiveCompensator<F> {
         #[inline(always)]
         fn process(&self, state: &mut AdaptiveState<F>, rx: (F, F)) -> F {
             AdaptiveCompensator::process(self, state, rx)
         }
     }
 
-    impl<F: Float> SplitProcess<(F, F), F, IdentifierState<F>> for Identifier<F> {
+    impl<F: afc_core::Sample> SplitProcess<(F, F), F, IdentifierState<F>> for Identifier<F> {
         #[inline(always)]
         fn process(&self, state: &mut IdentifierState<F>, ux: (F, F)) -> F {
             Identifier::process(self, state, ux)
         }
     }
 
-    impl<F: Float> SplitProcess<(F, F), Filtered<F>, FilteredRegressorState<F>>
+    impl<F: afc_core::Sample> SplitProcess<(F, F), Filtered<F>, FilteredRegressorState<F>>
         for FilteredRegressor<F>
     {
         #[inline(always)]
@@ -273,14 +272,16 @@ mod split {
         }
     }
 
-    impl<F: Float, const N: usize> SplitProcess<([F; N], F), F, RlsState<F, N>> for Rls<F, N> {
+    impl<F: afc_core::Sample, const N: usize> SplitProcess<([F; N], F), F, RlsState<F, N>>
+        for Rls<F, N>
+    {
         #[inline(always)]
         fn process(&self, state: &mut RlsState<F, N>, phi_z: ([F; N], F)) -> F {
             Rls::process(self, state, phi_z)
         }
     }
 
-    impl<F: Float> SplitProcess<(F, F), F, RlsState<F, 1>> for GainEstimator<F> {
+    impl<F: afc_core::Sample> SplitProcess<(F, F), F, RlsState<F, 1>> for GainEstimator<F> {
         #[inline(always)]
         fn process(&self, state: &mut RlsState<F, 1>, ux: (F, F)) -> F {
             GainEstimator::process(self, state, ux)

@@ -15,7 +15,6 @@
 //! These are the test oracle of the simulator and of the linear feed-forward errors.
 
 use afc_core::hysteresis_compensator::ChCoefficients;
-use num_traits::Float;
 
 /// The stationary loop of `coeffs` for input amplitude `u_amp` (V).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,7 +23,7 @@ pub struct StationaryLoop<F> {
     u_amp: F,
 }
 
-impl<F: Float> StationaryLoop<F> {
+impl<F: afc_core::Sample> StationaryLoop<F> {
     /// The loop for `|u| ≤ u_amp` (V).
     ///
     /// ```
@@ -66,7 +65,7 @@ impl<F: Float> StationaryLoop<F> {
 /// let k = TABLE_I[2].params().unwrap().coefficients();
 /// assert!(stationary_peak(k, 0.0) == 0.0);
 /// ```
-pub fn stationary_peak<F: Float>(coeffs: ChCoefficients<F>, u_amp: F) -> F {
+pub fn stationary_peak<F: afc_core::Sample>(coeffs: ChCoefficients<F>, u_amp: F) -> F {
     let (a, b, c) = (coeffs.a(), coeffs.b(), coeffs.c());
     c * u_amp - b / a * (a * u_amp).tanh()
 }
@@ -81,7 +80,7 @@ pub fn stationary_peak<F: Float>(coeffs: ChCoefficients<F>, u_amp: F) -> F {
 /// let k = extremal_gain(s.params().unwrap().coefficients(), 5.0).unwrap();
 /// assert!((k - s.k).abs() / s.k < 0.02);
 /// ```
-pub fn extremal_gain<F: Float>(coeffs: ChCoefficients<F>, amplitude: F) -> Option<F> {
+pub fn extremal_gain<F: afc_core::Sample>(coeffs: ChCoefficients<F>, amplitude: F) -> Option<F> {
     if !(amplitude.is_finite() && amplitude > F::zero()) {
         return None;
     }
@@ -113,7 +112,7 @@ pub fn extremal_gain<F: Float>(coeffs: ChCoefficients<F>, amplitude: F) -> Optio
 /// let e = linear_ff_max_error(k, kk, 2.5 / kk);
 /// assert!(e > 0.15 && e < 0.25); // Table II: 0.20 µm
 /// ```
-pub fn linear_ff_max_error<F: Float>(coeffs: ChCoefficients<F>, k: F, u_amp: F) -> F {
+pub fn linear_ff_max_error<F: afc_core::Sample>(coeffs: ChCoefficients<F>, k: F, u_amp: F) -> F {
     let l = StationaryLoop::new(coeffs, u_amp);
     let u_amp = u_amp.abs();
     let e = |u: F| (k * u - l.ascending(u)).abs();

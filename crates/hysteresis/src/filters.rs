@@ -23,7 +23,7 @@
 //! `s ← (g/T) v − a1 y`, the [`afc_core::Biquad`] recursion of a first-order section).
 
 use afc_core::{Biquad, Df2tState, FilterError};
-use num_traits::{Float, FloatConst};
+use num_traits::FloatConst;
 
 /// `W_p(z) = g (1 + z^-1)/(1 + a1 z^-1)`: Tustin discretization of `W_p(s) = ω_c/(s + ω_c)`,
 /// as a first-order [`Biquad`] section (unit DC gain when `g = (1 + a1)/2`).
@@ -32,7 +32,7 @@ pub struct FirstOrderLowpass<F> {
     section: Biquad<F>,
 }
 
-impl<F: Float + FloatConst> FirstOrderLowpass<F> {
+impl<F: afc_core::Sample + FloatConst> FirstOrderLowpass<F> {
     /// Design: cut-off `fc_hz` (Hz) pre-warped at sample time `ts` (s), `g = ω_c/(k + ω_c)`,
     /// `a1 = (ω_c − k)/(k + ω_c)`, `k = ω_c / tan(ω_c T/2)`. Requires `0 < fc_hz < 1/(2 ts)`.
     /// Evaluates `tan`: design-time code (run it on the host, see [`Self::from_coefficients`]).
@@ -62,7 +62,7 @@ impl<F: Float + FloatConst> FirstOrderLowpass<F> {
     }
 }
 
-impl<F: Float> FirstOrderLowpass<F> {
+impl<F: afc_core::Sample> FirstOrderLowpass<F> {
     /// The run-time constructor from host-computed coefficients: `g` and `a1` finite, the pole
     /// `−a1` inside the unit circle (`|a1| < 1`). No trigonometry, no division.
     ///
@@ -140,7 +140,7 @@ pub struct FilteredRegressorState<F> {
     x_prev: F,
 }
 
-impl<F: Float> Default for FilteredRegressorState<F> {
+impl<F: afc_core::Sample> Default for FilteredRegressorState<F> {
     fn default() -> Self {
         Self {
             states: [F::zero(); 4],
@@ -150,14 +150,14 @@ impl<F: Float> Default for FilteredRegressorState<F> {
     }
 }
 
-impl<F: Float> FilteredRegressorState<F> {
+impl<F: afc_core::Sample> FilteredRegressorState<F> {
     /// Back to rest (`Default`).
     pub fn reset(&mut self) {
         *self = Self::default();
     }
 }
 
-impl<F: Float + FloatConst> FilteredRegressor<F> {
+impl<F: afc_core::Sample + FloatConst> FilteredRegressor<F> {
     /// Design and construction in one: [`FirstOrderLowpass::new`] at cut-off `fc_hz` (2.5 kHz
     /// in the paper) and sample time `ts`, then [`Self::from_lowpass`].
     ///
@@ -172,7 +172,7 @@ impl<F: Float + FloatConst> FilteredRegressor<F> {
     }
 }
 
-impl<F: Float> FilteredRegressor<F> {
+impl<F: afc_core::Sample> FilteredRegressor<F> {
     /// The run-time constructor: the filters `lowpass` (designed for sample time `ts`) at
     /// sample time `ts` (s). Requires `0 < ts < ∞` and `g/ts` finite,
     /// else [`FilterError::InvalidRange`] with the Nyquist range `[0, 1/(2 ts)]` (as
@@ -251,7 +251,7 @@ impl<F: Float> FilteredRegressor<F> {
 /// The overflow branch of [`FilteredRegressor::process`].
 #[cold]
 #[inline(never)]
-fn reset_filters<F: Float>(state: &mut FilteredRegressorState<F>) -> Filtered<F> {
+fn reset_filters<F: afc_core::Sample>(state: &mut FilteredRegressorState<F>) -> Filtered<F> {
     state.states = [F::zero(); 4];
     Filtered {
         z: F::zero(),

@@ -16,7 +16,6 @@
 
 use crate::rk3;
 use afc_core::hysteresis_compensator::{ChCoefficients, ChParamError};
-use num_traits::Float;
 
 /// An admissible parameter set `(α, β, γ)` of eq. (1) (checked by
 /// [`afc_core::hysteresis_compensator::check_ch_params`]) with its `(a, b, c)` of eq. (4).
@@ -28,7 +27,7 @@ pub struct ChParams<F> {
     coeffs: ChCoefficients<F>,
 }
 
-impl<F: Float> ChParams<F> {
+impl<F: afc_core::Sample> ChParams<F> {
     /// Validates `α > 0`, `β > 0`, `β < γ/α ≤ 2β` (Section II.A).
     ///
     /// ```
@@ -118,7 +117,7 @@ pub struct ChPlant<F> {
     u: F,
 }
 
-impl<F: Float> ChPlant<F> {
+impl<F: afc_core::Sample> ChPlant<F> {
     /// At rest at `u = 0`, `w = 0` (the paper's initial condition, Section III.B).
     ///
     /// ```
@@ -177,7 +176,7 @@ pub struct ChReformulatedPlant<F> {
     u: F,
 }
 
-impl<F: Float> ChReformulatedPlant<F> {
+impl<F: afc_core::Sample> ChReformulatedPlant<F> {
     /// At rest at `u = 0`, `w_h = 0`.
     ///
     /// ```
@@ -224,7 +223,7 @@ impl<F: Float> ChReformulatedPlant<F> {
 /// ```
 /// assert_eq!(hysteresis::fit_gain(&[1.0, -2.0], &[0.5, -1.0]), Some(0.5));
 /// ```
-pub fn fit_gain<F: Float>(u: &[F], x: &[F]) -> Option<F> {
+pub fn fit_gain<F: afc_core::Sample>(u: &[F], x: &[F]) -> Option<F> {
     if u.len() != x.len() {
         return None;
     }

@@ -39,7 +39,6 @@
 //!   float's maximum).
 
 use core::fmt;
-use num_traits::Float;
 
 /// Why an [`Rls`] could not be constructed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,7 +105,7 @@ pub struct RlsConfig<F> {
     pub dt: F,
 }
 
-fn f64of<F: Float>(x: F) -> f64 {
+fn f64of<F: afc_core::Sample>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
 }
 
@@ -133,7 +132,7 @@ pub struct RlsState<F, const N: usize> {
     frozen: bool,
 }
 
-impl<F: Float, const N: usize> RlsState<F, N> {
+impl<F: afc_core::Sample, const N: usize> RlsState<F, N> {
     /// The estimate `θ̂`.
     pub fn theta(&self) -> [F; N] {
         self.theta
@@ -148,7 +147,7 @@ impl<F: Float, const N: usize> RlsState<F, N> {
     }
 }
 
-impl<F: Float, const N: usize> Rls<F, N> {
+impl<F: afc_core::Sample, const N: usize> Rls<F, N> {
     /// Estimator with `θ̂(0) = theta0` and `P(0) = diag(p0)` (`= Q0⁻¹`).
     ///
     /// ```
@@ -283,13 +282,13 @@ impl<F: Float, const N: usize> Rls<F, N> {
 
 /// `Σ_{j<n} term(j)`, summed in order from the first term (no `0 +`).
 #[inline(always)]
-fn sum_of<F: Float>(n: usize, term: impl Fn(usize) -> F) -> F {
+fn sum_of<F: afc_core::Sample>(n: usize, term: impl Fn(usize) -> F) -> F {
     (1..n).fold(if n > 0 { term(0) } else { F::zero() }, |s, j| s + term(j))
 }
 
 /// `P[i][j]` of a symmetric matrix stored as its upper triangle.
 #[inline(always)]
-fn upper<F: Float, const N: usize>(p: &[[F; N]; N], i: usize, j: usize) -> F {
+fn upper<F: afc_core::Sample, const N: usize>(p: &[[F; N]; N], i: usize, j: usize) -> F {
     p.get(i.min(j))
         .and_then(|row| row.get(i.max(j)))
         .copied()
@@ -297,7 +296,7 @@ fn upper<F: Float, const N: usize>(p: &[[F; N]; N], i: usize, j: usize) -> F {
 }
 
 /// `‖P‖²` (Frobenius) of a symmetric matrix stored as its upper triangle.
-fn frobenius2<F: Float, const N: usize>(p: &[[F; N]; N]) -> F {
+fn frobenius2<F: afc_core::Sample, const N: usize>(p: &[[F; N]; N]) -> F {
     (0..N).fold(F::zero(), |s, i| {
         (0..N).fold(s, |s, j| {
             let v = upper(p, i, j);
@@ -313,7 +312,7 @@ pub struct GainEstimator<F> {
     rls: Rls<F, 1>,
 }
 
-impl<F: Float> GainEstimator<F> {
+impl<F: afc_core::Sample> GainEstimator<F> {
     /// Starts at `K̂(0) = k0` with `P(0) = p0`.
     ///
     /// ```

@@ -56,7 +56,6 @@ use crate::delay::{preview_delay, DelayLine};
 use afc_core::playback::{Playback, PlaybackState};
 use afc_core::{Fir, FirState, Iir, IirState};
 use core::fmt;
-use num_traits::Float;
 
 /// Where the decoupler reads the other axis' command (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -141,7 +140,7 @@ pub struct CoupledLoopState<F, const M: usize, const L: usize> {
     feedforward: [PlaybackState; 2],
 }
 
-impl<F: Float, const M: usize, const L: usize> Default for CoupledLoopState<F, M, L> {
+impl<F: afc_core::Sample, const M: usize, const L: usize> Default for CoupledLoopState<F, M, L> {
     fn default() -> Self {
         Self {
             feedback: [IirState::default(); 2],
@@ -152,7 +151,7 @@ impl<F: Float, const M: usize, const L: usize> Default for CoupledLoopState<F, M
     }
 }
 
-impl<F: Float, const M: usize, const L: usize> CoupledLoopState<F, M, L> {
+impl<F: afc_core::Sample, const M: usize, const L: usize> CoupledLoopState<F, M, L> {
     /// Back to rest at the start of the period.
     pub fn reset(&mut self) {
         *self = Self::default();
@@ -182,7 +181,7 @@ impl<F: Float, const M: usize, const L: usize> CoupledLoopState<F, M, L> {
     }
 }
 
-impl<F: Float, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M, L, N> {
+impl<F: afc_core::Sample, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M, L, N> {
     /// The loop from its parts, `[x, y]` each: the feedback controllers `C_x`, `C_y` (V/µm),
     /// the decouplers `D_x,fir` (fed with the y command) and `D_y,fir` (fed with x's), the
     /// decoupler form, and the feed-forward tables (µm, one period each, the same length
@@ -302,13 +301,17 @@ impl<F: Float, const M: usize, const L: usize, const N: usize> CoupledLoop<F, M,
 /// One unchecked decoupler tick ([`Fir::process_unchecked`]), out of line: inlined twice into the tick,
 /// LLVM unrolls both 60-tap dot products completely and spills the taps to the stack.
 #[inline(never)]
-fn decouple<F: Float, const M: usize>(fir: &Fir<F, M>, state: &mut FirState<F, M>, x: F) -> F {
+fn decouple<F: afc_core::Sample, const M: usize>(
+    fir: &Fir<F, M>,
+    state: &mut FirState<F, M>,
+    x: F,
+) -> F {
     fir.process_unchecked(state, x)
 }
 
 /// `x` if finite, else 0 (a compare and a select).
 #[inline(always)]
-fn finite_or_zero<F: Float>(x: F) -> F {
+fn finite_or_zero<F: afc_core::Sample>(x: F) -> F {
     if x.is_finite() {
         x
     } else {
@@ -318,7 +321,7 @@ fn finite_or_zero<F: Float>(x: F) -> F {
 
 /// The tick in the shape of every run-time block ([`afc_core::process`]): `[y_x, y_y]` (µm)
 /// in, `[u_x, u_y]` (V) out, the state a separate [`CoupledLoopState`].
-impl<F: Float, const M: usize, const L: usize, const N: usize>
+impl<F: afc_core::Sample, const M: usize, const L: usize, const N: usize>
     dsp_process::SplitProcess<[F; 2], [F; 2], CoupledLoopState<F, M, L>>
     for CoupledLoop<F, M, L, N>
 {

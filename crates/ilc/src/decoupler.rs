@@ -25,7 +25,6 @@
 use crate::delay::{checked_delay, preview_delay, DelayLine};
 use afc_core::{Fir, FirState};
 use core::fmt;
-use num_traits::Float;
 
 /// The FIR length of the paper: "the Hanning window with length M = 60".
 ///
@@ -87,8 +86,8 @@ impl fmt::Display for DecouplerError {
         try_from = "DecouplerFields<F, M>",
         into = "DecouplerFields<F, M>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + serde::Deserialize<'de>"
+            serialize = "F: afc_core::Sample + serde::Serialize",
+            deserialize = "F: afc_core::Sample + serde::Deserialize<'de>"
         )
     )
 )]
@@ -102,8 +101,8 @@ pub struct FirDecoupler<F, const M: usize, const L: usize> {
 #[cfg(feature = "serde")]
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound(
-    serialize = "F: Float + serde::Serialize",
-    deserialize = "F: Float + serde::Deserialize<'de>"
+    serialize = "F: afc_core::Sample + serde::Serialize",
+    deserialize = "F: afc_core::Sample + serde::Deserialize<'de>"
 ))]
 pub struct DecouplerFields<F, const M: usize> {
     /// the FIR taps
@@ -113,7 +112,7 @@ pub struct DecouplerFields<F, const M: usize> {
 }
 
 #[cfg(feature = "serde")]
-impl<F: Float, const M: usize, const L: usize> TryFrom<DecouplerFields<F, M>>
+impl<F: afc_core::Sample, const M: usize, const L: usize> TryFrom<DecouplerFields<F, M>>
     for FirDecoupler<F, M, L>
 {
     type Error = DecouplerError;
@@ -123,7 +122,7 @@ impl<F: Float, const M: usize, const L: usize> TryFrom<DecouplerFields<F, M>>
 }
 
 #[cfg(feature = "serde")]
-impl<F: Float, const M: usize, const L: usize> From<FirDecoupler<F, M, L>>
+impl<F: afc_core::Sample, const M: usize, const L: usize> From<FirDecoupler<F, M, L>>
     for DecouplerFields<F, M>
 {
     fn from(d: FirDecoupler<F, M, L>) -> Self {
@@ -142,7 +141,7 @@ pub struct DecouplerState<F, const M: usize, const L: usize> {
     ring: DelayLine<F, 1, L>,
 }
 
-impl<F: Float, const M: usize, const L: usize> Default for DecouplerState<F, M, L> {
+impl<F: afc_core::Sample, const M: usize, const L: usize> Default for DecouplerState<F, M, L> {
     fn default() -> Self {
         Self {
             fir: FirState::default(),
@@ -151,14 +150,14 @@ impl<F: Float, const M: usize, const L: usize> Default for DecouplerState<F, M, 
     }
 }
 
-impl<F: Float, const M: usize, const L: usize> DecouplerState<F, M, L> {
+impl<F: afc_core::Sample, const M: usize, const L: usize> DecouplerState<F, M, L> {
     /// Back to rest.
     pub fn reset(&mut self) {
         *self = Self::default();
     }
 }
 
-impl<F: Float, const M: usize, const L: usize> FirDecoupler<F, M, L> {
+impl<F: afc_core::Sample, const M: usize, const L: usize> FirDecoupler<F, M, L> {
     /// The causal form: `u_df = D_fir v` (delay 0).
     ///
     /// ```
@@ -235,7 +234,7 @@ impl<F: Float, const M: usize, const L: usize> FirDecoupler<F, M, L> {
 
 /// The tick in the shape of every run-time block ([`afc_core::process`]): the other axis'
 /// command `v` (V) in, `u_df` (V) out.
-impl<F: Float, const M: usize, const L: usize>
+impl<F: afc_core::Sample, const M: usize, const L: usize>
     dsp_process::SplitProcess<F, F, DecouplerState<F, M, L>> for FirDecoupler<F, M, L>
 {
     #[inline(always)]
@@ -248,8 +247,8 @@ impl<F: Float, const M: usize, const L: usize>
     }
 }
 
-impl<F: Float, const M: usize, const L: usize> dsp_process::SplitInplace<F, DecouplerState<F, M, L>>
-    for FirDecoupler<F, M, L>
+impl<F: afc_core::Sample, const M: usize, const L: usize>
+    dsp_process::SplitInplace<F, DecouplerState<F, M, L>> for FirDecoupler<F, M, L>
 {
 }
 

@@ -3,7 +3,6 @@
 //! commands in [`crate::CoupledLoop`]), and the delay the preview form needs.
 
 use crate::decoupler::DecouplerError;
-use num_traits::Float;
 
 /// `C` channels delayed by a run-time `delay ≤ L` samples. `Default` is rest (all zero).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -12,7 +11,7 @@ pub(crate) struct DelayLine<F, const C: usize, const L: usize> {
     pos: usize,
 }
 
-impl<F: Float, const C: usize, const L: usize> Default for DelayLine<F, C, L> {
+impl<F: afc_core::Sample, const C: usize, const L: usize> Default for DelayLine<F, C, L> {
     fn default() -> Self {
         Self {
             slots: [[F::zero(); C]; L],
@@ -21,7 +20,7 @@ impl<F: Float, const C: usize, const L: usize> Default for DelayLine<F, C, L> {
     }
 }
 
-impl<F: Float, const C: usize, const L: usize> DelayLine<F, C, L> {
+impl<F: afc_core::Sample, const C: usize, const L: usize> DelayLine<F, C, L> {
     /// Pushes `x` and returns the sample pushed `delay` calls earlier (zeros until then);
     /// `x` itself for `delay = 0`. The slot at `pos` holds `x(k − delay)`. The constructors
     /// keep `delay ≤ L`; a longer one would read zeros, never out of bounds.

@@ -51,7 +51,7 @@ struct BiquadRun<F> {
     state: Df2tState<F>,
 }
 
-impl<F: num_traits::Float + Send + Sync> Run<F> for BiquadRun<F> {
+impl<F: afc_core::Sample + Send + Sync> Run<F> for BiquadRun<F> {
     fn run(&mut self, x: &[F], y: &mut [F]) {
         self.coefficients.process_block(&mut self.state, x, y);
     }
@@ -65,7 +65,7 @@ struct SosRun<F, const N: usize> {
     state: SosState<F, N>,
 }
 
-impl<F: num_traits::Float + Send + Sync, const N: usize> Run<F> for SosRun<F, N> {
+impl<F: afc_core::Sample + Send + Sync, const N: usize> Run<F> for SosRun<F, N> {
     fn run(&mut self, x: &[F], y: &mut [F]) {
         self.cascade.process_block(&mut self.state, x, y);
     }
@@ -79,7 +79,7 @@ struct FirRun<F, const N: usize> {
     state: FirState<F, N>,
 }
 
-impl<F: num_traits::Float + Send + Sync, const N: usize> Run<F> for FirRun<F, N> {
+impl<F: afc_core::Sample + Send + Sync, const N: usize> Run<F> for FirRun<F, N> {
     fn run(&mut self, x: &[F], y: &mut [F]) {
         for (y, &x) in y.iter_mut().zip(x) {
             *y = self.fir.process(&mut self.state, x);

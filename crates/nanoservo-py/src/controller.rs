@@ -18,7 +18,7 @@ enum Ctl {
 
 /// Runs `ctl` over the errors `e`, the commands of actuator `i` at tick `k` in
 /// `out[k * n + i]` (`n` actuators).
-fn run<F: num_traits::Float>(
+fn run<F: afc_core::Sample>(
     ctl: &SimController<F>,
     state: &mut SimState<F>,
     e: &[F],

@@ -104,7 +104,7 @@ enum Id {
     F64(Box<Identifier<f64>>, Box<IdentifierState<f64>>),
 }
 
-fn identifier<F: num_traits::Float + num_traits::FloatConst>(
+fn identifier<F: afc_core::Sample + num_traits::FloatConst>(
     fc_hz: f64,
     ts: f64,
     theta0: [f64; 3],
@@ -274,7 +274,7 @@ enum Adaptive {
     F64(Box<AdaptiveCompensator<f64>>, Box<[AdaptiveState<f64>; 2]>),
 }
 
-fn adaptive<F: num_traits::Float + num_traits::FloatConst>(
+fn adaptive<F: afc_core::Sample + num_traits::FloatConst>(
     theta0: [f64; 3],
     p0: [f64; 3],
     cfg: RlsConfig<f64>,

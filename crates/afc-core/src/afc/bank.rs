@@ -5,10 +5,10 @@ use super::learning::{output, AfcLearning};
 use super::oscillator::{advance, phasor, rad_per_quarter_count, Oscillator};
 use super::AfcError;
 use crate::frequency::FrequencyResponse;
+use crate::kernel::Sample;
 use crate::sample::finite_or_zero;
 use core::num::NonZeroU32;
 use num_complex::Complex;
-use num_traits::Float;
 
 /// Parameters of up to `N` AFC channels at harmonics `h_0 < h_1 < …` of one period of `M`
 /// samples, fed by the same error `e(k)`; the output is `u(k) = Σ_i u_i(k)` (eq. (11) per
@@ -52,8 +52,8 @@ use num_traits::Float;
         try_from = "crate::serde_array::AfcBankFields<F, N>",
         into = "crate::serde_array::AfcBankFields<F, N>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + Default + serde::Deserialize<'de>"
+            serialize = "F: Sample + serde::Serialize",
+            deserialize = "F: Sample + Default + serde::Deserialize<'de>"
         )
     )
 )]
@@ -120,13 +120,13 @@ pub struct AfcBankState<F, const N: usize> {
     learning: bool,
 }
 
-impl<F: Float, const N: usize> Default for AfcBankState<F, N> {
+impl<F: Sample, const N: usize> Default for AfcBankState<F, N> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<F: Float, const N: usize> AfcBankState<F, N> {
+impl<F: Sample, const N: usize> AfcBankState<F, N> {
     /// Fresh state: `p = q = 0`, phase 0, all channels enabled, learning on.
     ///
     /// ```
@@ -202,7 +202,7 @@ impl<F: Float, const N: usize> AfcBankState<F, N> {
     }
 }
 
-impl<F: Float, const N: usize> AfcBank<F, N> {
+impl<F: Sample, const N: usize> AfcBank<F, N> {
     /// Most phasor rotations a bank may need per tick (the sum over its channels of the gaps
     /// between consecutive harmonics, in units of the grid spacing).
     pub const MAX_ROTATIONS: u32 = 1024;
@@ -423,7 +423,7 @@ impl<F: Float, const N: usize> AfcBank<F, N> {
 
     /// The same bank in another float type and capacity `M ≥ len` (`None` if a constant does
     /// not fit).
-    pub fn cast<G: Float, const M: usize>(&self) -> Option<AfcBank<G, M>> {
+    pub fn cast<G: Sample, const M: usize>(&self) -> Option<AfcBank<G, M>> {
         let mut channels =
             [AfcChannel::new(Oscillator::new(1, 3).ok()?, AfcLearning::placeholder()); M];
         if self.len > M {
@@ -617,7 +617,7 @@ fn gcd(a: u32, b: u32) -> u32 {
     }
 }
 
-impl<F: Float, const N: usize> FrequencyResponse<F> for AfcBank<F, N> {
+impl<F: Sample, const N: usize> FrequencyResponse<F> for AfcBank<F, N> {
     /// `Σ_i F_ai(e^{jωT})`, eq. (14) per channel, at `omega_t` rad/sample. Host-side analysis
     /// (computes each channel's `cos ωT`, `sin ωT` in `F`). Exact for the time-varying bank
     /// only with leakage 0, no clamp, all channels enabled, learning on.

@@ -5,9 +5,9 @@ use super::learning::{output, AfcLearning};
 use super::oscillator::Oscillator;
 use super::AfcError;
 use crate::frequency::FrequencyResponse;
+use crate::kernel::Sample;
 use crate::sample::finite_or_zero;
 use num_complex::Complex;
-use num_traits::Float;
 
 /// One AFC channel (eqs. (11)–(13)): a drift-free [`Oscillator`] (harmonic `h` of a period of
 /// `M` samples) and the channel's [`AfcLearning`] constants. Immutable, shareable, swappable
@@ -31,8 +31,8 @@ use num_traits::Float;
         try_from = "crate::serde_array::AfcChannelFields<F>",
         into = "crate::serde_array::AfcChannelFields<F>",
         bound(
-            serialize = "F: Float + serde::Serialize",
-            deserialize = "F: Float + serde::Deserialize<'de>"
+            serialize = "F: Sample + serde::Serialize",
+            deserialize = "F: Sample + serde::Deserialize<'de>"
         )
     )
 )]
@@ -52,13 +52,13 @@ pub struct AfcChannelState<F> {
     count: u32,
 }
 
-impl<F: Float> Default for AfcChannelState<F> {
+impl<F: Sample> Default for AfcChannelState<F> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<F: Float> AfcChannelState<F> {
+impl<F: Sample> AfcChannelState<F> {
     /// `p = q = 0`, phase 0.
     ///
     /// ```
@@ -98,7 +98,7 @@ impl<F: Float> AfcChannelState<F> {
     }
 }
 
-impl<F: Float> AfcChannel<F> {
+impl<F: Sample> AfcChannel<F> {
     /// A channel from its oscillator and learning constants (both validated already).
     ///
     /// ```
@@ -153,7 +153,7 @@ impl<F: Float> AfcChannel<F> {
     }
 
     /// The same channel in another float type (`None` if a constant does not fit).
-    pub fn cast<G: Float>(&self) -> Option<AfcChannel<G>> {
+    pub fn cast<G: Sample>(&self) -> Option<AfcChannel<G>> {
         Some(AfcChannel {
             osc: self.osc.cast()?,
             learning: self.learning.cast()?,
@@ -206,7 +206,7 @@ impl<F: Float> AfcChannel<F> {
     }
 }
 
-impl<F: Float> FrequencyResponse<F> for AfcChannel<F> {
+impl<F: Sample> FrequencyResponse<F> for AfcChannel<F> {
     /// `F_ai(e^{jωT})` of eq. (14) at `omega_t` rad/sample (infinite at the channel's own
     /// `ωT`). Host-side analysis: computes `cos`/`sin` of the channel's `ωT` in `F`.
     fn freq_response(&self, omega_t: F) -> Complex<F> {
@@ -217,7 +217,7 @@ impl<F: Float> FrequencyResponse<F> for AfcChannel<F> {
 /// `F_ai(e^{jω})` of eq. (14) for a channel at `w0 = ωT` (rad/sample) with `learning`:
 /// `(λcosθ − λcos(ω₀+θ) e^{−jω}) / (1 − 2cos ω₀ e^{−jω} + e^{−2jω})`, with
 /// `λcos(ω₀+θ) = (λcosθ) cos ω₀ − (λsinθ) sin ω₀`.
-pub(super) fn eq14_response<F: Float>(
+pub(super) fn eq14_response<F: Sample>(
     learning: &AfcLearning<F>,
     w0: f64,
     omega_t: F,

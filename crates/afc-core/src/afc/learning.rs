@@ -1,7 +1,7 @@
 //! The learning constants of one AFC channel and its learn-then-output step, eqs. (11)–(13).
 
 use super::{finite, report, AfcError};
-use num_traits::Float;
+use crate::kernel::Sample;
 
 /// What one channel's tick reads besides its phasor: the learning constants `λ cos θ`,
 /// `λ sin θ` (dimensionless, `λ` the step size and `θ` the phase of eqs. (12)–(13), computed
@@ -23,7 +23,7 @@ pub struct AfcLearning<F> {
     max_amplitude_sq: F,
 }
 
-impl<F: Float> AfcLearning<F> {
+impl<F: Sample> AfcLearning<F> {
     /// From the host-computed constants `λ cos θ` and `λ sin θ` (finite, not both 0); no
     /// leakage, no amplitude limit.
     ///
@@ -136,7 +136,7 @@ impl<F: Float> AfcLearning<F> {
     }
 
     /// The same constants in another float type (`None` if one does not fit).
-    pub fn cast<G: Float>(&self) -> Option<AfcLearning<G>> {
+    pub fn cast<G: Sample>(&self) -> Option<AfcLearning<G>> {
         let c = |v: F| G::from(v).filter(|g| g.is_finite() || v.is_infinite());
         Some(AfcLearning {
             lambda_cos_theta: c(self.lambda_cos_theta)?,
@@ -177,7 +177,7 @@ impl<F: Float> AfcLearning<F> {
 /// `acc + u`, `u = p c + q s` of a channel that does not learn this tick (frozen: `p`, `q`
 /// held exactly), added as in [`AfcLearning::learn`].
 #[inline(always)]
-pub(super) fn output<F: Float>(pq: &[F; 2], c: F, s: F, acc: F) -> F {
+pub(super) fn output<F: Sample>(pq: &[F; 2], c: F, s: F, acc: F) -> F {
     let [p, q] = *pq;
     acc + p * c + q * s
 }

@@ -55,8 +55,8 @@ pub use channel::{AfcChannel, AfcChannelState};
 pub use learning::AfcLearning;
 pub use oscillator::{Oscillator, MAX_PERIOD};
 
+use crate::kernel::Sample;
 use core::fmt;
-use num_traits::Float;
 
 /// Why an AFC channel, bank or setting could not be constructed or applied.
 ///
@@ -231,12 +231,12 @@ impl fmt::Display for AfcError {
 }
 
 /// `x` as `f64` for error reports (NaN if not convertible).
-fn report<F: Float>(x: F) -> f64 {
+fn report<F: Sample>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
 }
 
 /// Rejects NaN/±inf.
-fn finite<F: Float>(x: F, what: &'static str) -> Result<F, AfcError> {
+fn finite<F: Sample>(x: F, what: &'static str) -> Result<F, AfcError> {
     if x.is_finite() {
         Ok(x)
     } else {

@@ -32,8 +32,8 @@
 //! other harmonics by complex rotation ([`crate::afc::AfcBank`]).
 
 use super::AfcError;
+use crate::kernel::Sample;
 use core::num::NonZeroU32;
-use num_traits::Float;
 
 /// Largest period in samples, `2^28` (so `8c + M` fits `u32` in the quadrant reduction):
 /// 74 hours at 1 kHz, 1.5 hours at 50 kHz.
@@ -54,7 +54,7 @@ pub struct Oscillator<F> {
     rad_per_quarter_count: F,
 }
 
-impl<F: Float> Oscillator<F> {
+impl<F: Sample> Oscillator<F> {
     /// Harmonic `harmonic` of a period of `period_samples` samples:
     /// `ωT = 2π·harmonic/period_samples` rad/sample, exactly. Requires
     /// `3 ≤ period_samples ≤ MAX_PERIOD` and `0 < 2·harmonic < period_samples` (below Nyquist).
@@ -106,7 +106,7 @@ impl<F: Float> Oscillator<F> {
     }
 
     /// The same oscillator in another float type (`None` if `π/(2M)` does not fit).
-    pub fn cast<G: Float>(&self) -> Option<Oscillator<G>> {
+    pub fn cast<G: Sample>(&self) -> Option<Oscillator<G>> {
         Oscillator::new(self.step, self.period.get()).ok()
     }
 
@@ -136,7 +136,7 @@ impl<F: Float> Oscillator<F> {
 /// `π/(2M)`, rad per count of the quarter-turn reduction, in `F` (no `f64` arithmetic on the
 /// target: `π/2` rounded to `F`, divided by `M`, exact in `F` for `M ≤ 2^24`; at most one ulp
 /// from the exact value).
-pub(super) fn rad_per_quarter_count<F: Float>(period_samples: u32) -> Result<F, AfcError> {
+pub(super) fn rad_per_quarter_count<F: Sample>(period_samples: u32) -> Result<F, AfcError> {
     let pi_2 = F::from(core::f64::consts::FRAC_PI_2);
     match (pi_2, F::from(period_samples)) {
         (Some(p), Some(m)) if m > F::zero() => Some(p / m),
@@ -159,7 +159,11 @@ pub(super) fn advance(count: &mut u32, step: u32, period: u32) {
 
 /// `(cos, sin)` of `2π count/period` for `count < period ≤ MAX_PERIOD` (module docs).
 #[inline(always)]
-pub(super) fn phasor<F: Float>(count: u32, period: NonZeroU32, rad_per_quarter_count: F) -> (F, F) {
+pub(super) fn phasor<F: Sample>(
+    count: u32,
+    period: NonZeroU32,
+    rad_per_quarter_count: F,
+) -> (F, F) {
     let m = period.get();
     // Nearest quadrant q = round(4c/M) = ⌊(8c + M)/(2M)⌋ = ⌊⌊(8c + M)/2⌋/M⌋ ∈ 0..=4;
     // 8c + M < 9·2^28 < 2^32.
@@ -197,7 +201,7 @@ const COS_COEFFS: [f64; 4] = [
 /// `(cos x, sin x)` for `|x| ≤ π/4` rad: the polynomials above when `F` has at most `f32`'s
 /// precision, else `F::sin_cos` (module docs). The branch is on constants and folds.
 #[inline(always)]
-fn cos_sin_quarter<F: Float>(x: F) -> (F, F) {
+fn cos_sin_quarter<F: Sample>(x: F) -> (F, F) {
     // f64 → F for IEEE types never fails; the fallback only keeps this panic-free.
     let k = |v: f64| F::from(v).unwrap_or_else(F::zero);
     if F::epsilon() >= k(f64::from(f32::EPSILON)) {
@@ -244,7 +248,7 @@ mod tests {
 
     /// Max `|cos − cos_ref|`, `|sin − sin_ref|` over `counts`, against std's `f64` `sin_cos` of
     /// the exact angle `2π c/M`; also which octants `⌊8c/M⌋` were visited.
-    fn max_error<F: Float>(osc: &Oscillator<F>, counts: &[u32]) -> (f64, [bool; 8]) {
+    fn max_error<F: Sample>(osc: &Oscillator<F>, counts: &[u32]) -> (f64, [bool; 8]) {
         let m = osc.period();
         let (mut max, mut seen) = (0.0f64, [false; 8]);
         for &count in counts {
@@ -259,7 +263,7 @@ mod tests {
         (max, seen)
     }
 
-    fn oscillators<F: Float>() -> Vec<Oscillator<F>> {
+    fn oscillators<F: Sample>() -> Vec<Oscillator<F>> {
         let mut v: Vec<Oscillator<F>> = [3, 4, 5, 7, 8, 9, 16, 200, 1_000_003, MAX_PERIOD]
             .iter()
             .map(|&m| Oscillator::new(1, m).unwrap())

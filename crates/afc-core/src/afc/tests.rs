@@ -6,6 +6,7 @@ extern crate std;
 
 use super::*;
 use crate::frequency::FrequencyResponse;
+use crate::kernel::Sample;
 use core::f64::consts::TAU;
 use core::fmt::Debug;
 use std::{eprintln, vec::Vec};
@@ -24,26 +25,26 @@ impl Rng {
     }
 }
 
-fn c<F: Float>(x: f64) -> F {
+fn c<F: Sample>(x: f64) -> F {
     F::from(x).unwrap()
 }
 
 /// The learning constants of `λ`, `θ` (rad), computed in `f64` as a host design would.
-fn learning<F: Float>(lambda: f64, theta: f64) -> AfcLearning<F> {
+fn learning<F: Sample>(lambda: f64, theta: f64) -> AfcLearning<F> {
     AfcLearning::new(c(lambda * theta.cos()), c(lambda * theta.sin())).unwrap()
 }
 
-fn channel<F: Float>(h: u32, m: u32, lambda: f64, theta: f64) -> AfcChannel<F> {
+fn channel<F: Sample>(h: u32, m: u32, lambda: f64, theta: f64) -> AfcChannel<F> {
     AfcChannel::new(Oscillator::new(h, m).unwrap(), learning(lambda, theta))
 }
 
-fn table<F: Float>(t: &[(u32, f64)], lambda: f64) -> Vec<AfcChannel<F>> {
+fn table<F: Sample>(t: &[(u32, f64)], lambda: f64) -> Vec<AfcChannel<F>> {
     t.iter()
         .map(|&(h, deg)| channel(h, 200, lambda, deg.to_radians()))
         .collect()
 }
 
-fn table5<F: Float>() -> AfcBank<F, 11> {
+fn table5<F: Sample>() -> AfcBank<F, 11> {
     AfcBank::new(&table(&TABLE5, LAMBDA_TABLE5)).unwrap()
 }
 
@@ -90,7 +91,7 @@ fn cases() -> Vec<(u32, u32, f64, f64)> {
 }
 
 /// Max |u − u_eq14| / max |u| of a channel on a random error.
-fn eq14_mismatch<F: Float>(h: u32, m: u32, lambda: f64, theta: f64, seed: u64) -> f64 {
+fn eq14_mismatch<F: Sample>(h: u32, m: u32, lambda: f64, theta: f64, seed: u64) -> f64 {
     let ch = channel::<F>(h, m, lambda, theta);
     let mut st = AfcChannelState::new();
     let mut lti = Eq14::new(h, m, lambda, theta);
@@ -151,7 +152,7 @@ fn bank_equals_sum_of_eq14_filters_table5_f64() {
 /// `n·2^-24` after `n` rotations, in f64 `n·2^-53`. Cases: uniform odd harmonics (Table 5,
 /// the gap phasor is the first one squared), Table 6 lower (a jump of six rotations), Table 6
 /// upper (first 11, gap 2: its own exact gap phasor), a spread set on a long period.
-fn check_bank_equals_independent_channels<F: Float + Debug>(tol: f64) {
+fn check_bank_equals_independent_channels<F: Sample + Debug>(tol: f64) {
     let spread: Vec<AfcChannel<F>> = [100u32, 173, 246, 465]
         .iter()
         .map(|&h| channel(h, 20_000, 0.02, 0.3 * f64::from(h)))
@@ -203,7 +204,7 @@ fn bank_rotations_equal_independent_channels_f32() {
 
 /// Ordering: p(k), q(k) include e(k), so the impulse response is h(n) = λ cos(ωTn − θ) for
 /// n ≥ 0 with direct feedthrough h(0) = λ cos θ — the closed form whose z-transform is eq. (14).
-fn check_impulse_response_closed_form<F: Float + Debug>(tol: f64) {
+fn check_impulse_response_closed_form<F: Sample + Debug>(tol: f64) {
     let (lambda, theta) = (0.07, -1.1);
     let ch = channel::<F>(7, 97, lambda, theta);
     let wt = TAU * 7.0 / 97.0;
@@ -338,7 +339,7 @@ fn channel_phase_count_is_exact_after_1e8_ticks() {
 /// D cos(ωTk + φ), θ = 0. From eq. (14): 1 + z^-1 F_ai(z) = 0 ⇔ z² − (2cos ωT − λ) z +
 /// (1 − λ cos ωT) = 0, a complex pair with |z|² = 1 − λ cos ωT, so the error envelope reaches
 /// 1 % of D after k₁ = ln 100 / (−½ ln(1 − λ cos ωT)) ticks.
-fn check_convergence<F: Float + Debug>(lambda: f64, harmonic: u32, period: u32) {
+fn check_convergence<F: Sample + Debug>(lambda: f64, harmonic: u32, period: u32) {
     let ch = channel::<F>(harmonic, period, lambda, 0.0);
     let wt = TAU * harmonic as f64 / period as f64;
     let k1 = (100f64.ln() / (-0.5 * (1.0 - lambda * wt.cos()).ln())).ceil() as usize;
@@ -380,14 +381,14 @@ fn afc_cancels_sinusoid_with_unit_gain_plant_theta_zero_within_derived_time_f32(
 // Bank switches
 // ---------------------------------------------------------------------------------------------
 
-fn learn_bank<F: Float, const N: usize>(bank: &AfcBank<F, N>, st: &mut AfcBankState<F, N>) {
+fn learn_bank<F: Sample, const N: usize>(bank: &AfcBank<F, N>, st: &mut AfcBankState<F, N>) {
     let mut rng = Rng(7);
     for _ in 0..500 {
         bank.process(st, c(rng.next()));
     }
 }
 
-fn check_bank_disable<F: Float + Debug>() {
+fn check_bank_disable<F: Sample + Debug>() {
     let chans = [channel::<F>(1, 200, 0.01, 0.2), channel(3, 200, 0.01, -0.4)];
     let bank = AfcBank::<F, 2>::new(&chans).unwrap();
     let only0 = AfcBank::<F, 1>::new(&chans[..1]).unwrap();
@@ -435,7 +436,7 @@ fn bank_disabled_channel_outputs_zero_keeps_pq_and_resumes_in_phase_f64() {
     check_bank_disable::<f64>();
 }
 
-fn check_bank_reset<F: Float + Debug>() {
+fn check_bank_reset<F: Sample + Debug>() {
     let bank = table5::<F>();
     let mut st = AfcBankState::new();
     learn_bank(&bank, &mut st);
@@ -463,7 +464,7 @@ fn bank_reset_clears_all_pq_keeps_phase_and_enables_f64() {
     check_bank_reset::<f64>();
 }
 
-fn check_bank_freeze<F: Float + Debug>() {
+fn check_bank_freeze<F: Sample + Debug>() {
     let bank = table5::<F>().with_leakage(c(1e-3)).unwrap();
     let mut st = AfcBankState::new();
     learn_bank(&bank, &mut st);
@@ -500,7 +501,7 @@ fn bank_freeze_holds_pq_exactly_and_output_continues_f64() {
     check_bank_freeze::<f64>();
 }
 
-fn check_clamp<F: Float + Debug>() {
+fn check_clamp<F: Sample + Debug>() {
     let max = 0.8;
     let bank = table5::<F>().with_max_amplitude(c(max)).unwrap();
     let unclamped = table5::<F>();
@@ -530,7 +531,7 @@ fn bank_clamp_bounds_each_channel_amplitude_under_saturation_f64() {
     check_clamp::<f64>();
 }
 
-fn check_leakage<F: Float + Debug>() {
+fn check_leakage<F: Sample + Debug>() {
     let sigma = 1e-3;
     let bank = table5::<F>().with_leakage(c(sigma)).unwrap();
     let mut st = AfcBankState::new();
@@ -572,7 +573,7 @@ fn bank_leakage_decays_pq_by_one_minus_sigma_per_tick_and_bounds_windup_f64() {
 // Non-finite error samples
 // ---------------------------------------------------------------------------------------------
 
-fn check_non_finite_policy<F: Float + Debug>() {
+fn check_non_finite_policy<F: Sample + Debug>() {
     let ch = channel::<F>(3, 200, 0.01, 0.5);
     let mut st = AfcChannelState::new();
     for k in 0..37 {

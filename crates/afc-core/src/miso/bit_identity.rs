@@ -12,6 +12,7 @@ extern crate std;
 use super::*;
 use crate::afc::{AfcChannel, AfcLearning, Oscillator};
 use crate::biquad::Biquad;
+use crate::kernel::Sample;
 use std::vec::Vec;
 
 /// xorshift64*: a reproducible stream without a dependency.
@@ -50,22 +51,22 @@ impl Digest {
     }
 
     /// `x` exactly (an `f32` widens to `f64` exactly and injectively).
-    fn float<F: Float>(&mut self, x: F) {
+    fn float<F: Sample>(&mut self, x: F) {
         self.word(x.to_f64().unwrap().to_bits());
     }
 }
 
-fn c<F: Float>(x: f64) -> F {
+fn c<F: Sample>(x: f64) -> F {
     F::from(x).unwrap()
 }
 
-fn controller_sections<F: Float, const C: usize>(gain: f64) -> SosCascade<F, C> {
+fn controller_sections<F: Sample, const C: usize>(gain: f64) -> SosCascade<F, C> {
     let lag = Biquad::first_order([c(1.0), c(1.0)], [c(1.0), c(-0.52)]).unwrap();
     let int = Biquad::first_order([c(1.0), c(-1.14 / 1.86)], [c(1.0), c(-1.0)]).unwrap();
     SosCascade::from_sections(c(gain), &[lag, int]).unwrap()
 }
 
-fn notches<F: Float, const N: usize>(w: &[f64]) -> SosCascade<F, N> {
+fn notches<F: Sample, const N: usize>(w: &[f64]) -> SosCascade<F, N> {
     let s: Vec<Biquad<F>> = w
         .iter()
         .map(|&w| {
@@ -81,7 +82,7 @@ fn notches<F: Float, const N: usize>(w: &[f64]) -> SosCascade<F, N> {
 
 /// A bank at `harmonics` of `period`, `λ = lambda`, `θ` varying with the harmonic; channels
 /// in `leaky` get leakage, channels in `clamped` an amplitude limit.
-fn bank<F: Float, const N: usize>(
+fn bank<F: Sample, const N: usize>(
     harmonics: &[u32],
     period: u32,
     lambda: f64,
@@ -108,7 +109,7 @@ fn bank<F: Float, const N: usize>(
 
 /// The error sequence: a periodic disturbance with a step, NaN/±inf samples, bursts that clip
 /// the commands and (rarely) samples that overflow the float type.
-fn error<F: Float>(k: usize, rng: &mut Rng) -> F {
+fn error<F: Sample>(k: usize, rng: &mut Rng) -> F {
     let t = k as f64;
     let base = (t * std::f64::consts::TAU / 200.0).sin()
         + 0.4 * (t * std::f64::consts::TAU * 7.0 / 200.0 + 0.3).cos()
@@ -135,7 +136,7 @@ struct Coverage {
 /// Digest of a run of `ticks` ticks of `ctl` on [`error`], with the bank switches of
 /// `disturb` applied at some ticks, then of the learned state.
 fn run<
-    F: Float,
+    F: Sample,
     const A: usize,
     const C: usize,
     const NN: usize,
@@ -187,7 +188,7 @@ fn run<
 /// At some ticks: a bank's learning switched off or on, a channel disabled or enabled, a
 /// bank's state replaced by a fresh one (its phase back to 0, out of step with the others).
 fn disturb_state<
-    F: Float,
+    F: Sample,
     const A: usize,
     const C: usize,
     const NN: usize,
@@ -212,7 +213,7 @@ fn disturb_state<
     }
 }
 
-fn disturb_bank<F: Float, const N: usize>(
+fn disturb_bank<F: Sample, const N: usize>(
     bank: &mut crate::afc::AfcBankState<F, N>,
     action: u64,
     channel: usize,
@@ -231,7 +232,7 @@ fn disturb_bank<F: Float, const N: usize>(
     }
 }
 
-fn chain<F: Float, const B: usize>(i: usize, limit: f64) -> ActuatorChain<F, 2, 4, B> {
+fn chain<F: Sample, const B: usize>(i: usize, limit: f64) -> ActuatorChain<F, 2, 4, B> {
     ActuatorChain::new(
         controller_sections(1.5 + i as f64),
         notches(&[0.4 + 0.2 * i as f64, 0.9, 1.3 + 0.1 * i as f64, 2.0]),
@@ -242,7 +243,7 @@ fn chain<F: Float, const B: usize>(i: usize, limit: f64) -> ActuatorChain<F, 2, 
 const ODD_21: [u32; 11] = [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21];
 
 /// Table 5's layout: one shared bank at the odd harmonics 1…21, at the controller inputs.
-fn table5<F: Float>() -> MisoController<F, 2, 2, 4, 0, 11> {
+fn table5<F: Sample>() -> MisoController<F, 2, 2, 4, 0, 11> {
     MisoController::new(
         &[chain(0, 400.0), chain(1, 250.0)],
         bank(&ODD_21, 200, 2.5e-3, &[], &[]),
@@ -253,7 +254,7 @@ fn table5<F: Float>() -> MisoController<F, 2, 2, 4, 0, 11> {
 
 /// Table 6's layout: 1, 3, 5, 7, 9, 21 on the lower actuator, 11…19 on the upper, each before
 /// its notches.
-fn table6<F: Float>(leaky: &[usize]) -> MisoController<F, 2, 2, 4, 6, 0> {
+fn table6<F: Sample>(leaky: &[usize]) -> MisoController<F, 2, 2, 4, 6, 0> {
     MisoController::new(
         &[
             chain(0, 400.0).with_bank(
@@ -290,7 +291,7 @@ type Random<F> = MisoController<F, 3, 2, 4, 5, 6>;
 /// Random non-uniform bank sets: three actuators, a shared bank and own banks, random
 /// injection points, banks on one grid (mergeable) or on different grids, some leaky or
 /// clamped channels.
-fn random_controller<F: Float>(rng: &mut Rng) -> Random<F> {
+fn random_controller<F: Sample>(rng: &mut Rng) -> Random<F> {
     let period = [200, 120, 1000][rng.below(3) as usize];
     let (first, gap) = [(1, 2), (2, 2), (1, 1), (3, 3), (5, 2)][rng.below(5) as usize];
     let same_grid = rng.below(3) != 0;
@@ -334,7 +335,7 @@ fn random_controller<F: Float>(rng: &mut Rng) -> Random<F> {
 /// Ticks of each paper-layout run (the random layouts run 2000).
 const TICKS: usize = 6000;
 
-fn digests<F: Float>() -> Vec<u64> {
+fn digests<F: Sample>() -> Vec<u64> {
     let mut cov = Coverage::default();
     let mut v = std::vec![
         run(&table5::<F>(), TICKS, 1, false, &mut cov),

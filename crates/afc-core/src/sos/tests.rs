@@ -3,6 +3,7 @@
 
 extern crate std;
 use super::*;
+use crate::kernel::Sample;
 use crate::testing::{dft_of_impulse_response, isclose};
 use std::vec::Vec;
 
@@ -50,7 +51,7 @@ fn sos_max_pole_magnitude_is_worst_section() {
     assert_eq!(empty.max_pole_magnitude(), 0.0);
 }
 
-fn check_policy<F: Float + core::fmt::Debug>(sos: SosCascade<F, 2>, huge: F) {
+fn check_policy<F: Sample + core::fmt::Debug>(sos: SosCascade<F, 2>, huge: F) {
     let input = |k: usize| F::from((k as f64 * 0.29).sin()).unwrap();
     let (mut st, mut st_ref) = (SosState::default(), SosState::default());
     for k in 0..100 {

@@ -6,7 +6,6 @@
 use afc_core::ptos::PtosError;
 use core::fmt;
 use core::ops::Range;
-use num_traits::Float;
 
 /// Number of controller states (observer 4, LM model 2, `X` of R 4, `(ηs+1)⁻²` lags 2).
 pub const STATES: usize = 12;
@@ -215,7 +214,7 @@ impl fmt::Display for RuntimeError {
 impl core::error::Error for RuntimeError {}
 
 /// `v` in `F`, rejecting a non-finite or non-representable value (`what[row][col]` names it).
-pub(super) fn conv<F: Float>(
+pub(super) fn conv<F: afc_core::Sample>(
     v: f64,
     what: &'static str,
     row: usize,
@@ -231,7 +230,7 @@ pub(super) fn conv<F: Float>(
 }
 
 /// [`conv`] of every entry of `m`.
-pub(super) fn conv_mat<F: Float, const R: usize, const C: usize>(
+pub(super) fn conv_mat<F: afc_core::Sample, const R: usize, const C: usize>(
     m: &[[f64; C]; R],
     what: &'static str,
 ) -> Result<[[F; C]; R], RuntimeError> {
@@ -266,7 +265,13 @@ pub(super) fn check_structure<const R: usize, const C: usize>(
 }
 
 /// The `R2 × C2` sub-block of `m` starting at `(r0, c0)` (zeros where `m` has no entry).
-pub(super) fn sub<F: Float, const R2: usize, const C2: usize, const R: usize, const C: usize>(
+pub(super) fn sub<
+    F: afc_core::Sample,
+    const R2: usize,
+    const C2: usize,
+    const R: usize,
+    const C: usize,
+>(
     m: &[[F; C]; R],
     r0: usize,
     c0: usize,
@@ -283,7 +288,7 @@ pub(super) fn sub<F: Float, const R2: usize, const C2: usize, const R: usize, co
 /// Whether every root of the monic polynomial `zⁿ + a[0] zⁿ⁻¹ + … + a[n−1]` lies strictly
 /// inside the unit circle (Schur–Cohn step-down: the reflection coefficients `kₙ = aₙ`,
 /// `a'ᵢ = (aᵢ − kₙ aₙ₋ᵢ)/(1 − kₙ²)` must all satisfy `|k| < 1`). `n ≤ 4`.
-fn schur_stable<F: Float>(a: &[F]) -> bool {
+fn schur_stable<F: afc_core::Sample>(a: &[F]) -> bool {
     let mut c = [F::zero(); 4];
     let n = a.len().min(4);
     for (ci, ai) in c.iter_mut().zip(a) {
@@ -309,7 +314,7 @@ fn schur_stable<F: Float>(a: &[F]) -> bool {
 /// Characteristic polynomial `zⁿ + a₁zⁿ⁻¹ + … + aₙ` of an `n × n` matrix (`n ≤ 4`) by
 /// Faddeev–LeVerrier (`M₁ = I`, `aₖ = −tr(A Mₖ)/k`, `Mₖ₊₁ = A Mₖ + aₖ I`), as `[a₁, …, aₙ]`
 /// in the first `n` entries.
-fn char_poly<F: Float, const N: usize>(m: &[[F; N]; N]) -> [F; 4] {
+fn char_poly<F: afc_core::Sample, const N: usize>(m: &[[F; N]; N]) -> [F; 4] {
     let mut a = [F::zero(); 4];
     let mut mk = [[F::zero(); N]; N];
     for (i, row) in mk.iter_mut().enumerate() {
@@ -345,7 +350,7 @@ fn char_poly<F: Float, const N: usize>(m: &[[F; N]; N]) -> [F; 4] {
 
 /// Whether every eigenvalue of the `N × N` block `m` (`N ≤ 4`) lies strictly inside the unit
 /// circle, computed in the block's own float type.
-pub(super) fn block_stable<F: Float, const N: usize>(m: &[[F; N]; N]) -> bool {
+pub(super) fn block_stable<F: afc_core::Sample, const N: usize>(m: &[[F; N]; N]) -> bool {
     let a = char_poly(m);
     schur_stable(a.get(..N.min(4)).unwrap_or(&[]))
 }

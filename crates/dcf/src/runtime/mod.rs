@@ -83,7 +83,6 @@ pub use coefficients::{
 
 use afc_core::ptos::Ptos;
 use coefficients::{block_stable, check_structure, conv_mat, sub};
-use num_traits::Float;
 
 /// Controller mode of Fig. 7.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -104,7 +103,7 @@ pub struct DsaState<F> {
     last_u: [F; 2],
 }
 
-impl<F: Float> Default for DsaState<F> {
+impl<F: afc_core::Sample> Default for DsaState<F> {
     fn default() -> Self {
         Self {
             s: [F::zero(); STATES],
@@ -115,7 +114,7 @@ impl<F: Float> Default for DsaState<F> {
     }
 }
 
-impl<F: Float> DsaState<F> {
+impl<F: afc_core::Sample> DsaState<F> {
     /// Current mode.
     pub fn mode(&self) -> Mode {
         self.mode
@@ -177,7 +176,7 @@ pub struct DsaController<F> {
     pa_enabled: bool,
 }
 
-impl<F: Float> DsaController<F> {
+impl<F: afc_core::Sample> DsaController<F> {
     /// Validates `raw` and converts it to `F`; `enter_um` (µm, > 0) is the PA-range threshold
     /// of Fig. 7 (15 µm in the paper), `leave_um ≥ enter_um` the threshold to fall back to
     /// the PTOS. Checks: every coefficient finite and representable in `F`, `Φ` and `Γ` zero
@@ -461,13 +460,13 @@ impl<F: Float> DsaController<F> {
 
 /// `Σ aᵢ bᵢ`, summed left to right from 0.
 #[inline(always)]
-fn dot<F: Float, const N: usize>(a: &[F; N], b: &[F; N]) -> F {
+fn dot<F: afc_core::Sample, const N: usize>(a: &[F; N], b: &[F; N]) -> F {
     dot_from(F::zero(), a, b)
 }
 
 /// `acc + Σ aᵢ bᵢ`, summed left to right.
 #[inline(always)]
-fn dot_from<F: Float, const N: usize>(acc: F, a: &[F; N], b: &[F; N]) -> F {
+fn dot_from<F: afc_core::Sample, const N: usize>(acc: F, a: &[F; N], b: &[F; N]) -> F {
     a.iter()
         .zip(b.iter())
         .fold(acc, |acc, (&p, &q)| acc + p * q)
@@ -476,7 +475,7 @@ fn dot_from<F: Float, const N: usize>(acc: F, a: &[F; N], b: &[F; N]) -> F {
 /// Solves `v = sat(c + E v)` (2 channels, limits `±lim`) exactly for a contraction
 /// (`‖E‖∞ < 1`), by trying the 9 active sets: free/upper/lower for each channel. Falls back to
 /// 16 fixed-point iterations if rounding makes every set inconsistent at a boundary.
-fn solve_sat2<F: Float>(c: [F; 2], e: [[F; 2]; 2], lim: [F; 2]) -> [F; 2] {
+fn solve_sat2<F: afc_core::Sample>(c: [F; 2], e: [[F; 2]; 2], lim: [F; 2]) -> [F; 2] {
     let one = F::one();
     let sat = |x: F, l: F| x.max(-l).min(l);
     // tolerance for the consistency checks at a limit
@@ -529,7 +528,9 @@ fn solve_sat2<F: Float>(c: [F; 2], e: [[F; 2]; 2], lim: [F; 2]) -> [F; 2] {
 
 /// The tick in the shape of every run-time block ([`afc_core::process`]): the input is
 /// `(r, y)` (µm), the state a separate [`DsaState`].
-impl<F: Float> dsp_process::SplitProcess<(F, F), DsaOutput<F>, DsaState<F>> for DsaController<F> {
+impl<F: afc_core::Sample> dsp_process::SplitProcess<(F, F), DsaOutput<F>, DsaState<F>>
+    for DsaController<F>
+{
     #[inline(always)]
     fn process(&self, state: &mut DsaState<F>, ry: (F, F)) -> DsaOutput<F> {
         DsaController::process(self, state, ry)
@@ -623,7 +624,7 @@ mod tests {
     /// The enumeration returns the fixed point of v = sat(c + E v) in every active set.
     #[test]
     fn sat_solver_finds_the_fixed_point_in_every_active_set() {
-        let e = [[-0.03, 0.01], [0.02, 0.11]];
+        let e: [[f64; 2]; 2] = [[-0.03, 0.01], [0.02, 0.11]];
         let lim = [1.0, 5.0];
         for c in [
             [0.3, 2.0],

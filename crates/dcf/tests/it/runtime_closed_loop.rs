@@ -27,7 +27,7 @@ struct Run {
     modes: Vec<Mode>,
 }
 
-fn run<F: num_traits::Float>(
+fn run<F: afc_core::Sample>(
     ctl: &DsaController<F>,
     plant: &DisoPlant,
     step: f64,

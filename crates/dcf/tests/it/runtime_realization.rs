@@ -8,7 +8,6 @@
 use dcf::design::{DisoPlant, ExactPlant, TwoDofDesign};
 use dcf::runtime::{gamma_entry_allowed, phi_entry_allowed, INPUTS, STATES};
 use dcf::{DsaController, DsaState, Mode, RawCoefficients};
-use num_traits::Float;
 
 const TS: f64 = 2e-4;
 
@@ -20,13 +19,18 @@ fn raw() -> RawCoefficients {
 }
 
 /// `Σ aᵢ bᵢ` from 0, left to right (the dense products of the reference).
-fn dot<F: Float>(a: impl Iterator<Item = F>, b: &[F]) -> F {
+fn dot<F: afc_core::Sample>(a: impl Iterator<Item = F>, b: &[F]) -> F {
     a.zip(b).fold(F::zero(), |acc, (p, &q)| acc + p * q)
 }
 
 /// The dense split form of the module docs: `x = s + Γ w` (with `ξ := x̂_LM` in mode a),
 /// `s' = Φ x + Γ w`, every product over all 12 (or 4) columns.
-fn dense_next<F: Float>(raw: &RawCoefficients, s: &[F], w: [F; 4], ptos: bool) -> (Vec<F>, F) {
+fn dense_next<F: afc_core::Sample>(
+    raw: &RawCoefficients,
+    s: &[F],
+    w: [F; 4],
+    ptos: bool,
+) -> (Vec<F>, F) {
     let f = |v: f64| F::from(v).unwrap();
     let g: Vec<F> = raw
         .gamma
@@ -49,7 +53,7 @@ fn dense_next<F: Float>(raw: &RawCoefficients, s: &[F], w: [F; 4], ptos: bool) -
 
 /// Runs `ticks` ticks of a step `step` (µm) on the exact plant and checks each one against
 /// the dense reference. Returns the modes seen and whether each input saturated.
-fn check_against_dense<F: Float + std::fmt::Debug>(
+fn check_against_dense<F: afc_core::Sample + std::fmt::Debug>(
     ctl: &DsaController<F>,
     raw: &RawCoefficients,
     step: f64,

@@ -11,7 +11,6 @@
 
 use afc_core::{iir::IirState, FrequencyResponse, Iir};
 use diso_plant::iir::{realize, IirDesign};
-use num_traits::Float;
 
 const NUM: [f64; 4] = [1.86, -1.14, -1.86, 1.14];
 const DEN: [f64; 4] = [1.0, -2.52, 2.04, -0.52];
@@ -65,7 +64,7 @@ struct CanonicalDf2<F> {
     w: [F; 3],
 }
 
-impl<F: Float> CanonicalDf2<F> {
+impl<F: afc_core::Sample> CanonicalDf2<F> {
     fn new() -> Self {
         Self {
             b: NUM.map(|v| F::from(v).unwrap()),
@@ -88,7 +87,7 @@ impl<F: Float> CanonicalDf2<F> {
     }
 }
 
-fn nan_max<F: Float>(m: F, v: F) -> F {
+fn nan_max<F: afc_core::Sample>(m: F, v: F) -> F {
     if v.is_nan() || v > m {
         v
     } else {
@@ -102,7 +101,7 @@ struct Run {
     early_output_mismatch: f64,
 }
 
-fn run<F: Float>(samples: usize) -> Run {
+fn run<F: afc_core::Sample>(samples: usize) -> Run {
     let c: Iir<F, 4> = realize(&NUM, &DEN).unwrap();
     let mut state = IirState::default();
     let mut df2 = CanonicalDf2::<F>::new();
@@ -137,7 +136,7 @@ fn run<F: Float>(samples: usize) -> Run {
 /// noise part is a random walk of ~3·1e-3/√3·√n ≈ 16 after n = 10^7 samples.
 const STATE_BOUND: f64 = 100.0 * INPUT_AMPLITUDE;
 
-fn check<F: Float>(samples: usize, tolerance_early: f64) {
+fn check<F: afc_core::Sample>(samples: usize, tolerance_early: f64) {
     let r = run::<F>(samples);
     println!(
         "{} samples, {}: Iir max |state| = {:.3e}, canonical DF-II max |w| = {:.3e}, \

@@ -5,7 +5,6 @@ use super::DesignError;
 use afc_core::{FrequencyResponse, Iir};
 use diso_plant::presets::miic;
 use num_complex::Complex;
-use num_traits::Float;
 
 /// `C(z)` of eq. (25) (ZOH at `ts`, V/µm) as the run-time [`afc_core::Iir`] of a
 /// [`CoupledLoop`](crate::CoupledLoop) axis, realized on the host by [`diso_plant::iir`]: the integrator
@@ -18,7 +17,7 @@ use num_traits::Float;
 /// assert!(c.freq_response(1e-5).norm() > 1e3); // integrator: 176.25/(jω) ≈ 1763 V/µm here
 /// # Ok::<(), ilc::design::DesignError>(())
 /// ```
-pub fn controller_iir<F: Float>(ts: f64) -> Result<Iir<F, 2>, DesignError> {
+pub fn controller_iir<F: afc_core::Sample>(ts: f64) -> Result<Iir<F, 2>, DesignError> {
     let c = miic::feedback_controller_zoh(ts)?;
     Ok(diso_plant::iir::realize(c.num(), c.den())?)
 }

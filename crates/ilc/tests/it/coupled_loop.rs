@@ -11,18 +11,17 @@ use diso_plant::presets::miic::TS;
 use ilc::design::feedback::controller_iir;
 use ilc::{CoupledLoop, CoupledLoopError, CoupledLoopState, DecouplerForm, DecouplerState};
 use ilc::{DecouplerError, FirDecoupler};
-use num_traits::Float;
 
 const M: usize = 60;
 const P: usize = 137;
 const L: usize = 128;
 
-fn f<F: Float>(x: f64) -> F {
+fn f<F: afc_core::Sample>(x: f64) -> F {
     F::from(x).unwrap()
 }
 
 /// A 60-tap windowed sinc shifted by M/2 (the shape of a designed DFDC), scaled per axis.
-fn taps<F: Float>(scale: f64) -> [F; M] {
+fn taps<F: afc_core::Sample>(scale: f64) -> [F; M] {
     core::array::from_fn(|i| {
         let t = i as f64 - 29.5;
         let w = 0.5 - 0.5 * (core::f64::consts::TAU * i as f64 / M as f64).cos();
@@ -31,7 +30,7 @@ fn taps<F: Float>(scale: f64) -> [F; M] {
 }
 
 /// One period of each axis' loop reference, µm.
-fn tables<F: Float>() -> [Vec<F>; 2] {
+fn tables<F: afc_core::Sample>() -> [Vec<F>; 2] {
     let ph = |k: usize| core::f64::consts::TAU * k as f64 / P as f64;
     [
         (0..P).map(|k| f(10.0 * ph(k).sin())).collect(),
@@ -40,7 +39,7 @@ fn tables<F: Float>() -> [Vec<F>; 2] {
 }
 
 /// Measured outputs near the references, with NaN/±inf mixed in on both axes.
-fn measured<F: Float>(k: usize) -> [F; 2] {
+fn measured<F: afc_core::Sample>(k: usize) -> [F; 2] {
     let bad = |k: usize| match k % 97 {
         13 => Some(F::nan()),
         14 => Some(F::infinity()),
@@ -54,7 +53,7 @@ fn measured<F: Float>(k: usize) -> [F; 2] {
     ]
 }
 
-fn check<F: Float + core::fmt::Debug>(form: DecouplerForm) {
+fn check<F: afc_core::Sample + core::fmt::Debug>(form: DecouplerForm) {
     let c = controller_iir::<F>(TS).unwrap();
     let (tx, ty) = (taps::<F>(8.5e-3), taps::<F>(-5.1e-3));
     let [rx, ry] = tables::<F>();

@@ -6,7 +6,6 @@ use afc_core::Fir;
 use diso_plant::presets::miic::{CoupledStage, CoupledStageSim, PRIMARY, TS};
 use ilc::design::feedback::controller_iir;
 use ilc::{CoupledLoop, CoupledLoopState, DecouplerForm};
-use num_traits::Float;
 
 /// Trajectory period, samples (a 25 Hz triangle at 10 kHz).
 const P: usize = 400;
@@ -29,7 +28,7 @@ fn reference() -> [Vec<f64>; 2] {
 /// 1 s of the closed loop with the block in `F`: both axes' feedback, the references as the
 /// loop references (MIIC iteration 0), crude period-preview decouplers (each axis' DC
 /// coupling `κ`, `M/2` late, as a designed DFDC is). Measured outputs, µm.
-fn run<F: Float>() -> Vec<[f64; 2]> {
+fn run<F: afc_core::Sample>() -> Vec<[f64; 2]> {
     let stage = CoupledStage::new(PRIMARY, TS).unwrap();
     let mut sim = CoupledStageSim::new(stage);
     let c = controller_iir::<F>(TS).unwrap();

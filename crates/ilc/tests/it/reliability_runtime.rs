@@ -67,7 +67,7 @@ const TABLE: [[f64; 10]; 2] = [
 
 /// A coupled loop: per axis a PI-like controller with an exact integrator (`1 − z^-1` in the
 /// denominator, order 3), a 6-tap decoupler, the 10-sample references of [`TABLE`].
-fn coupled<F: num_traits::Float>(form: DecouplerForm) -> CoupledLoop<F, 6, 16, 10> {
+fn coupled<F: afc_core::Sample>(form: DecouplerForm) -> CoupledLoop<F, 6, 16, 10> {
     let c = diso_plant::iir::realize(&[0.5, -0.45, 0.01], &[1.0, -1.8, 0.81]).unwrap();
     let d = Fir::new(taps().map(|t| F::from(t).unwrap())).unwrap();
     let table = |t: &[f64; 10]| Playback::new(&t.map(|v| F::from(v).unwrap())).unwrap();

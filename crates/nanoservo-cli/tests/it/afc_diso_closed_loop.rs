@@ -196,7 +196,7 @@ fn out_dir_gets_csv_and_svg() {
 fn paper_controllers_give_the_recorded_bits_in_f32_and_f64() {
     use closed_loop::Scheme;
     use sim_harness::run::SimController;
-    fn digest<F: num_traits::Float>(ctl: &SimController<F>) -> u64 {
+    fn digest<F: afc_core::Sample>(ctl: &SimController<F>) -> u64 {
         let mut h = 0xcbf2_9ce4_8422_2325_u64;
         let mut clipped = 0u32;
         let mut word = |w: u64| {

@@ -9,7 +9,6 @@ use afc_core::hysteresis_compensator::{
 };
 use dcf::design::{DisoPlant, TwoDofDesign};
 use dcf::{DsaController, DsaState};
-use num_traits::Float;
 use papers::afc_diso::closed_loop::{controller, plant, square_wave, Scheme, N_TICKS};
 use papers::afc_diso::TS;
 use papers::dcf::{self as dcf_scn, DsaPlant};
@@ -17,7 +16,7 @@ use sim_harness::metrics::std_dev;
 use sim_harness::sim::{simulate, Trace};
 use sim_harness::stages::hysteresis::{set_reference, HysteresisPlant};
 
-fn afc_run<F: Float>(ctl: Box<sim_harness::run::SimController<F>>) -> Trace {
+fn afc_run<F: afc_core::Sample>(ctl: Box<sim_harness::run::SimController<F>>) -> Trace {
     let mut p = plant(0.0).unwrap();
     let mut c = Loop::new(ctl);
     simulate(
@@ -77,13 +76,13 @@ fn afc_diso_f32_matches_f64_harmonics_within_1e_3_um_and_sigma_within_1e_4() {
 }
 
 /// The compensator alone (no identification) on the plant it was designed for.
-struct Comp<F: Float> {
+struct Comp<F: afc_core::Sample> {
     comp: HysteresisCompensator<F>,
     state: HysteresisCompensatorState<F>,
     r_prev: f64,
 }
 
-impl<F: Float> Comp<F> {
+impl<F: afc_core::Sample> Comp<F> {
     /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
@@ -97,7 +96,7 @@ impl<F: Float> Comp<F> {
     }
 }
 
-fn matched_error<F: Float>() -> f64 {
+fn matched_error<F: afc_core::Sample>() -> f64 {
     let row = 2;
     let setup = hyst_setup();
     let r = set_reference(&setup, row).unwrap();
@@ -139,7 +138,7 @@ fn hysteresis_matched_compensation_f32_error_below_1e_4_um() {
     assert!(e32 < 1e-4, "{e32}");
 }
 
-fn adaptive_theta<F: Float + num_traits::FloatConst>(seconds: f64) -> ([f64; 3], f64) {
+fn adaptive_theta<F: afc_core::Sample + num_traits::FloatConst>(seconds: f64) -> ([f64; 3], f64) {
     let row = 2;
     let setup = hyst_setup();
     let r = set_reference(&setup, row).unwrap();
@@ -192,12 +191,12 @@ fn hysteresis_adaptive_f32_meets_1pct_and_tracks_f64_with_compensated_rls() {
     assert!(e32 < 1e-4, "f32 adaptive tracking error {e32} µm");
 }
 
-struct Dsa<F: Float> {
+struct Dsa<F: afc_core::Sample> {
     ctl: DsaController<F>,
     st: DsaState<F>,
 }
 
-impl<F: Float> Dsa<F> {
+impl<F: afc_core::Sample> Dsa<F> {
     /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
@@ -209,7 +208,7 @@ impl<F: Float> Dsa<F> {
     }
 }
 
-fn dcf_step<F: Float>(step: f64) -> Trace {
+fn dcf_step<F: afc_core::Sample>(step: f64) -> Trace {
     let raw = TwoDofDesign::paper()
         .unwrap()
         .runtime_coefficients(dcf_scn::TS)

@@ -24,7 +24,7 @@ const THETA_DRIFT_REL: f64 = 1e-3;
 /// visible in an experiment; smaller is below the noise).
 const ERROR_DRIFT_UM: f64 = 1e-3;
 
-fn per_minute<F: num_traits::Float + num_traits::FloatConst>(
+fn per_minute<F: afc_core::Sample + num_traits::FloatConst>(
     minutes: usize,
 ) -> (Vec<([f64; 3], f64)>, f64) {
     let t0 = Instant::now();

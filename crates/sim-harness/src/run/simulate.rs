@@ -4,7 +4,6 @@
 use crate::scenario_file::{self as sf, Scenario};
 use crate::sim::{self, ModalPlant, Trace};
 use diso_plant::{DiscreteSs, ModalZohPlant, PlantError};
-use num_traits::Float;
 
 use super::{Design, DiscretePlant, DoesNotFitF32, FloatType, LoopError, SimController, SimState};
 
@@ -16,7 +15,7 @@ use super::{Design, DiscretePlant, DoesNotFitF32, FloatType, LoopError, SimContr
 /// is **exactly** the controller's input (the recorded `e`), and the commands it returns
 /// are exactly the recorded `u` (the plants take them in `f64`). Anti-windup (bank freeze,
 /// conditional integration) is the controller's own ([`afc_core::miso`]).
-pub struct ControllerLoop<F: Float> {
+pub struct ControllerLoop<F: afc_core::Sample> {
     ctl: Box<SimController<F>>,
     state: Box<SimState<F>>,
     disturbances: Vec<sf::Disturbance>,
@@ -29,7 +28,7 @@ pub struct ControllerLoop<F: Float> {
     pub clipped_ticks: usize,
 }
 
-impl<F: Float> ControllerLoop<F> {
+impl<F: afc_core::Sample> ControllerLoop<F> {
     /// `ctl` from rest, with disturbances and noise (none for a reproduction), at `fs_hz` Hz.
     pub fn new(
         ctl: Box<SimController<F>>,
@@ -66,7 +65,7 @@ impl<F: Float> ControllerLoop<F> {
     }
 }
 
-impl<F: Float> ControllerLoop<F> {
+impl<F: afc_core::Sample> ControllerLoop<F> {
     /// One tick of the loop, the controller of [`simulate`](crate::sim::simulate) (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
@@ -174,7 +173,7 @@ impl Rng {
 
 /// `n = r.len()` ticks of `ctl` in closed loop with `plant` (a progress bar on a terminal
 /// only, [`crate::progress`]); the trace and the clipped-tick counts per actuator.
-fn simulate_loop<F: Float>(
+fn simulate_loop<F: afc_core::Sample>(
     mut ctl: ControllerLoop<F>,
     plant: &mut sim::Diagonal<Box<dyn sim::Plant>>,
     r: &[f64],

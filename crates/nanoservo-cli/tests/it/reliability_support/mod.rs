@@ -20,12 +20,12 @@ pub fn to_f32(ctl: &Ctl) -> Box<Ctl32> {
 /// A controller of float type `F` as the loop's controller (`nanoservo run`'s loop: `e = r −
 /// (y_lp + y_up)` formed in `f64` and rounded to `F`, commands widened to `f64`), with the
 /// learned coefficients readable.
-pub struct Loop<F: num_traits::Float> {
+pub struct Loop<F: afc_core::Sample> {
     /// the simulation loop of `nanoservo run`
     pub inner: ControllerLoop<F>,
 }
 
-impl<F: num_traits::Float> Loop<F> {
+impl<F: afc_core::Sample> Loop<F> {
     /// Fresh state.
     pub fn new(ctl: Box<SimController<F>>) -> Self {
         Self {
@@ -51,7 +51,7 @@ impl<F: num_traits::Float> Loop<F> {
     }
 }
 
-impl<F: num_traits::Float> Loop<F> {
+impl<F: afc_core::Sample> Loop<F> {
     /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
@@ -73,7 +73,7 @@ pub fn harmonics(window: &[f64]) -> Vec<f64> {
 /// Appendix A, `θ̂` proposed to the compensator of eqs. (14)/(17) every
 /// `DEFAULT_PROPOSE_EVERY` ticks) in float type `F`, as the loop's controller. Records
 /// `e(k) = r(k−1) − x(k)` like the reproduction's `AdaptiveController`.
-pub struct Adaptive<F: num_traits::Float> {
+pub struct Adaptive<F: afc_core::Sample> {
     /// the run-time block
     pub ctl: hysteresis::AdaptiveCompensator<F>,
     /// its state
@@ -81,7 +81,7 @@ pub struct Adaptive<F: num_traits::Float> {
     r_prev: F,
 }
 
-impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
+impl<F: afc_core::Sample + num_traits::FloatConst> Adaptive<F> {
     /// The reproduction's adaptive settings from `scenarios/hysteresis.toml` (generic start
     /// θ̂(0), `P(0)`, `R0`, regressor filters at the file's cut-off, the adaptive loop's
     /// forgetting factor), designed in `f64` (the low-pass's `tan`) and rounded to `F`, as the
@@ -135,7 +135,7 @@ pub fn hyst_setup() -> sim_harness::scenario_file::hysteresis::Setup {
     papers::hysteresis::paper_setup().unwrap()
 }
 
-impl<F: num_traits::Float + num_traits::FloatConst> Adaptive<F> {
+impl<F: afc_core::Sample + num_traits::FloatConst> Adaptive<F> {
     /// One tick of the loop, the controller of [`simulate`](sim_harness::sim::simulate) (1 error
     /// signal): reads `r(k)`, `y(k)`, writes `e(k)` and the commands `u(k)`.
     pub fn process(&mut self, r: &[f64], y: &[f64], e: &mut [f64], u: &mut [f64]) {
