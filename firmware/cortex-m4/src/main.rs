@@ -5,7 +5,9 @@
 //! 2. `instr_per_tick NAME COUNT` of every run-time block, and of its peers (CMSIS-DSP,
 //!    idsp: [`peers`], checked against ours first, exit code 1 on mismatch), and
 //!    `instr_per_sample_block64 NAME COUNT` for 64-sample blocks;
-//! 3. `size_of NAME BYTES` of each controller struct.
+//! 3. `size_of NAME BYTES` of each controller struct;
+//! 4. `kernel_check NAME …`: the assembly kernels `afc-core` runs on this core against its
+//!    portable Rust, bit for bit ([`kernel_check`]), exit code 1 on mismatch.
 //!
 //! Started with the semihosting argument `nanoservo-trace` it is the trace run of
 //! `cycles.py` instead ([`trace`]).
@@ -26,6 +28,7 @@ mod c_module;
 mod closed_loop;
 mod cmsis;
 mod generated;
+mod kernel_check;
 mod peers;
 mod trace;
 
@@ -135,9 +138,16 @@ fn run() -> bool {
     calibrate();
     let loop_ok = tracing || closed_loop_check(&COEFFS);
     let peers_ok = closed_loop::chain::<0>(&COEFFS.lower).is_ok_and(|l| peers::check(l.notch()));
+    let kernels_ok = tracing
+        || closed_loop::chain::<0>(&COEFFS.lower).is_ok_and(|l| {
+            l.notch()
+                .sections()
+                .first()
+                .is_some_and(kernel_check::check)
+        });
     benches(&COEFFS);
     sizes();
-    let ok = loop_ok && peers_ok && (tracing || c_module::check());
+    let ok = loop_ok && peers_ok && kernels_ok && (tracing || c_module::check());
     hprintln!("{}", if ok { "PASS" } else { "FAIL" });
     ok
 }

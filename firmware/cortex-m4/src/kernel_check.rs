@@ -1,0 +1,214 @@
+//! The Arm kernels of `afc_core::kernel` (assembly, what `Biquad::process`,
+//! `SosCascade::process`, `Fir::process` and the block filters run in `f32` on this core)
+//! against `afc_core::kernel::portable` (the same arithmetic in Rust, what every other
+//! target runs) **on the core**, tick by tick: outputs and states bit for bit, over inputs
+//! that take every path of the kernels: ordinary samples, ±0, subnormals, NaN, ±inf and
+//! samples that overflow a state (the recovery paths), cascades of 1–5 sections (the even
+//! and odd register patterns), FIRs of 2–60 taps (the 7-tap groups and the rest), blocks of
+//! 0–70 samples (the 8-sample groups and the rest) from another slice and in place.
+//!
+//! NaN outputs of the unchecked block kernel compare equal whatever their payload (both
+//! sides round the same operations, but which operand's payload a NaN carries is not part
+//! of the contract); every other value compares by its bits.
+
+use afc_core::kernel::{portable, Block, Sample};
+use afc_core::{Biquad, Df2tState, Fir, FirState, SosCascade, SosState};
+use cortex_m_semihosting::hprintln;
+
+/// Ticks per case.
+const TICKS: u32 = 600;
+
+/// The `i`-th input: the firmware's Weyl sequence scaled by `scale`, with the special values
+/// at fixed ticks (after the state has built up, so that a recovery has a state to lose).
+fn sample(i: u32, scale: f32) -> f32 {
+    match i % 97 {
+        13 => f32::NAN,
+        29 => f32::INFINITY,
+        41 => f32::NEG_INFINITY,
+        53 => 3.0e38,
+        61 => -0.0,
+        71 => 1.0e-40,
+        83 => -3.0e38,
+        _ => scale * super::input(i),
+    }
+}
+
+fn same(a: f32, b: f32) -> bool {
+    a.to_bits() == b.to_bits()
+}
+
+fn same_or_nan(a: f32, b: f32) -> bool {
+    same(a, b) || (a.is_nan() && b.is_nan())
+}
+
+/// Bits of every register of a cascade state (`N ≤ 8` sections).
+fn registers<const N: usize>(s: &SosState<f32, N>) -> [u32; 16] {
+    let mut bits = [0; 16];
+    for (slot, r) in bits
+        .iter_mut()
+        .zip(s.sections().iter().flat_map(|st| st.registers()))
+    {
+        *slot = r.to_bits();
+    }
+    bits
+}
+
+/// Counts of one check: compared values and mismatches.
+#[derive(Default)]
+struct Tally {
+    compared: u32,
+    mismatches: u32,
+}
+
+impl Tally {
+    fn see(&mut self, equal: bool) {
+        self.compared += 1;
+        self.mismatches += u32::from(!equal);
+    }
+
+    fn report(&self, name: &str) -> bool {
+        let ok = self.mismatches == 0 && self.compared > 0;
+        hprintln!(
+            "kernel_check {} compared {} mismatches {} {}",
+            name,
+            self.compared,
+            self.mismatches,
+            if ok { "PASS" } else { "FAIL" }
+        );
+        ok
+    }
+}
+
+/// Sections that exercise the kernels: the firmware's notch section, a resonator, an
+/// integrator (pole at 1: large inputs overflow it), a pure gain, a huge gain (overflows at
+/// once).
+fn sections(notch: &Biquad<f32>) -> [Biquad<f32>; 5] {
+    let pick = |r: Result<Biquad<f32>, _>| r.unwrap_or_default();
+    [
+        *notch,
+        pick(Biquad::new([0.2, 0.1, -0.1], [1.0, -1.8, 0.9025])),
+        pick(Biquad::first_order([1.0, 0.0], [1.0, -1.0])),
+        pick(Biquad::new([0.7, 0.0, 0.0], [1.0, 0.0, 0.0])),
+        pick(Biquad::new([1.0e30, 2.0e30, 0.0], [1.0, 0.5, 0.0])),
+    ]
+}
+
+fn biquad(sections: &[Biquad<f32>; 5]) -> bool {
+    let mut t = Tally::default();
+    for (k, bq) in sections.iter().enumerate() {
+        let (mut a, mut b) = (Df2tState::default(), Df2tState::default());
+        let scale = if k == 2 { 1.0e37 } else { 1.0 };
+        for i in 0..TICKS {
+            let x = sample(i, scale);
+            let (ya, yb) = (bq.process(&mut a, x), portable::biquad_tick(bq, &mut b, x));
+            t.see(same(ya, yb));
+            let (ra, rb) = (a.registers(), b.registers());
+            t.see(same(ra[0], rb[0]) && same(ra[1], rb[1]));
+        }
+    }
+    t.report("biquad_tick")
+}
+
+fn cascade<const N: usize>(sections: &[Biquad<f32>; 5], t: &mut Tally) {
+    for gain in [1.0, 1.0e6] {
+        for offset in 0..sections.len() {
+            let chosen: [Biquad<f32>; N] =
+                core::array::from_fn(|i| sections[(offset + i) % sections.len()]);
+            let Ok(c) = SosCascade::<f32, N>::from_sections(gain, &chosen) else {
+                t.see(false);
+                continue;
+            };
+            let (mut a, mut b) = (SosState::default(), SosState::default());
+            for i in 0..TICKS {
+                let x = sample(i, 1.0);
+                let (ya, yb) = (c.process(&mut a, x), portable::cascade_tick(&c, &mut b, x));
+                t.see(same(ya, yb));
+                t.see(registers(&a) == registers(&b));
+            }
+        }
+    }
+}
+
+fn cascades(sections: &[Biquad<f32>; 5]) -> bool {
+    let mut t = Tally::default();
+    cascade::<1>(sections, &mut t);
+    cascade::<2>(sections, &mut t);
+    cascade::<3>(sections, &mut t);
+    cascade::<4>(sections, &mut t);
+    cascade::<5>(sections, &mut t);
+    t.report("cascade_tick")
+}
+
+/// `Fir::process` against the in-order sum over its history after the tick (`h_0 x_k`
+/// first, then `+ h_i x_{k−i}`: the portable kernel's order): the kernel computes only the
+/// output, the delay line is Rust's on both targets.
+fn fir<const N: usize>(t: &mut Tally) {
+    let taps: [f32; N] = core::array::from_fn(|i| 0.9 / (1.0 + i as f32) - 0.1);
+    let Ok(fir) = Fir::new(taps) else {
+        t.see(false);
+        return;
+    };
+    let mut s = FirState::default();
+    for i in 0..TICKS {
+        let y = fir.process(&mut s, sample(i, 1.0));
+        let mut terms = taps.iter().zip(s.history()).map(|(&h, w)| h * w);
+        let first = terms.next().unwrap_or(0.0);
+        let want = terms.fold(first, |acc, p| acc + p);
+        t.see(same(y, want));
+    }
+}
+
+fn firs() -> bool {
+    let mut t = Tally::default();
+    fir::<2>(&mut t);
+    fir::<7>(&mut t);
+    fir::<8>(&mut t);
+    fir::<9>(&mut t);
+    fir::<15>(&mut t);
+    fir::<23>(&mut t);
+    fir::<60>(&mut t);
+    t.report("fir_output")
+}
+
+/// `f32`'s block kernel against the portable one, from another slice and in place, over
+/// every length 0–70 (finite inputs and the special values alike: it has no policy).
+fn blocks(sections: &[Biquad<f32>; 5]) -> bool {
+    let mut t = Tally::default();
+    for bq in sections {
+        for n in 0..=70_usize {
+            let mut x = [0.0_f32; 70];
+            for (i, v) in x.iter_mut().enumerate() {
+                *v = sample((7 * n + i) as u32, 1.0);
+            }
+            let input = x.get(..n).unwrap_or(&[]);
+            let start = Df2tState::default();
+            let (mut ya, mut yb) = ([0.0_f32; 70], [0.0_f32; 70]);
+            let (mut sa, mut sb) = (start, start);
+            <f32 as Sample>::df2t_block(bq, &mut sa, Block::From(input, &mut ya[..n]));
+            portable::df2t_block(bq, &mut sb, Block::From(input, &mut yb[..n]));
+            let (mut ia, mut ib) = (x, x);
+            let (mut pa, mut pb) = (start, start);
+            <f32 as Sample>::df2t_block(bq, &mut pa, Block::InPlace(&mut ia[..n]));
+            portable::df2t_block(bq, &mut pb, Block::InPlace(&mut ib[..n]));
+            for i in 0..n {
+                t.see(same_or_nan(ya[i], yb[i]) && same_or_nan(ia[i], ib[i]));
+            }
+            // untouched beyond `n`
+            let kept = ia[n..].iter().zip(&x[n..]).all(|(&a, &b)| same(a, b));
+            t.see(ya[n..].iter().all(|&v| same(v, 0.0)) && kept);
+            for (a, b) in [(sa, sb), (pa, pb)] {
+                let (ra, rb) = (a.registers(), b.registers());
+                t.see(same_or_nan(ra[0], rb[0]) && same_or_nan(ra[1], rb[1]));
+            }
+        }
+    }
+    t.report("df2t_block")
+}
+
+/// Every check above; prints one line each.
+pub fn check(notch: &Biquad<f32>) -> bool {
+    let s = sections(notch);
+    // not short-circuited: every line is printed
+    let results = [biquad(&s), cascades(&s), firs(), blocks(&s)];
+    results.iter().all(|&ok| ok)
+}
