@@ -24,7 +24,8 @@
 //! - the non-finite policy: a value is finite iff its exponent is not all ones, i.e.
 //!   `bits << 1 < 0xff000000`; where a check fails the kernel jumps, with its arguments
 //!   untouched, to the Rust function that finishes the tick ([`super::portable`]'s cold
-//!   path).
+//!   path), through an unconditional `b.w` at the kernel's end (a conditional branch reaches
+//!   only ±1 MiB, a `b.w` ±16 MiB and the linker can extend it).
 #![allow(unsafe_code)]
 
 use super::{portable, Block};
@@ -53,10 +54,12 @@ pub(super) extern "C" fn biquad_tick(
         "vmov r2, s12",
         "lsls r2, r2, #1",
         "cmp r2, #0xff000000",
-        "bhs {recover}",
+        "bhs 9f",
         "vstmia r1, {{s9-s10}}",
         "vmov.f32 s0, s8",
         "bx lr",
+        "9:",
+        "b.w {recover}",
         recover = sym biquad_recover,
     )
 }
@@ -83,7 +86,7 @@ pub(super) extern "C" fn cascade_tick<const N: usize>(
         "vmov r12, s0",
         "lsls r12, r12, #1",
         "cmp r12, #0xff000000",
-        "bhs {entry}",
+        "bhs 8f",
         "mov r2, r0",
         "mov r3, r1",
         // a section from `s0` into `s8` (state in s8 s9, new s2 in s10); `first` starts the sum
@@ -131,8 +134,12 @@ pub(super) extern "C" fn cascade_tick<const N: usize>(
         "vmov r12, s11",
         "lsls r12, r12, #1",
         "cmp r12, #0xff000000",
-        "bhs {overflow}",
+        "bhs 9f",
         "bx lr",
+        "8:",
+        "b.w {entry}",
+        "9:",
+        "b.w {overflow}",
         n = const N,
         entry = sym cascade_entry::<N>,
         overflow = sym cascade_overflow::<N>,
@@ -159,6 +166,7 @@ extern "C" fn cascade_overflow<const N: usize>(
 
 /// [`portable::fir_output`] for `N ≥ 2` taps: `h_0 x`, then the other taps seven at a time
 /// (one `vldm` of taps, one of the window), the rest one at a time, into one accumulator.
+/// `N − 1` must fit `movw` (`N ≤ 65 536`: a larger `N` fails to assemble, at compile time).
 #[unsafe(naked)]
 pub(super) extern "C" fn fir_output<const N: usize>(
     taps: &[f32; N],
