@@ -9,6 +9,7 @@
 //! bits. (The kernel's instructions against the portable Rust are compared on the core by the
 //! firmware's `kernel_check` lines.)
 
+use super::reliability_runtime::sample32;
 use afc_core::kernel::portable;
 use afc_core::{Biquad, Df2tState, SosCascade, SosState};
 use proptest::prelude::*;
@@ -48,18 +49,6 @@ fn kernel_order<const N: usize>(
         *states = [Df2tState::default(); N];
         0.0
     }
-}
-
-fn sample() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        8 => -10.0..10.0_f32,
-        2 => prop_oneof![1e30..3e38_f32, -3e38..-1e30_f32],
-        1 => Just(f32::NAN),
-        1 => Just(f32::INFINITY),
-        1 => Just(f32::NEG_INFINITY),
-        1 => Just(-0.0_f32),
-        1 => Just(1.0e-40_f32),
-    ]
 }
 
 /// A section with poles inside the unit circle, or an integrator, or a large gain: random
@@ -109,7 +98,7 @@ proptest! {
     #[test]
     fn the_kernels_order_of_checks_gives_the_portable_ticks_bits(
         sections in prop::collection::vec(section(), 4),
-        xs in prop::collection::vec(sample(), 1..80),
+        xs in prop::collection::vec(sample32(), 1..80),
     ) {
         check::<1>(&sections, &xs)?;
         check::<2>(&sections, &xs)?;

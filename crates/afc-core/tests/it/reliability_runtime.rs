@@ -45,14 +45,16 @@ fn sample() -> impl Strategy<Value = f64> {
     ]
 }
 
-/// The same in `f32` (huge: 1e30 … f32::MAX).
-fn sample32() -> impl Strategy<Value = f32> {
+/// The same in `f32` (huge: 1e30 … f32::MAX), and −0 and a subnormal.
+pub(super) fn sample32() -> impl Strategy<Value = f32> {
     prop_oneof![
         8 => -10.0..10.0_f32,
         2 => prop_oneof![1e30..3e38_f32, -3e38..-1e30_f32],
         1 => Just(f32::NAN),
         1 => Just(f32::INFINITY),
         1 => Just(f32::NEG_INFINITY),
+        1 => Just(-0.0_f32),
+        1 => Just(1.0e-40_f32),
     ]
 }
 
