@@ -8,7 +8,18 @@ use core::fmt;
 
 /// Why a filter could not be constructed. Returned by every constructor in this crate.
 ///
-/// Values are reported as `f64` whatever the block's float type.
+/// Values are reported as `f64` whatever the block's float type. Like every error type of
+/// the run-time crates it implements `core::error::Error`, so `?` takes it into a
+/// `Box<dyn Error>`:
+///
+/// ```
+/// use afc_core::Biquad;
+/// fn notch() -> Result<Biquad<f32>, Box<dyn std::error::Error>> {
+///     Ok(Biquad::new([1.0, 0.0, 0.0], [0.0, 0.5, 0.0])?) // a0 = 0
+/// }
+/// let e = notch().unwrap_err();
+/// assert!(e.to_string().contains("a0"), "{e}");
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum FilterError {
@@ -104,6 +115,9 @@ impl fmt::Display for FilterError {
         }
     }
 }
+
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for FilterError {}
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]

@@ -117,6 +117,9 @@ impl fmt::Display for ChParamError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for ChParamError {}
+
 fn to64<F: Sample>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
 }

@@ -130,6 +130,9 @@ impl fmt::Display for MisoError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for MisoError {}
+
 /// Where an AFC bank's output enters an actuator's chain.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -43,6 +43,9 @@ impl fmt::Display for PlaybackError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for PlaybackError {}
+
 /// A periodic table of `len ≤ N` samples (the period), played back from index 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Playback<F, const N: usize> {

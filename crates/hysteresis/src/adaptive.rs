@@ -48,6 +48,9 @@ impl fmt::Display for AdaptiveError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for AdaptiveError {}
+
 /// The online identification of `θ = (α, β, γ)` (Appendix A): the filtered regressors of eqs.
 /// (18)–(20) feeding the 3-parameter RLS. Its state is an [`IdentifierState`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -94,6 +94,9 @@ impl fmt::Display for RlsError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for RlsError {}
+
 /// Settings of the estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RlsConfig<F> {

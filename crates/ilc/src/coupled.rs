@@ -112,6 +112,10 @@ impl fmt::Display for CoupledLoopError {
     }
 }
 
+/// The decoupler's message is part of the `Display` text, so `source()` is `None` (a report
+/// that walks the sources would print it twice).
+impl core::error::Error for CoupledLoopError {}
+
 impl From<DecouplerError> for CoupledLoopError {
     fn from(e: DecouplerError) -> Self {
         Self::Decoupler(e)

@@ -76,6 +76,9 @@ impl fmt::Display for DecouplerError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for DecouplerError {}
+
 /// An `M`-tap FIR decoupler behind a delay line of run-time length `delay ≤ L` (see the
 /// module docs for the causal and the period-preview form).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -230,6 +230,9 @@ impl fmt::Display for AfcError {
     }
 }
 
+/// The message is the `Display` text; there is no inner error to chain (`source()` is `None`).
+impl core::error::Error for AfcError {}
+
 /// `x` as `f64` for error reports (NaN if not convertible).
 fn report<F: Sample>(x: F) -> f64 {
     x.to_f64().unwrap_or(f64::NAN)
