@@ -284,9 +284,6 @@ impl<F: Sample> Biquad<F> {
             a: [c(a1)?, c(a2)?],
         })
     }
-}
-
-impl<F: Sample> Biquad<F> {
     /// One tick of transposed direct form II **without** the non-finite policy: `x` in, `y`
     /// out, the state updated in place (see [`Df2tState`]). A NaN/±inf `x` or an overflow
     /// leaves a non-finite state: this is the section step of a block ([`crate::SosCascade`],
@@ -352,7 +349,7 @@ impl<F: Sample> Biquad<F> {
     /// [`process`](Self::process) when its fast path saw a non-finite value.
     #[cold]
     #[inline(never)]
-    pub(crate) fn recover(&self, state: Df2tState<F>, x: F) -> (F, Df2tState<F>) {
+    fn recover(&self, state: Df2tState<F>, x: F) -> (F, Df2tState<F>) {
         let (y, next) = portable::df2t(self, state, finite_or_zero(x));
         // The fast path's check, so that a non-finite `x` is processed exactly as 0 would be.
         if next.sum().is_finite() {
@@ -391,7 +388,7 @@ impl<F: Sample> Biquad<F> {
         };
         let start = *state;
         let mut s = start;
-        self.step_block::<true>(&mut s, input, output);
+        F::df2t_block(self, &mut s, Block::From(input, output));
         if s.sum().is_finite() {
             *state = s;
         } else {
@@ -400,23 +397,6 @@ impl<F: Sample> Biquad<F> {
                 *y = self.process(state, x);
             }
         }
-    }
-
-    /// [`process_unchecked`](Self::process_unchecked) over a block: from `input` into `output` (`FROM_INPUT`, equal
-    /// lengths) or in place over `output`.
-    #[inline(always)]
-    pub(crate) fn step_block<const FROM_INPUT: bool>(
-        &self,
-        state: &mut Df2tState<F>,
-        input: &[F],
-        output: &mut [F],
-    ) {
-        let block = if FROM_INPUT {
-            Block::From(input, output)
-        } else {
-            Block::InPlace(output)
-        };
-        F::df2t_block(self, state, block);
     }
 }
 

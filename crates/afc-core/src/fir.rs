@@ -114,9 +114,6 @@ impl<F: Sample, const N: usize> Fir<F, N> {
     pub fn taps(&self) -> &[F; N] {
         &self.taps
     }
-}
-
-impl<F: Sample, const N: usize> Fir<F, N> {
     /// Filters one sample. A NaN/±inf `x` is stored as 0 (crate policy); if the sum
     /// overflows, the delay line is reset and 0 is returned. The dot product runs newest
     /// sample first with one accumulator (`y = ((h_0 x_k + h_1 x_{k-1}) + …)`), unrolled by four,

@@ -3,7 +3,7 @@
 use crate::biquad::{Biquad, Df2tState};
 use crate::error::FilterError;
 use crate::frequency::FrequencyResponse;
-use crate::kernel::{portable, Sample};
+use crate::kernel::{portable, Block, Sample};
 use crate::sample::finite_or_zero;
 use num_complex::Complex;
 
@@ -218,9 +218,6 @@ impl<F: Sample, const N: usize> SosCascade<F, N> {
             len: self.len,
         })
     }
-}
-
-impl<F: Sample, const N: usize> SosCascade<F, N> {
     /// Filters one sample through the `N` sections; returns the last section's output.
     ///
     /// Non-finite samples (crate policy), checked **once for the cascade** (one sum of the new
@@ -356,9 +353,9 @@ impl<F: Sample, const N: usize> SosCascade<F, N> {
         }
         for (sec, st) in single.iter().zip(state_single.iter_mut()) {
             if from_input {
-                sec.step_block::<true>(st, input, output);
+                F::df2t_block(sec, st, Block::From(input, output));
             } else {
-                sec.step_block::<false>(st, &[], output);
+                F::df2t_block(sec, st, Block::InPlace(output));
             }
             check = check + st.sum();
         }
