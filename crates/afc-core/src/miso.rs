@@ -62,10 +62,14 @@
 
 use crate::afc::{AfcBank, AfcBankState};
 use crate::kernel::Sample;
+use crate::kernel::WalkPlan;
 use crate::sample::finite_or_zero;
 use crate::saturation::Saturation;
 use crate::sos::{SosCascade, SosState};
 use core::fmt;
+use walk::learns_own;
+
+mod walk;
 
 /// Why a controller or actuator chain could not be constructed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -398,6 +402,8 @@ pub struct MisoController<
     len: usize,
     shared: AfcBank<F, S>,
     shared_injection: Injection,
+    /// the chains' banks' common walk, if planned (module `walk`)
+    walk: Option<WalkPlan<F, B>>,
 }
 
 /// Run-time state of a [`MisoController`]: every chain's filter and bank states, the shared
@@ -416,6 +422,8 @@ pub struct MisoState<
     shared: AfcBankState<F, S>,
     /// any chain's `clipped` (the shared bank's freeze, one load per tick)
     any_saturated: bool,
+    /// what the banks' walk found of these states (module `walk`), cleared by `chain_mut`
+    walk: walk::Verified,
 }
 
 /// What one [`MisoController::process`] produces (the first `len` entries are used).
@@ -466,6 +474,7 @@ impl<
             chains: [ChainState::default(); A],
             shared: AfcBankState::new(),
             any_saturated: false,
+            walk: walk::Verified::NOT_YET,
         }
     }
 
@@ -482,6 +491,7 @@ impl<
 
     /// Chain `i`'s state, to reset, freeze or disable its bank's channels.
     pub fn chain_mut(&mut self, i: usize) -> Option<&mut ChainState<F, C, NN, B>> {
+        self.walk = walk::Verified::NOT_YET; // a bank's phase, enables or switch may change
         self.chains.get_mut(i)
     }
 
@@ -544,12 +554,7 @@ impl<
         for (slot, c) in all.iter_mut().zip(chains) {
             *slot = *c;
         }
-        Ok(Self {
-            chains: all,
-            len: chains.len(),
-            shared,
-            shared_injection,
-        })
+        Ok(Self::assemble(all, chains.len(), shared, shared_injection))
     }
 
     /// The actuators' chains.
@@ -593,12 +598,30 @@ impl<
         for (slot, c) in chains.iter_mut().zip(self.chains()) {
             *slot = c.cast()?;
         }
-        Some(MisoController {
+        Some(MisoController::assemble(
             chains,
-            len: self.len,
-            shared: self.shared.cast()?,
-            shared_injection: self.shared_injection,
-        })
+            self.len,
+            self.shared.cast()?,
+            self.shared_injection,
+        ))
+    }
+
+    /// The controller of its parts, its banks' walk planned.
+    fn assemble(
+        chains: [ActuatorChain<F, C, NN, B>; A],
+        len: usize,
+        shared: AfcBank<F, S>,
+        shared_injection: Injection,
+    ) -> Self {
+        let own = chains.each_ref().map(|c| &c.bank);
+        let walk = walk::plan(own.get(..len).unwrap_or(&[]), shared.is_empty());
+        Self {
+            chains,
+            len,
+            shared,
+            shared_injection,
+            walk,
+        }
     }
 
     /// One controller tick: error `e(k) = r(k) − y(k)` (µm) in, the limited commands (V) out
@@ -617,12 +640,22 @@ impl<
         };
         // "No AFC" is −0, the exact identity of `+` (`x + 0` is not: `−0 + 0 = +0`), so a
         // type without banks compiles the additions away.
+        let mut own = [F::neg_zero(); A];
         let a_s = if S == 0 || self.shared.is_empty() {
             F::neg_zero()
         } else {
             let learn = state.shared.is_learning() && !state.any_saturated;
             self.shared.process_unchecked(&mut state.shared, e, learn)
         };
+        if !(B > 0 && self.walk_banks(state, e, &mut own)) {
+            let chains = self.chains.iter().zip(state.chains.iter_mut());
+            for ((chain, st), a) in chains.zip(own.iter_mut()).take(self.len) {
+                if B > 0 && !chain.bank.is_empty() {
+                    let learn = learns_own(st);
+                    *a = chain.bank.process_unchecked(&mut st.bank, e, learn);
+                }
+            }
+        }
         let shared = Shared {
             e,
             a: a_s,
@@ -638,8 +671,8 @@ impl<
             .zip(out.afc.iter_mut())
             .zip(out.saturated.iter_mut());
         let chains = self.chains.iter().zip(state.chains.iter_mut()).zip(outputs);
-        for ((chain, st), out) in chains.take(self.len) {
-            (sum, any) = chain.process_unchecked(st, out, &shared, sum, any);
+        for (((chain, st), out), &a_i) in chains.zip(own.iter()).take(self.len) {
+            (sum, any) = chain.process_unchecked(st, out, &shared, a_i, sum, any);
         }
         state.any_saturated = any;
         if !sum.is_finite() {
@@ -684,8 +717,8 @@ struct Shared<F> {
 type ChainOut<'a, F> = ((&'a mut F, &'a mut F), &'a mut bool);
 
 impl<F: Sample, const C: usize, const NN: usize, const B: usize> ActuatorChain<F, C, NN, B> {
-    /// One tick of this chain inside [`MisoController::process`], without the non-finite check:
-    /// writes its outputs, updates its clip flag, returns the running register `sum` and
+    /// One tick of this chain inside [`MisoController::process`], its own bank's output `a_i`
+    /// given (−0 without a bank), without the non-finite check: writes its outputs, updates its clip flag, returns the running register `sum` and
     /// whether any chain clipped so far.
     #[inline(always)]
     fn process_unchecked(
@@ -693,25 +726,24 @@ impl<F: Sample, const C: usize, const NN: usize, const B: usize> ActuatorChain<F
         st: &mut ChainState<F, C, NN, B>,
         ((command, afc), clipped): ChainOut<'_, F>,
         shared: &Shared<F>,
+        a_i: F,
         sum: F,
         any: bool,
     ) -> (F, bool) {
-        let a_i = if B == 0 || self.bank.is_empty() {
-            F::neg_zero()
-        } else {
-            let learn = st.bank.is_learning() && !st.clipped;
-            self.bank.process_unchecked(&mut st.bank, shared.e, learn)
-        };
         let (s_in, s_bn) = shared.at;
         let (i_in, i_bn) = split(self.injection, a_i);
-        let mut controller = st.controller;
+        let mut controller = SosState::default();
         let x = shared.e + (s_in + i_in);
-        let (v_c, sum) = self
-            .controller
-            .process_unchecked_summing(&mut controller, x, sum);
-        let (v, sum) =
-            self.notch
-                .process_unchecked_summing(&mut st.notch, v_c + (s_bn + i_bn), sum);
+        let (v, sum) = F::chain_summing(
+            &self.controller,
+            &st.controller,
+            &mut controller,
+            &self.notch,
+            &mut st.notch,
+            x,
+            s_bn + i_bn,
+            sum,
+        );
         let sum = if C + NN == 0 { sum + v } else { sum };
         *afc = shared.a + a_i;
         let hit = !self.limit.contains(v);

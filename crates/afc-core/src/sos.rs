@@ -295,9 +295,28 @@ impl<F: Sample, const N: usize> SosCascade<F, N> {
     /// registers)`, one add per register (what a controller's one check accumulates).
     #[inline(always)]
     pub fn process_unchecked_summing(&self, state: &mut SosState<F, N>, x: F, sum: F) -> (F, F) {
-        let (y, sum, next) = run_sections(&self.sections, &state.sections, x, Some(sum));
-        state.sections = next;
-        (y, sum)
+        F::cascade_summing(self, state, x, sum)
+    }
+
+    /// [`process_unchecked_summing`](Self::process_unchecked_summing) from the state `old`,
+    /// which it leaves as it is, the new state written to `new` (a controller that may keep
+    /// the old one: the anti-windup's deferred commit).
+    #[inline(always)]
+    pub fn process_unchecked_summing_into(
+        &self,
+        old: &SosState<F, N>,
+        new: &mut SosState<F, N>,
+        x: F,
+        sum: F,
+    ) -> (F, F) {
+        F::cascade_summing_into(self, old, new, x, sum)
+    }
+
+    /// `(y, sum + Σ new registers, new state)` from `old` (the portable kernel).
+    #[inline(always)]
+    pub(crate) fn run_summing(&self, old: &SosState<F, N>, x: F, sum: F) -> (F, F, SosState<F, N>) {
+        let (y, sum, sections) = run_sections(&self.sections, &old.sections, x, Some(sum));
+        (y, sum, SosState { sections })
     }
 
     /// The output the cascade would give for `x = 0` from `state`, without changing it (its

@@ -196,6 +196,25 @@ impl<F: Sample, const N: usize> AfcBankState<F, N> {
         self.pq.get(index).map(|&[p, q]| p.hypot(q))
     }
 
+    /// The base phase count if every channel is enabled (a walk's precondition), else `None`.
+    #[inline(always)]
+    pub(crate) fn walk_count(&self) -> Option<u32> {
+        self.all_enabled.then_some(self.base_count)
+    }
+
+    /// Sets the base phase count (a walk's advance: every bank of a walk shares it; the gap
+    /// phasor of a walked bank is never its own, so there is no gap count to keep).
+    #[inline(always)]
+    pub(crate) fn set_phase(&mut self, base_count: u32) {
+        self.base_count = base_count;
+    }
+
+    /// Every channel's `[p, q]` (a walk's kernel reads and writes them).
+    #[inline(always)]
+    pub(crate) fn pq_mut(&mut self) -> &mut [[F; 2]; N] {
+        &mut self.pq
+    }
+
     /// `true` if every `p`, `q` is finite.
     pub fn is_finite(&self) -> bool {
         self.pq.iter().flatten().all(|v| v.is_finite())
@@ -481,22 +500,11 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
     /// previous. The same phasors and arithmetic as [`run_plan`](Self::run_plan).
     #[inline(always)]
     fn run_uniform<const LEARN: bool>(&self, state: &mut AfcBankState<F, N>, e: F) -> F {
-        let ((mut c, mut s), (cg, sg)) = self.phasors(state);
+        let (mut phasor, gap) = self.phasors(state);
         for _ in 0..self.rotations.first().copied().unwrap_or(0) {
-            (c, s) = (c * cg - s * sg, s * cg + c * sg);
+            phasor = rotate(phasor, gap);
         }
-        let mut u = F::zero();
-        // The run-time length keeps the loop rolled: unrolled, the scheduler hoists every
-        // rotation and spills the phasors (measured on the M4F).
-        let channels = self.learning.iter().zip(state.pq.iter_mut()).take(self.len);
-        for (l, pq) in channels {
-            u = if LEARN {
-                l.learn::<true>(pq, e, c, s, u)
-            } else {
-                output(pq, c, s, u)
-            };
-            (c, s) = (c * cg - s * sg, s * cg + c * sg);
-        }
+        let (u, _) = self.segment::<LEARN>(state, 0, self.len, e, phasor, gap, F::zero());
         self.advance(state);
         u
     }
@@ -506,7 +514,7 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
     /// loops into several kilobytes per call site.
     #[inline(never)]
     fn run_plan<const LEARN: bool>(&self, state: &mut AfcBankState<F, N>, e: F) -> F {
-        let ((mut c, mut s), (cg, sg)) = self.phasors(state);
+        let (mut phasor, gap) = self.phasors(state);
         let mut u = F::zero();
         let channels = self
             .learning
@@ -516,8 +524,9 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
             .take(self.len);
         for ((l, pq), &rot) in channels {
             for _ in 0..rot {
-                (c, s) = (c * cg - s * sg, s * cg + c * sg);
+                phasor = rotate(phasor, gap);
             }
+            let (c, s) = phasor;
             u = if LEARN {
                 l.learn::<true>(pq, e, c, s, u)
             } else {
@@ -526,6 +535,27 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
         }
         self.advance(state);
         u
+    }
+
+    /// Channels `start..end` (plain, enabled) from `phasor`, one gap rotation after each:
+    /// returns `acc + Σ u_i` (added in channel order) and the phasor after the last rotation.
+    /// The unit of [`run_uniform`](Self::run_uniform), [`run_plan`](Self::run_plan) and of a
+    /// controller's walk over several banks on one grid ([`crate::miso`]).
+    #[allow(clippy::too_many_arguments)] // the phasors are the tick's registers
+    #[inline(always)]
+    pub(crate) fn segment<const LEARN: bool>(
+        &self,
+        state: &mut AfcBankState<F, N>,
+        start: usize,
+        end: usize,
+        e: F,
+        phasor: (F, F),
+        gap: (F, F),
+        acc: F,
+    ) -> (F, (F, F)) {
+        let learning = self.learning.get(start..end).unwrap_or(&[]);
+        let pq = state.pq.get_mut(start..end).unwrap_or(&mut []);
+        F::afc_segment::<LEARN>(learning, pq, e, phasor, gap, acc)
     }
 
     /// Any bank (leakage, clamps, disabled channels): the same phasors as
@@ -542,7 +572,7 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
             .take(self.len);
         for ((l, pq), (&rot, &enabled)) in channels {
             for _ in 0..rot {
-                (c, s) = (c * cg - s * sg, s * cg + c * sg);
+                (c, s) = rotate((c, s), (cg, sg));
             }
             if !enabled {
                 continue;
@@ -559,6 +589,27 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
         u
     }
 
+    /// Every channel slot's learning constants (a walk's kernel reads them).
+    #[inline(always)]
+    pub(crate) fn learning_slots(&self) -> &[AfcLearning<F>; N] {
+        &self.learning
+    }
+
+    /// The grid a controller's walk over several banks needs to share with this bank
+    /// (`None` for an empty bank, one with leakage or clamps, or one with a gap phasor of its
+    /// own): period, base harmonic, gap and how the gap phasor is obtained. Banks with equal
+    /// grids reach each harmonic by the same rotations of the same phasors, so one walk over
+    /// them gives each bank's own bits.
+    pub(crate) fn grid(&self) -> Option<(u32, u32, u32, GapPhasor)> {
+        let one_phase = self.gap_phasor != GapPhasor::Own;
+        (self.len > 0 && self.plain && self.gap > 0 && one_phase).then_some((
+            self.period.get(),
+            self.base,
+            self.gap,
+            self.gap_phasor,
+        ))
+    }
+
     /// `plain` (and `uniform_plain`) from the channels' learning constants.
     fn set_plain(&mut self) {
         self.plain = self.channels_learning().iter().all(AfcLearning::is_plain);
@@ -567,7 +618,7 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
 
     /// This tick's base phasor `e^{j b ωT k}` and gap phasor `e^{j g ωT k}` (type docs).
     #[inline(always)]
-    fn phasors(&self, state: &AfcBankState<F, N>) -> ((F, F), (F, F)) {
+    pub(crate) fn phasors(&self, state: &AfcBankState<F, N>) -> ((F, F), (F, F)) {
         let (cb, sb) = phasor(state.base_count, self.period, self.rad_per_quarter_count);
         let gap = match self.gap_phasor {
             GapPhasor::Base => (cb, sb),
@@ -577,14 +628,31 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
         ((cb, sb), gap)
     }
 
+    /// The grid of this bank's phasors for a walk ([`grid`](Self::grid): its gap phasor is
+    /// the base phasor or its square).
+    pub(crate) fn walk_phase(&self) -> Option<crate::kernel::WalkPhase<F>> {
+        crate::kernel::WalkPhase::new(
+            self.base,
+            self.period,
+            self.rad_per_quarter_count,
+            self.gap_phasor == GapPhasor::BaseSquared,
+        )
+    }
+
     /// Both phase counts one tick on.
     #[inline(always)]
-    fn advance(&self, state: &mut AfcBankState<F, N>) {
+    pub(crate) fn advance(&self, state: &mut AfcBankState<F, N>) {
         advance(&mut state.base_count, self.base, self.period.get());
         if self.gap_phasor == GapPhasor::Own {
             advance(&mut state.gap_count, self.gap, self.period.get());
         }
     }
+}
+
+/// The phasor `(c, s)` rotated by the gap phasor `(cg, sg)`: `(c cg − s sg, s cg + c sg)`.
+#[inline(always)]
+pub(crate) fn rotate<F: Sample>((c, s): (F, F), (cg, sg): (F, F)) -> (F, F) {
+    (c * cg - s * sg, s * cg + c * sg)
 }
 
 /// Gap rotations worth one polynomial evaluation of a phasor (≈ 45 M4F instructions, a

@@ -16,6 +16,7 @@ use crate::kernel::Sample;
 ///
 /// With `σ = 0` and no limit the channel is exactly the LTI filter of eq. (14).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)] // the Arm segment kernel reads `λ cos θ`, `λ sin θ` at offsets 0 and 4, 16-byte stride
 pub struct AfcLearning<F> {
     lambda_cos_theta: F,
     lambda_sin_theta: F,
@@ -152,7 +153,7 @@ impl<F: Sample> AfcLearning<F> {
     /// results when [`is_plain`](Self::is_plain)). No non-finite policy: the caller checks the
     /// output (a non-finite `p` or `q` always makes it non-finite).
     #[inline(always)]
-    pub(super) fn learn<const PLAIN: bool>(&self, pq: &mut [F; 2], e: F, c: F, s: F, acc: F) -> F {
+    pub(crate) fn learn<const PLAIN: bool>(&self, pq: &mut [F; 2], e: F, c: F, s: F, acc: F) -> F {
         let (lc, ls) = (self.lambda_cos_theta, self.lambda_sin_theta);
         let [mut p, mut q] = *pq;
         if !PLAIN {
@@ -177,7 +178,7 @@ impl<F: Sample> AfcLearning<F> {
 /// `acc + u`, `u = p c + q s` of a channel that does not learn this tick (frozen: `p`, `q`
 /// held exactly), added as in [`AfcLearning::learn`].
 #[inline(always)]
-pub(super) fn output<F: Sample>(pq: &[F; 2], c: F, s: F, acc: F) -> F {
+pub(crate) fn output<F: Sample>(pq: &[F; 2], c: F, s: F, acc: F) -> F {
     let [p, q] = *pq;
     acc + p * c + q * s
 }

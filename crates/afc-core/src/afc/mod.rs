@@ -50,9 +50,14 @@ mod channel;
 mod learning;
 mod oscillator;
 
+pub(crate) use bank::rotate;
 pub use bank::{AfcBank, AfcBankState, GapPhasor, RotationPlan};
 pub use channel::{AfcChannel, AfcChannelState};
+pub(crate) use learning::output;
 pub use learning::AfcLearning;
+pub(crate) use oscillator::phasor_portable;
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+pub(crate) use oscillator::F32_COEFFS;
 pub use oscillator::{Oscillator, MAX_PERIOD};
 
 use crate::kernel::Sample;

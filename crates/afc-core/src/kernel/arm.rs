@@ -28,9 +28,11 @@
 //!   only ±1 MiB, a `b.w` ±16 MiB and the linker can extend it).
 #![allow(unsafe_code)]
 
-use super::{portable, Block};
+use super::{portable, Block, WalkPlan};
+use crate::afc::{AfcLearning, F32_COEFFS};
 use crate::biquad::{Biquad, Df2tState};
 use crate::sos::{SosCascade, SosState};
+use core::num::NonZeroU32;
 
 /// [`portable::biquad_tick`]: coefficients and state in one `vldm` each; the new state is
 /// stored (one `vstm`) only once `s1 + s2` is finite, else [`biquad_recover`] runs from the
@@ -311,5 +313,553 @@ unsafe extern "C" fn df2t_eights(
         "vstmia r1, {{s0-s1}}",
         "vpop {{s16-s22}}",
         "bx lr",
+    )
+}
+
+/// The sum and the phasor after an AFC segment (`s0`–`s2` under AAPCS-VFP: a homogeneous
+/// aggregate of three floats).
+#[repr(C)]
+struct SegmentOut {
+    u: f32,
+    c: f32,
+    s: f32,
+}
+
+/// [`portable::afc_segment`] of learning channels: the kernel below for one channel or more.
+#[inline(always)]
+pub(super) fn afc_segment_learn(
+    learning: &[AfcLearning<f32>],
+    pq: &mut [[f32; 2]],
+    e: f32,
+    (c, s): (f32, f32),
+    (cg, sg): (f32, f32),
+    acc: f32,
+) -> (f32, (f32, f32)) {
+    let n = learning.len().min(pq.len());
+    if n == 0 {
+        return (acc, (c, s));
+    }
+    // SAFETY: `learning` is valid for reads of `n` `#[repr(C)]` entries of 16 bytes and `pq`
+    // (another object, `&mut`) for reads and writes of `n` pairs; `n ≥ 1`.
+    let out =
+        unsafe { afc_segment_kernel(learning.as_ptr(), pq.as_mut_ptr(), n, e, c, s, cg, sg, acc) };
+    (out.u, (out.c, out.s))
+}
+
+/// `n ≥ 1` learning AFC channels, the phasor alternating between `(s1, s2)` and `(s6, s7)`:
+/// per channel one `vldm` of its constants (`λ cos θ`, `λ sin θ` and the two it does not
+/// read, which keeps the 16-byte stride in the same instruction), one `vldm`/`vstm` of
+/// `p, q`, the eight multiply-adds of [`AfcLearning`]'s plain update and output, the four of
+/// the rotation, in [`portable::afc_segment`]'s order.
+///
+/// # Safety
+/// `n ≥ 1`; `learning` valid for reads of `n` entries, `pq` for reads and writes of `n`.
+#[allow(clippy::too_many_arguments)] // the AAPCS-VFP registers of the segment
+#[unsafe(naked)]
+unsafe extern "C" fn afc_segment_kernel(
+    learning: *const AfcLearning<f32>,
+    pq: *mut [f32; 2],
+    n: usize,
+    e: f32,
+    c: f32,
+    s: f32,
+    cg: f32,
+    sg: f32,
+    acc: f32,
+) -> SegmentOut {
+    core::arch::naked_asm!(
+        ".fpu fpv4-sp-d16",
+        // e s0, phasor (c s), gap (cg s3, sg s4), sum s5; channel at (c, s) into (cn, sn)
+        ".macro nanoservo_channel c, s, cn, sn",
+        "vldmia r0!, {{s8-s11}}", // λ cos θ, λ sin θ (retain, limit² unused)
+        "vldmia r1, {{s12-s13}}", // p q
+        "vmul.f32 s14, s8, \\c",  // λc c
+        "vmls.f32 s14, s9, \\s",  //   − λs s
+        "vmul.f32 s15, s8, \\s",  // λc s
+        "vmla.f32 s15, s9, \\c",  //   + λs c
+        "vmla.f32 s12, s0, s14",  // p + e (λc c − λs s)
+        "vmla.f32 s13, s0, s15",  // q + e (λc s + λs c)
+        "vstmia r1!, {{s12-s13}}",
+        "vmla.f32 s5, s12, \\c",  // sum + p c
+        "vmla.f32 s5, s13, \\s",  //   + q s
+        "vmul.f32 \\cn, \\c, s3", // c cg
+        "vmls.f32 \\cn, \\s, s4", //   − s sg
+        "vmul.f32 \\sn, \\s, s3", // s cg
+        "vmla.f32 \\sn, \\c, s4", //   + c sg
+        ".endm",
+        "2:",
+        "nanoservo_channel s1, s2, s6, s7",
+        "subs r2, r2, #1",
+        "beq 3f",
+        "nanoservo_channel s6, s7, s1, s2",
+        "subs r2, r2, #1",
+        "bne 2b",
+        ".purgem nanoservo_channel",
+        "vmov.f32 s0, s5",
+        "bx lr",
+        "3:",
+        "vmov.f32 s0, s5",
+        "vmov.f32 s1, s6",
+        "vmov.f32 s2, s7",
+        "bx lr",
+    )
+}
+
+/// A cascade's output and its running register sum (`s0`, `s1` under AAPCS-VFP).
+#[repr(C)]
+struct Summed {
+    y: f32,
+    sum: f32,
+}
+
+/// [`portable::cascade_summing`] for `N ≥ 1` sections, in place.
+#[inline(always)]
+pub(super) fn cascade_summing<const N: usize>(
+    cascade: &SosCascade<f32, N>,
+    state: &mut SosState<f32, N>,
+    x: f32,
+    sum: f32,
+) -> (f32, f32) {
+    let p: *mut SosState<f32, N> = state;
+    // SAFETY: `p` is valid for reads and writes of the `N` sections' states; the kernel reads
+    // each section's state before it writes it.
+    let out = unsafe { cascade_summing_kernel::<N>(cascade, p, p, x, sum) };
+    (out.y, out.sum)
+}
+
+/// [`portable::cascade_summing`] for `N ≥ 1` sections from `old`, the new states into `new`.
+#[inline(always)]
+pub(super) fn cascade_summing_into<const N: usize>(
+    cascade: &SosCascade<f32, N>,
+    old: &SosState<f32, N>,
+    new: &mut SosState<f32, N>,
+    x: f32,
+    sum: f32,
+) -> (f32, f32) {
+    // SAFETY: `old` is valid for reads and `new` (another object, `&mut`) for writes of the
+    // `N` sections' states.
+    let out = unsafe { cascade_summing_kernel::<N>(cascade, old, new, x, sum) };
+    (out.y, out.sum)
+}
+
+/// `N ≥ 1` sections without checks: [`cascade_tick`]'s sections (the outputs alternating
+/// between `s0` and `s8`), the states read from `old` and written to `new`, each section's
+/// `s1 + s2` added to the running sum (arriving in `s1`, kept in `s11`).
+///
+/// # Safety
+/// `old` valid for reads and `new` for writes of `N` states, the same pointer or not
+/// overlapping.
+#[unsafe(naked)]
+unsafe extern "C" fn cascade_summing_kernel<const N: usize>(
+    cascade: *const SosCascade<f32, N>,
+    old: *const SosState<f32, N>,
+    new: *mut SosState<f32, N>,
+    x: f32,
+    sum: f32,
+) -> Summed {
+    core::arch::naked_asm!(
+        ".fpu fpv4-sp-d16",
+        "vmov.f32 s11, s1",
+        // a section from `s0` into `s8` (state in s8 s9, new s2 in s10)
+        ".macro nanoservo_even",
+        "vldmia r0!, {{s3-s7}}",
+        "vldmia r1!, {{s8-s9}}",
+        "vmla.f32 s8, s3, s0",
+        "vmla.f32 s9, s4, s0",
+        "vmul.f32 s10, s5, s0",
+        "vmls.f32 s9, s6, s8",
+        "vmls.f32 s10, s7, s8",
+        "vstmia r2!, {{s9-s10}}",
+        "vadd.f32 s12, s9, s10",
+        "vadd.f32 s11, s11, s12",
+        ".endm",
+        // a section from `s8` into `s0` (state in s0 s1, new s2 in s2)
+        ".macro nanoservo_odd",
+        "vldmia r0!, {{s3-s7}}",
+        "vldmia r1!, {{s0-s1}}",
+        "vmla.f32 s0, s3, s8",
+        "vmla.f32 s1, s4, s8",
+        "vmul.f32 s2, s5, s8",
+        "vmls.f32 s1, s6, s0",
+        "vmls.f32 s2, s7, s0",
+        "vstmia r2!, {{s1-s2}}",
+        "vadd.f32 s12, s1, s2",
+        "vadd.f32 s11, s11, s12",
+        ".endm",
+        "nanoservo_even",
+        ".rept ({n} - 1) / 2",
+        "nanoservo_odd",
+        "nanoservo_even",
+        ".endr",
+        ".if ({n} - 1) % 2",
+        "nanoservo_odd",
+        ".else",
+        "vmov.f32 s0, s8",
+        ".endif",
+        ".purgem nanoservo_even",
+        ".purgem nanoservo_odd",
+        "vmov.f32 s1, s11",
+        "bx lr",
+        n = const N,
+    )
+}
+
+/// [`portable::walk`]: [`afc_walk_kernel`] when the arrays cover the plan's banks, else the
+/// portable walk.
+#[inline(always)]
+pub(super) fn afc_walk<const B: usize>(
+    plan: &WalkPlan<f32, B>,
+    learning: &[&[AfcLearning<f32>; B]],
+    pq: &mut [&mut [[f32; 2]; B]],
+    e: f32,
+    count: &mut u32,
+    accs: &mut [f32],
+) {
+    let banks = plan.banks();
+    if learning.len() < banks || pq.len() < banks || accs.len() < banks {
+        portable::walk(plan, learning, pq, e, count, accs);
+        return;
+    }
+    // SAFETY: a `WalkPlan` has at least one run, and each run has a channel, fits its bank's
+    // `B` slots and names a bank below `banks` (its constructor checks; the kernel reads
+    // the plan by the offsets of its `#[repr(C)]` layout), which the three arrays cover
+    // (checked above); the learning constants are only read, `pq` (`&mut` arrays), `accs`
+    // (`&mut`) and `count` (`&mut`) are written, each a distinct object.
+    unsafe {
+        afc_walk_kernel::<B>(
+            plan,
+            learning.as_ptr().cast(),
+            pq.as_mut_ptr().cast(),
+            accs.as_mut_ptr(),
+            e,
+            count,
+        )
+    };
+}
+
+/// The whole walk along `plan` (`#[repr(C)]`: runs at 0, their number at 32, the grid's
+/// harmonic at 40, period at 44, `π/(2M)` at 48, squared flag at 52): the count advanced
+/// (stored back), [`phasor_kernel`]'s base phasor at the old count (into `s1`, `s2`; the error
+/// kept in `lr` meanwhile), the gap phasor (`s3`, `s4`: the base phasor or its square, as
+/// [`portable::walk_phasors`]), then per run its extra rotations (in place, through `s6`,
+/// `s7`), the addresses of its first channel's constants and `[p, q]` and of its bank's sum,
+/// and [`afc_segment_kernel`]'s channel loop (the phasor back in `s1`, `s2` at the end).
+///
+/// # Safety
+/// `plan` a [`WalkPlan`] whose banks `learning`, `pq` (arrays of `B` slots each) and `accs`
+/// cover; `count` valid for reads and writes.
+#[unsafe(naked)]
+unsafe extern "C" fn afc_walk_kernel<const B: usize>(
+    plan: *const WalkPlan<f32, B>,
+    learning: *const *const AfcLearning<f32>,
+    pq: *mut *mut [f32; 2],
+    accs: *mut f32,
+    e: f32,
+    count: *mut u32,
+) {
+    core::arch::naked_asm!(
+        ".fpu fpv4-sp-d16",
+        "push {{r4-r7, lr}}",
+        "ldr r12, [sp, #20]",       // count (the sixth argument, on the stack)
+        "ldr r4, [r12]",
+        "ldr r5, [r0, #44]",        // M
+        "ldr r6, [r0, #40]",        // step
+        "adds r7, r4, r6",
+        "cmp r7, r5",
+        "it hs",
+        "subhs r7, r7, r5",
+        "str r7, [r12]",            // (count + step) mod M
+        "vmov lr, s0",              // e, while the phasor takes s0-s11
+        "vldr s0, [r0, #48]",       // π/(2M)
+        "lsls r6, r4, #3",
+        "add r6, r6, r5",
+        "lsrs r6, r6, #1",
+        "udiv r6, r6, r5",          // q
+        "lsls r7, r4, #2",
+        "mls r7, r6, r5, r7",       // r = 4c − qM
+        "vmov s1, r7",
+        "vcvt.f32.s32 s1, s1",
+        "vmul.f32 s1, s1, s0",      // x
+        "movw r12, :lower16:{coeffs}",
+        "movt r12, :upper16:{coeffs}",
+        "vldmia r12, {{s2-s9}}",    // S1 S2 S3 C1 C2 C3 C4 1
+        "vmul.f32 s10, s1, s1",
+        "vmla.f32 s3, s10, s4",
+        "vmla.f32 s2, s10, s3",
+        "vmul.f32 s11, s1, s10",
+        "vmla.f32 s1, s11, s2",     // sin x
+        "vmla.f32 s7, s10, s8",
+        "vmla.f32 s6, s10, s7",
+        "vmla.f32 s5, s10, s6",
+        "vmla.f32 s9, s10, s5",     // cos x
+        "and r6, r6, #3",
+        "cmp r6, #1",
+        "beq 11f",
+        "cmp r6, #2",
+        "beq 12f",
+        "cmp r6, #3",
+        "beq 13f",
+        "vmov.f32 s2, s1",          // (cos, sin)
+        "vmov.f32 s1, s9",
+        "b 14f",
+        "11:",
+        "vneg.f32 s1, s1",          // (−sin, cos)
+        "vmov.f32 s2, s9",
+        "b 14f",
+        "12:",
+        "vneg.f32 s2, s1",          // (−cos, −sin)
+        "vneg.f32 s1, s9",
+        "b 14f",
+        "13:",
+        "vneg.f32 s2, s9",          // (sin, −cos)
+        "14:",
+        "ldrb r7, [r0, #52]",
+        "cbnz r7, 15f",
+        "vmov.f32 s3, s1",          // gap = base
+        "vmov.f32 s4, s2",
+        "b 16f",
+        "15:",
+        "vmul.f32 s3, s1, s1",      // gap = base²: c² − s², (c + c) s
+        "vmls.f32 s3, s2, s2",
+        "vadd.f32 s4, s1, s1",
+        "vmul.f32 s4, s4, s2",
+        "16:",
+        "vmov s0, lr",              // e
+        "ldr r12, [r0, #32]",       // runs (≥ 1)
+        ".macro nanoservo_channel c, s, cn, sn",
+        "vldmia r5!, {{s8-s11}}",   // λ cos θ, λ sin θ (retain, limit² unused)
+        "vldmia r6, {{s12-s13}}",   // p q
+        "vmul.f32 s14, s8, \\c",
+        "vmls.f32 s14, s9, \\s",
+        "vmul.f32 s15, s8, \\s",
+        "vmla.f32 s15, s9, \\c",
+        "vmla.f32 s12, s0, s14",
+        "vmla.f32 s13, s0, s15",
+        "vstmia r6!, {{s12-s13}}",
+        "vmla.f32 s5, s12, \\c",
+        "vmla.f32 s5, s13, \\s",
+        "vmul.f32 \\cn, \\c, s3",
+        "vmls.f32 \\cn, \\s, s4",
+        "vmul.f32 \\sn, \\s, s3",
+        "vmla.f32 \\sn, \\c, s4",
+        ".endm",
+        "1:",
+        "ldrh r4, [r0, #0]",        // bank
+        "ldrh r5, [r0, #2]",        // start
+        "ldrh r7, [r0, #6]",        // extra rotations
+        "cbz r7, 3f",
+        "2:",
+        "vmul.f32 s6, s1, s3",
+        "vmls.f32 s6, s2, s4",
+        "vmul.f32 s7, s2, s3",
+        "vmla.f32 s7, s1, s4",
+        "vmov.f32 s1, s6",
+        "vmov.f32 s2, s7",
+        "subs r7, r7, #1",
+        "bne 2b",
+        "3:",
+        "ldrh r7, [r0, #4]",        // len
+        "adds r0, r0, #8",
+        "ldr lr, [r1, r4, lsl #2]", // bank's learning constants
+        "ldr r6, [r2, r4, lsl #2]", // bank's [p, q]
+        "add r6, r6, r5, lsl #3",   // &pq[start]
+        "add r5, lr, r5, lsl #4",   // &learning[start]
+        "add lr, r3, r4, lsl #2",   // &accs[bank]
+        "vldr s5, [lr]",
+        "4:",
+        "nanoservo_channel s1, s2, s6, s7",
+        "subs r7, r7, #1",
+        "beq 5f",
+        "nanoservo_channel s6, s7, s1, s2",
+        "subs r7, r7, #1",
+        "bne 4b",
+        "b 6f",
+        "5:",
+        "vmov.f32 s1, s6",
+        "vmov.f32 s2, s7",
+        "6:",
+        "vstr s5, [lr]",
+        "subs r12, r12, #1",
+        "bne 1b",
+        ".purgem nanoservo_channel",
+        "pop {{r4-r7, pc}}",
+        coeffs = sym PHASOR_COEFFS,
+    )
+}
+
+/// The `f32` polynomial coefficients where [`phasor_kernel`] loads them (one `vldm`).
+static PHASOR_COEFFS: [f32; 8] = F32_COEFFS;
+
+/// A phasor `(cos, sin)` (`s0`, `s1` under AAPCS-VFP).
+#[repr(C)]
+struct Phasor {
+    c: f32,
+    s: f32,
+}
+
+/// [`portable::phasor`] for `f32`.
+#[inline(always)]
+pub(super) fn phasor(count: u32, period: NonZeroU32, rad_per_quarter_count: f32) -> (f32, f32) {
+    let p = phasor_kernel(count, period, rad_per_quarter_count);
+    (p.c, p.s)
+}
+
+/// [`portable::phasor`]: the integer reduction (`udiv`, `mls`), `x = r · π/(2M)`, both
+/// polynomials with their coefficients loaded in one `vldm` straight into the Horner
+/// accumulators (`vmla` of `u` and the next inner value: `c_k + u·t`, as Rust's), and the
+/// quadrant's swap and signs (`vneg`, exact).
+#[unsafe(naked)]
+extern "C" fn phasor_kernel(count: u32, period: NonZeroU32, rad_per_quarter_count: f32) -> Phasor {
+    core::arch::naked_asm!(
+        ".fpu fpv4-sp-d16",
+        "lsls r2, r0, #3",
+        "add r2, r2, r1",
+        "lsrs r2, r2, #1",
+        "udiv r2, r2, r1",           // q = ⌊(8c + M)/2⌋ / M
+        "lsls r3, r0, #2",
+        "mls r3, r2, r1, r3",        // r = 4c − qM
+        "vmov s1, r3",
+        "vcvt.f32.s32 s1, s1",
+        "vmul.f32 s1, s1, s0",       // x
+        "movw r12, :lower16:{coeffs}",
+        "movt r12, :upper16:{coeffs}",
+        "vldmia r12, {{s2-s9}}",     // S1 S2 S3 C1 C2 C3 C4 1
+        "vmul.f32 s10, s1, s1",      // u = x²
+        "vmla.f32 s3, s10, s4",      // S2 + u S3
+        "vmla.f32 s2, s10, s3",      // S1 + u (…)
+        "vmul.f32 s11, s1, s10",     // x u
+        "vmla.f32 s1, s11, s2",      // sin x = x + x u (…)
+        "vmla.f32 s7, s10, s8",      // C3 + u C4
+        "vmla.f32 s6, s10, s7",      // C2 + u (…)
+        "vmla.f32 s5, s10, s6",      // C1 + u (…)
+        "vmla.f32 s9, s10, s5",      // cos x = 1 + u (…)
+        "and r2, r2, #3",
+        "cmp r2, #1",
+        "beq 1f",
+        "cmp r2, #2",
+        "beq 2f",
+        "cmp r2, #3",
+        "beq 3f",
+        "vmov.f32 s0, s9",           // (cos, sin)
+        "bx lr",
+        "1:",
+        "vneg.f32 s0, s1",           // (−sin, cos)
+        "vmov.f32 s1, s9",
+        "bx lr",
+        "2:",
+        "vneg.f32 s0, s9",           // (−cos, −sin)
+        "vneg.f32 s1, s1",
+        "bx lr",
+        "3:",
+        "vmov.f32 s0, s1",           // (sin, −cos)
+        "vneg.f32 s1, s9",
+        "bx lr",
+        coeffs = sym PHASOR_COEFFS,
+    )
+}
+
+/// [`portable::chain_summing`] for `C ≥ 1` controller and `NN ≥ 1` notch sections: one call
+/// for both cascades.
+#[allow(clippy::too_many_arguments)] // a chain's two cascades, its input, AFC addend and sum
+#[inline(always)]
+pub(super) fn chain_summing<const C: usize, const NN: usize>(
+    controller: &SosCascade<f32, C>,
+    old: &SosState<f32, C>,
+    new: &mut SosState<f32, C>,
+    notch: &SosCascade<f32, NN>,
+    notch_state: &mut SosState<f32, NN>,
+    x: f32,
+    a: f32,
+    sum: f32,
+) -> (f32, f32) {
+    // SAFETY: `old` is valid for reads and `new` (another object, `&mut`) for writes of the
+    // `C` controller states, `notch_state` (`&mut`) for reads and writes of the `NN` notch
+    // states; the kernel reads each notch state before it writes it.
+    let out = unsafe {
+        chain_summing_kernel::<C, NN>(controller, old, new, notch, x, a, sum, notch_state)
+    };
+    (out.y, out.sum)
+}
+
+/// The sections of [`cascade_summing_kernel`] for the controller (from `old` into `new`),
+/// its output plus `a`, then the notch sections in place (`notch_state`, the fifth argument,
+/// on the stack); the sum of every new register added to `sum` in that order.
+///
+/// # Safety
+/// `C ≥ 1`, `NN ≥ 1`; `old` valid for reads and `new` for writes of `C` states (not
+/// overlapping), `notch_state` for reads and writes of `NN` states.
+#[allow(clippy::too_many_arguments)] // the AAPCS-VFP registers of the chain
+#[unsafe(naked)]
+unsafe extern "C" fn chain_summing_kernel<const C: usize, const NN: usize>(
+    controller: *const SosCascade<f32, C>,
+    old: *const SosState<f32, C>,
+    new: *mut SosState<f32, C>,
+    notch: *const SosCascade<f32, NN>,
+    x: f32,
+    a: f32,
+    sum: f32,
+    notch_state: *mut SosState<f32, NN>,
+) -> Summed {
+    core::arch::naked_asm!(
+        ".fpu fpv4-sp-d16",
+        "ldr r12, [sp]",            // notch state
+        "vmov.f32 s13, s1",         // a
+        "vmov.f32 s11, s2",         // sum
+        ".macro nanoservo_even",
+        "vldmia r0!, {{s3-s7}}",
+        "vldmia r1!, {{s8-s9}}",
+        "vmla.f32 s8, s3, s0",
+        "vmla.f32 s9, s4, s0",
+        "vmul.f32 s10, s5, s0",
+        "vmls.f32 s9, s6, s8",
+        "vmls.f32 s10, s7, s8",
+        "vstmia r2!, {{s9-s10}}",
+        "vadd.f32 s12, s9, s10",
+        "vadd.f32 s11, s11, s12",
+        ".endm",
+        ".macro nanoservo_odd",
+        "vldmia r0!, {{s3-s7}}",
+        "vldmia r1!, {{s0-s1}}",
+        "vmla.f32 s0, s3, s8",
+        "vmla.f32 s1, s4, s8",
+        "vmul.f32 s2, s5, s8",
+        "vmls.f32 s1, s6, s0",
+        "vmls.f32 s2, s7, s0",
+        "vstmia r2!, {{s1-s2}}",
+        "vadd.f32 s12, s1, s2",
+        "vadd.f32 s11, s11, s12",
+        ".endm",
+        // the controller, `s0` in
+        "nanoservo_even",
+        ".rept ({c} - 1) / 2",
+        "nanoservo_odd",
+        "nanoservo_even",
+        ".endr",
+        ".if ({c} - 1) % 2",
+        "nanoservo_odd",
+        "vadd.f32 s0, s0, s13",     // its output (in s0) + a
+        ".else",
+        "vadd.f32 s0, s8, s13",     // its output (in s8) + a
+        ".endif",
+        // the notches in place, `s0` in
+        "mov r0, r3",
+        "mov r1, r12",
+        "mov r2, r12",
+        "nanoservo_even",
+        ".rept ({nn} - 1) / 2",
+        "nanoservo_odd",
+        "nanoservo_even",
+        ".endr",
+        ".if ({nn} - 1) % 2",
+        "nanoservo_odd",
+        ".else",
+        "vmov.f32 s0, s8",
+        ".endif",
+        ".purgem nanoservo_even",
+        ".purgem nanoservo_odd",
+        "vmov.f32 s1, s11",
+        "bx lr",
+        c = const C,
+        nn = const NN,
     )
 }

@@ -435,3 +435,46 @@ fn f64_outputs_are_the_recorded_bits() {
     std::eprintln!("f64 {got:#x?}");
     assert_eq!(got, RECORDED_F64);
 }
+
+/// `(bank, start, len, extra)` of each run of a controller's walk (`None`: no walk).
+fn runs<F: Sample, const A: usize, const B: usize, const S: usize>(
+    ctl: &MisoController<F, A, 2, 4, B, S>,
+) -> Option<Vec<(u16, u16, u16, u16)>> {
+    ctl.walk.map(|w| {
+        w.segments()
+            .iter()
+            .map(|s| (s.bank, s.start, s.len, s.extra))
+            .collect()
+    })
+}
+
+/// The digests above pin the walk's bits only if the walk runs: it is planned for Table 6
+/// (three runs: lower 1…9, upper 11…19, lower 21, no extra rotations), with extra rotations
+/// where the banks interleave with gaps, and not for Table 5 (one shared bank), a leaky
+/// channel or banks on different grids.
+#[test]
+fn the_walk_is_planned_where_the_banks_share_a_grid() {
+    let t6 = table6::<f32>(&[]);
+    assert_eq!(
+        runs(&t6),
+        Some(std::vec![(0, 0, 5, 0), (1, 0, 5, 0), (0, 5, 1, 0)])
+    );
+    assert_eq!(runs(&table5::<f32>()), None);
+    assert_eq!(runs(&table6::<f32>(&[1])), None);
+    let pair = |a: &[u32], b: &[u32]| {
+        MisoController::<f64, 2, 2, 4, 3, 0>::new(
+            &[
+                chain(0, 400.0).with_bank(bank(a, 200, 1e-3, &[], &[]), Injection::BeforeNotch),
+                chain(1, 250.0).with_bank(bank(b, 200, 1e-3, &[], &[]), Injection::BeforeNotch),
+            ],
+            AfcBank::empty(),
+            Injection::ControllerInput,
+        )
+        .unwrap()
+    };
+    let interleaved = pair(&[1, 3, 9], &[5, 13, 15]);
+    let expected = std::vec![(0, 0, 2, 0), (1, 0, 1, 0), (0, 2, 1, 1), (1, 1, 2, 1)];
+    assert_eq!(runs(&interleaved), Some(expected));
+    assert_eq!(runs(&pair(&[1, 3, 5], &[2, 4, 6])), None); // gap 2 from 1 and from 2
+    assert_eq!(runs(&pair(&[1, 3, 5], &[3, 7, 9])), None); // harmonic 3 in both
+}
