@@ -1,18 +1,24 @@
 //! The Arm kernels of `afc_core::kernel` (assembly, what `Biquad::process`,
-//! `SosCascade::process`, `Fir::process` and the block filters run in `f32` on this core)
+//! `SosCascade::process`, `Fir::process`, the block filters, the controllers' sections, the
+//! AFC oscillators, banks and the controllers' walk over several banks run in `f32` on this
+//! core)
 //! against `afc_core::kernel::portable` (the same arithmetic in Rust, what every other
 //! target runs) **on the core**, tick by tick: outputs and states bit for bit, over inputs
 //! that take every path of the kernels: ordinary samples, ±0, subnormals, NaN, ±inf and
 //! samples that overflow a state (the recovery paths), cascades of 1–5 sections (the even
 //! and odd register patterns), FIRs of 2–60 taps (the 7-tap groups and the rest), blocks of
-//! 0–70 samples (the 8-sample groups and the rest) from another slice and in place.
+//! 0–70 samples (the 8-sample groups and the rest) from another slice and in place, every
+//! phase count of short and long periods (the four quadrants), AFC segments of 1–11
+//! channels and walks with and without extra rotations between their runs.
 //!
 //! NaN outputs of the unchecked block kernel compare equal whatever their payload (both
 //! sides round the same operations, but which operand's payload a NaN carries is not part
 //! of the contract); every other value compares by its bits.
 
-use afc_core::kernel::{portable, Block, Sample};
+use afc_core::afc::AfcLearning;
+use afc_core::kernel::{portable, Block, Sample, WalkPhase, WalkPlan, WalkSegment};
 use afc_core::{Biquad, Df2tState, Fir, FirState, SosCascade, SosState};
+use core::num::NonZeroU32;
 use cortex_m_semihosting::hprintln;
 
 /// Ticks per case.
@@ -205,10 +211,189 @@ fn blocks(sections: &[Biquad<f32>; 5]) -> bool {
     t.report("df2t_block")
 }
 
+/// The controllers' unchecked sections (`cascade_summing` in place and `_into` another state)
+/// against the portable ones, 1–5 sections, the running sum carried from tick to tick (it
+/// goes non-finite and stays so: the comparison then is of the NaN/inf bits as well).
+fn summing<const N: usize>(sections: &[Biquad<f32>; 5], t: &mut Tally) {
+    for offset in 0..sections.len() {
+        let chosen: [Biquad<f32>; N] =
+            core::array::from_fn(|i| sections[(offset + i) % sections.len()]);
+        let Ok(c) = SosCascade::<f32, N>::from_sections(1.0, &chosen) else {
+            t.see(false);
+            continue;
+        };
+        let (mut a, mut b) = (SosState::default(), SosState::default());
+        let (mut sum_a, mut sum_b) = (0.0_f32, 0.0_f32);
+        for i in 0..TICKS {
+            // every 50 ticks from rest, so that most ticks are finite
+            if i % 50 == 0 {
+                (a, b, sum_a, sum_b) = (SosState::default(), SosState::default(), 0.0, 0.0);
+            }
+            let x = sample(i, 1.0);
+            let mut into = SosState::default();
+            let (ya, sa) = <f32 as Sample>::cascade_summing_into(&c, &a, &mut into, x, sum_a);
+            let (yb, sb, nb) = portable::cascade_summing(&c, &b, x, sum_b);
+            t.see(same_or_nan(ya, yb) && same_or_nan(sa, sb));
+            let mut in_place = a;
+            let (yc, sc) = <f32 as Sample>::cascade_summing(&c, &mut in_place, x, sum_a);
+            t.see(same_or_nan(yc, yb) && same_or_nan(sc, sb));
+            let regs = |s: &SosState<f32, N>| {
+                let r = registers(s);
+                r.map(|v| {
+                    if f32::from_bits(v).is_nan() {
+                        0x7fc0_0000
+                    } else {
+                        v
+                    }
+                })
+            };
+            t.see(regs(&into) == regs(&nb) && regs(&in_place) == regs(&nb));
+            (a, b, sum_a, sum_b) = (into, nb, sa, sb);
+        }
+    }
+}
+
+fn summings(sections: &[Biquad<f32>; 5]) -> bool {
+    let mut t = Tally::default();
+    summing::<1>(sections, &mut t);
+    summing::<2>(sections, &mut t);
+    summing::<3>(sections, &mut t);
+    summing::<4>(sections, &mut t);
+    summing::<5>(sections, &mut t);
+    t.report("cascade_summing")
+}
+
+/// `π/(2M)` in `f32` (the oscillators' constant; any value serves the comparison).
+fn rad(m: u32) -> f32 {
+    core::f32::consts::FRAC_PI_2 / m as f32
+}
+
+/// The phasor kernel against the portable one at every count of periods 3–40, 200 and 4001
+/// and at 2 000 counts spread over a period of 2^28.
+fn phasors() -> bool {
+    let mut t = Tally::default();
+    let mut one = |count: u32, m: u32| {
+        let Some(p) = NonZeroU32::new(m) else {
+            t.see(false);
+            return;
+        };
+        let (ca, sa) = <f32 as Sample>::phasor(count, p, rad(m));
+        let (cb, sb) = portable::phasor(count, p, rad(m));
+        t.see(same(ca, cb) && same(sa, sb));
+    };
+    for m in (3..=40).chain([200, 4001]) {
+        for count in 0..m {
+            one(count, m);
+        }
+    }
+    let big = 1_u32 << 28;
+    for j in 0..2000_u32 {
+        one(j.wrapping_mul(134_217_689) % big, big);
+    }
+    t.report("phasor")
+}
+
+/// Learning constants for `N` channels (λ ≈ 3e-3, phases spread; `None` cannot happen: the
+/// constants are finite and never both 0).
+fn learning<const N: usize>(turn: bool) -> Option<[AfcLearning<f32>; N]> {
+    let mut out = [AfcLearning::new(1.0e-3, 0.0).ok()?; N];
+    for (i, slot) in out.iter_mut().enumerate() {
+        let th = 0.7 * i as f32 - 2.0;
+        let (c, s) = (3.0e-3 * (1.0 - 0.3 * th), -2.0e-3 * th);
+        *slot = if turn {
+            AfcLearning::new(-s, c)
+        } else {
+            AfcLearning::new(c, s)
+        }
+        .ok()?;
+    }
+    Some(out)
+}
+
+/// A plain segment (learning) of 1–11 channels and two walks — the AFC-DISO proposed scheme's
+/// (three runs, no extra rotations) and one with extra rotations before two of its four
+/// runs — against the portable ones, tick by tick, `p`, `q` and the sums by their bits.
+fn afc() -> bool {
+    let mut t = Tally::default();
+    let (Some(l), Some(la), Some(lb), Some(m)) = (
+        learning::<11>(false),
+        learning::<6>(false),
+        learning::<6>(true),
+        NonZeroU32::new(200),
+    ) else {
+        t.see(false);
+        return t.report("afc_segment_walk");
+    };
+    let gap = (0.992_114_7_f32, 0.125_333_23_f32); // e^{j 2π/50}
+    for n in 1..=11_usize {
+        let (mut pa, mut pb) = ([[0.0_f32; 2]; 11], [[0.0_f32; 2]; 11]);
+        for i in 0..200_u32 {
+            let (e, phasor) = (super::input(i), portable::phasor(i, m, rad(200)));
+            let (l, pa, pb) = (&l[..n], &mut pa[..n], &mut pb[..n]);
+            let a = <f32 as Sample>::afc_segment::<true>(l, pa, e, phasor, gap, 0.5);
+            let b = portable::afc_segment::<f32, true>(l, pb, e, phasor, gap, 0.5);
+            t.see(same(a.0, b.0) && same(a.1 .0, b.1 .0) && same(a.1 .1, b.1 .1));
+            t.see(
+                pa.iter()
+                    .flatten()
+                    .zip(pb.iter().flatten())
+                    .all(|(&x, &y)| same(x, y)),
+            );
+        }
+    }
+    let proposed = [
+        WalkSegment::new(0, 0, 5, 0),
+        WalkSegment::new(1, 0, 5, 0),
+        WalkSegment::new(0, 5, 1, 0),
+    ];
+    let extras = [
+        WalkSegment::new(0, 0, 2, 3),
+        WalkSegment::new(1, 0, 1, 0),
+        WalkSegment::new(0, 2, 4, 1),
+        WalkSegment::new(1, 1, 5, 2),
+    ];
+    let banks = [&la, &lb];
+    let same_pq = |x: &[[f32; 2]; 6], y: &[[f32; 2]; 6]| {
+        x.iter()
+            .flatten()
+            .zip(y.iter().flatten())
+            .all(|(&u, &v)| same(u, v))
+    };
+    for (segments, squared) in [(&proposed[..], true), (&extras[..], false)] {
+        let phase = WalkPhase::new(3, m, rad(200), squared);
+        let Some(plan) = phase.and_then(|p| WalkPlan::<f32, 6>::new(segments, 2, p)) else {
+            t.see(false);
+            continue;
+        };
+        let zero = [[0.0_f32; 2]; 6];
+        let (mut a0, mut a1, mut b0, mut b1) = (zero, zero, zero, zero);
+        let (mut count_a, mut count_b) = (0_u32, 0_u32);
+        for i in 0..400_u32 {
+            let e = super::input(i);
+            let (mut acc_a, mut acc_b) = ([0.25_f32, -0.5], [0.25_f32, -0.5]);
+            let mut pa = [&mut a0, &mut a1];
+            <f32 as Sample>::afc_walk(&plan, &banks, &mut pa, e, &mut count_a, &mut acc_a);
+            let mut pb = [&mut b0, &mut b1];
+            portable::walk(&plan, &banks, &mut pb, e, &mut count_b, &mut acc_b);
+            t.see(same(acc_a[0], acc_b[0]) && same(acc_a[1], acc_b[1]) && count_a == count_b);
+            t.see(same_pq(&a0, &b0) && same_pq(&a1, &b1));
+        }
+    }
+    t.report("afc_segment_walk")
+}
+
 /// Every check above; prints one line each.
 pub fn check(notch: &Biquad<f32>) -> bool {
     let s = sections(notch);
     // not short-circuited: every line is printed
-    let results = [biquad(&s), cascades(&s), firs(), blocks(&s)];
+    let results = [
+        biquad(&s),
+        cascades(&s),
+        firs(),
+        blocks(&s),
+        summings(&s),
+        phasors(),
+        afc(),
+    ];
     results.iter().all(|&ok| ok)
 }
