@@ -196,6 +196,12 @@ impl<F: Sample, const N: usize> AfcBankState<F, N> {
         self.pq.get(index).map(|&[p, q]| p.hypot(q))
     }
 
+    /// The base phase count.
+    #[inline(always)]
+    pub(crate) fn phase_count(&self) -> u32 {
+        self.base_count
+    }
+
     /// The base phase count if every channel is enabled (a walk's precondition), else `None`.
     #[inline(always)]
     pub(crate) fn walk_count(&self) -> Option<u32> {

@@ -112,9 +112,8 @@ impl<
         let Some(lead_state) = state.chains.first() else {
             return false;
         };
-        let Some(count) = lead_state.bank.walk_count() else {
-            return false;
-        };
+        // the lead bank's enables are part of what `Verified` looks at
+        let count = lead_state.bank.phase_count();
         if !state.walk.agree {
             state.walk = Verified::of(state.chains.iter().take(walk.banks()), count);
             if !state.walk.agree {
