@@ -55,6 +55,9 @@ fn main() {
         coefficients::bank(&banks.lower, "Table 6 lower").expect("Table 6 lower");
     let proposed_upper: closed_loop::BankCoefficients<5> =
         coefficients::bank(&banks.upper, "Table 6 upper").expect("Table 6 upper");
+    let proposed = closed_loop::proposed_controller(&c, &proposed_lower, &proposed_upper)
+        .expect("proposed controller");
+    let expected_proposed = closed_loop::run(&c, &proposed, N_TICKS);
     // DCF paper: the 2-DOF design's run-time coefficients at Ts = 0.2 ms (as dcf's doctests).
     let dcf_raw = dcf::design::TwoDofDesign::paper()
         .and_then(|d| d.runtime_coefficients(2e-4))
@@ -75,9 +78,11 @@ fn main() {
          pub const COEFFS: LoopCoefficients = {c:?};\n\
          /// The host's f32 run of the same loop ({N_TICKS} ticks).\n\
          pub const EXPECTED: LoopResult = {expected:?};\n\
-         /// Table 6, lower bank (timed only).\n\
+         /// The host's f32 run of the loop with the proposed scheme's controller.\n\
+         pub const EXPECTED_PROPOSED: LoopResult = {expected_proposed:?};\n\
+         /// Table 6, lower bank.\n\
          pub const PROPOSED_LOWER: BankCoefficients<6> = {proposed_lower:?};\n\
-         /// Table 6, upper bank (timed only).\n\
+         /// Table 6, upper bank.\n\
          pub const PROPOSED_UPPER: BankCoefficients<5> = {proposed_upper:?};\n\
          /// DCF 2-DOF controller, `TwoDofDesign::paper().runtime_coefficients(2e-4)`.\n\
          pub const DCF_RAW: dcf::RawCoefficients = {dcf_raw:?};\n\

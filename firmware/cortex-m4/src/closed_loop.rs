@@ -54,11 +54,17 @@ pub const LOWER_CHANNELS: usize = 6;
 /// Channels of Table 6's upper bank.
 pub const UPPER_CHANNELS: usize = 5;
 
+/// A controller of the loop's sizes with `B` channels per own bank and `S` shared ones.
+pub type Controller<const B: usize, const S: usize> =
+    MisoController<f32, 2, CONTROLLER_SECTIONS, NOTCHES, B, S>;
+/// Its state.
+pub type ControllerState<const B: usize, const S: usize> =
+    MisoState<f32, 2, CONTROLLER_SECTIONS, NOTCHES, B, S>;
 /// The controller of the loop: two actuators, previous scheme (11 shared channels).
 pub type Ctl = MisoController<f32, 2, CONTROLLER_SECTIONS, NOTCHES, 0, SHARED_CHANNELS>;
 /// Its state.
 pub type CtlState = MisoState<f32, 2, CONTROLLER_SECTIONS, NOTCHES, 0, SHARED_CHANNELS>;
-/// The proposed scheme's controller (Table 6 banks before the notches; timed only).
+/// The proposed scheme's controller (Table 6 banks before the notches).
 pub type ProposedCtl = MisoController<f32, 2, CONTROLLER_SECTIONS, NOTCHES, LOWER_CHANNELS, 0>;
 /// Its state.
 pub type ProposedState = MisoState<f32, 2, CONTROLLER_SECTIONS, NOTCHES, LOWER_CHANNELS, 0>;
@@ -272,10 +278,10 @@ pub struct LoopTick {
 /// an argument of its own rather than a field beside the plants': inside one struct with
 /// them it cost the loop ~35 more instructions per tick on the M4F.)
 #[inline]
-pub fn tick(
+pub fn tick<const B: usize, const S: usize>(
     c: &LoopCoefficients,
-    ctl: &Ctl,
-    ctl_state: &mut CtlState,
+    ctl: &Controller<B, S>,
+    ctl_state: &mut ControllerState<B, S>,
     plants: &mut PlantState,
     r_um: f32,
 ) -> LoopTick {
@@ -295,7 +301,11 @@ pub fn tick(
 /// Runs `n_ticks ≥ WINDOW` ticks of the closed loop from rest and evaluates the error harmonics
 /// over the last [`WINDOW`] ticks. The DFT kernel `e^{−j2π h n/200}` is the host's table,
 /// indexed by `(h·k) mod 200`: exact phases, no drift, no trigonometry here.
-pub fn run(c: &LoopCoefficients, ctl: &Ctl, n_ticks: u32) -> LoopResult {
+pub fn run<const B: usize, const S: usize>(
+    c: &LoopCoefficients,
+    ctl: &Controller<B, S>,
+    n_ticks: u32,
+) -> LoopResult {
     let mut ctl_state = ctl.new_state();
     let mut plants = PlantState::default();
     let mut acc = [(0.0_f32, 0.0_f32); N_HARMONICS];

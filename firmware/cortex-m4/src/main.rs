@@ -39,7 +39,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 
 use generated::{
-    COEFFS, DCF_RAW, EXPECTED, MIIC_C_SECTIONS, N_TICKS, PROPOSED_LOWER, PROPOSED_UPPER,
+    COEFFS, DCF_RAW, EXPECTED, EXPECTED_PROPOSED, MIIC_C_SECTIONS, N_TICKS, PROPOSED_LOWER,
+    PROPOSED_UPPER,
 };
 
 /// Calls per timed block.
@@ -136,7 +137,7 @@ fn run() -> bool {
     hprintln!("nanoservo firmware: Cortex-M4F (QEMU mps2-an386, -icount shift=0)");
     let tracing = trace::init();
     calibrate();
-    let loop_ok = tracing || closed_loop_check(&COEFFS);
+    let loop_ok = tracing || (closed_loop_check(&COEFFS) & proposed_loop_check(&COEFFS));
     let peers_ok = closed_loop::chain::<0>(&COEFFS.lower).is_ok_and(|l| peers::check(l.notch()));
     let kernels_ok = tracing
         || closed_loop::chain::<0>(&COEFFS.lower).is_ok_and(|l| {
@@ -199,32 +200,65 @@ fn closed_loop_check(c: &LoopCoefficients) -> bool {
         N_TICKS,
         counts * INSTR_PER_COUNT / N_TICKS
     );
-    let mut ok = got.saturated_ticks == EXPECTED.saturated_ticks;
+    compare("closed_loop_vs_host", &got, &EXPECTED, true)
+}
+
+/// The loop with the proposed scheme's controller (Table 6 banks, the walk over both) against
+/// the host's run of it (`EXPECTED_PROPOSED`, portable Rust): one line.
+#[inline(never)]
+fn proposed_loop_check(c: &LoopCoefficients) -> bool {
+    match closed_loop::proposed_controller(c, &PROPOSED_LOWER, &PROPOSED_UPPER) {
+        Ok(ctl) => {
+            let got = closed_loop::run(c, &ctl, N_TICKS);
+            compare(
+                "closed_loop_proposed_vs_host",
+                &got,
+                &EXPECTED_PROPOSED,
+                false,
+            )
+        }
+        Err(e) => {
+            hprintln!("FAIL: proposed controller: {}", e.0);
+            false
+        }
+    }
+}
+
+/// Prints `NAME PASS|FAIL max_diff_um D bit_identical B` (and, with `detail`, every harmonic)
+/// for a run against the host's; `PASS` only if bit-identical.
+fn compare(name: &str, got: &LoopResult, expected: &LoopResult, detail: bool) -> bool {
+    let mut ok = got.saturated_ticks == expected.saturated_ticks;
     let mut max_diff = 0.0_f32;
     let mut identical = true;
-    hprintln!("harmonic_hz mcu_um host_um diff_um");
+    if detail {
+        hprintln!("harmonic_hz mcu_um host_um diff_um");
+    }
     for (i, (g, e)) in got
         .harmonics_um
         .iter()
-        .zip(EXPECTED.harmonics_um.iter())
+        .zip(expected.harmonics_um.iter())
         .enumerate()
     {
         let d = (g - e).abs();
         max_diff = max_diff.max(d);
         identical &= g.to_bits() == e.to_bits();
-        hprintln!("harmonic {} {:e} {:e} {:e}", 10 * (i + 1), g, e, d);
+        if detail {
+            hprintln!("harmonic {} {:e} {:e} {:e}", 10 * (i + 1), g, e, d);
+        }
     }
-    identical &= got.max_abs_error_um.to_bits() == EXPECTED.max_abs_error_um.to_bits();
+    identical &= got.max_abs_error_um.to_bits() == expected.max_abs_error_um.to_bits();
     ok &= identical;
     hprintln!(
-        "max_abs_error_um mcu {:e} host {:e}; saturated_ticks mcu {} host {}",
+        "{} max_abs_error_um mcu {:e} host {:e}; saturated_ticks mcu {} host {}",
+        name,
         got.max_abs_error_um,
-        EXPECTED.max_abs_error_um,
+        expected.max_abs_error_um,
         got.saturated_ticks,
-        EXPECTED.saturated_ticks
+        expected.saturated_ticks
     );
     hprintln!(
-        "closed_loop_vs_host {} max_diff_um {:e} bit_identical {}",
+        "{} {} max_diff_um {:e} bit_identical {}",
+        name,
         if ok { "PASS" } else { "FAIL" },
         max_diff,
         identical
