@@ -4,8 +4,7 @@
 //! are the [`Sample`] trait's methods, so that a type can run them its own way: the
 //! transposed-direct-form-II section (a standalone biquad or cascade with its non-finite
 //! policy, a section over a block, a controller's sections without checks), the FIR dot
-//! product, an AFC oscillator's phasor, a run of AFC channels one rotation apart, and a
-//! controller's walk over several AFC banks on one grid ([`WalkPlan`]):
+//! product, a run of AFC channels one rotation apart, and a controller's walk over several AFC banks on one grid ([`WalkPlan`]):
 //!
 //! - `f64` everywhere, and `f32` on every target but one, run the portable Rust of
 //!   [`portable`];
@@ -253,13 +252,6 @@ pub trait Sample: Float + sealed::Sealed {
         portable::chain_summing(controller, old, new, notch, notch_state, x, a, sum)
     }
 
-    /// `(cos, sin)` of `2π count/period` from an oscillator's phase count `count < period`
-    /// ([`portable::phasor`]; `rad_per_quarter_count` = `π/(2·period)` in `Self`).
-    #[inline(always)]
-    fn phasor(count: u32, period: NonZeroU32, rad_per_quarter_count: Self) -> (Self, Self) {
-        portable::phasor(count, period, rad_per_quarter_count)
-    }
-
     /// Plain AFC channels one gap rotation apart ([`portable::afc_segment`]).
     #[inline(always)]
     fn afc_segment<const LEARN: bool>(
@@ -381,11 +373,6 @@ impl Sample for f32 {
     }
 
     #[inline(always)]
-    fn phasor(count: u32, period: NonZeroU32, rad_per_quarter_count: f32) -> (f32, f32) {
-        arm::phasor(count, period, rad_per_quarter_count)
-    }
-
-    #[inline(always)]
     fn afc_walk<const B: usize>(
         plan: &WalkPlan<f32, B>,
         learning: &[&[AfcLearning<f32>; B]],
@@ -421,7 +408,7 @@ pub mod portable {
         AfcLearning, Biquad, Block, Df2tState, Float, Sample, SosCascade, SosState, WalkPhase,
         WalkPlan, WalkSegment,
     };
-    use crate::afc::{output, phasor_portable, rotate};
+    use crate::afc::{output, phasor as oscillator_phasor, rotate};
     use core::num::NonZeroU32;
 
     /// [`Biquad::process`] in plain Rust.
@@ -592,14 +579,14 @@ pub mod portable {
     /// quadrant reduction and short polynomials ([`crate::afc::Oscillator`]'s module docs).
     #[inline(always)]
     pub fn phasor<F: Sample>(count: u32, period: NonZeroU32, rad_per_quarter_count: F) -> (F, F) {
-        phasor_portable(count, period, rad_per_quarter_count)
+        oscillator_phasor(count, period, rad_per_quarter_count)
     }
 
     /// A walk's `(base phasor, gap phasor)` on the grid `phase` at base phase count `count`
     /// (as a bank's tick obtains them: the gap phasor squared as `(c² − s², (c + c) s)`).
     #[inline(always)]
     pub fn walk_phasors<F: Sample>(phase: WalkPhase<F>, count: u32) -> ((F, F), (F, F)) {
-        let (c, s) = F::phasor(count, phase.period, phase.rad_per_quarter_count);
+        let (c, s) = phasor(count, phase.period, phase.rad_per_quarter_count);
         let gap = if phase.squared {
             (c * c - s * s, (c + c) * s)
         } else {

@@ -268,18 +268,35 @@ fn rad(m: u32) -> f32 {
     core::f32::consts::FRAC_PI_2 / m as f32
 }
 
-/// The phasor kernel against the portable one at every count of periods 3–40, 200 and 4001
-/// and at 2 000 counts spread over a period of 2^28.
+/// The walk kernel's phasor against the portable one at every count of periods 3–40, 200 and
+/// 4001 and at 2000 counts spread over a period of 2^28: a walk of one channel with `λ cos θ =
+/// 1`, `λ sin θ = 0` from `p = q = 0` learns `e = 1` as `(p, q) = (c, s)`, the phasor itself
+/// (and its output and the advanced count are compared too); the gap phasor squared and not
+/// alternately (it rotates the channel's phasor after its output: a wrong gap shows in the
+/// next check, which runs from the next count).
 fn phasors() -> bool {
     let mut t = Tally::default();
+    let Ok(unit) = AfcLearning::new(1.0_f32, 0.0) else {
+        t.see(false);
+        return t.report("phasor");
+    };
+    let bank = [unit];
+    let run = [WalkSegment::new(0, 0, 1, 0)];
     let mut one = |count: u32, m: u32| {
-        let Some(p) = NonZeroU32::new(m) else {
+        let phase =
+            NonZeroU32::new(m).and_then(|p| WalkPhase::new(1, p, rad(m), count.is_multiple_of(2)));
+        let Some(plan) = phase.and_then(|p| WalkPlan::<f32, 1>::new(&run, 1, p)) else {
             t.see(false);
             return;
         };
-        let (ca, sa) = <f32 as Sample>::phasor(count, p, rad(m));
-        let (cb, sb) = portable::phasor(count, p, rad(m));
-        t.see(same(ca, cb) && same(sa, sb));
+        let (mut pa, mut pb) = ([[0.0_f32; 2]], [[0.0_f32; 2]]);
+        let (mut ca, mut cb) = (count, count);
+        let (mut ua, mut ub) = ([0.0_f32], [0.0_f32]);
+        <f32 as Sample>::afc_walk(&plan, &[&bank], &mut [&mut pa], 1.0, &mut ca, &mut ua);
+        portable::walk(&plan, &[&bank], &mut [&mut pb], 1.0, &mut cb, &mut ub);
+        let [[p, q]] = pa;
+        let [[pr, qr]] = pb;
+        t.see(same(p, pr) && same(q, qr) && same(ua[0], ub[0]) && ca == cb);
     };
     for m in (3..=40).chain([200, 4001]) {
         for count in 0..m {

@@ -55,7 +55,7 @@ pub use bank::{AfcBank, AfcBankState, GapPhasor, RotationPlan};
 pub use channel::{AfcChannel, AfcChannelState};
 pub(crate) use learning::output;
 pub use learning::AfcLearning;
-pub(crate) use oscillator::phasor_portable;
+pub(crate) use oscillator::phasor;
 #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
 pub(crate) use oscillator::F32_COEFFS;
 pub use oscillator::{Oscillator, MAX_PERIOD};

@@ -157,21 +157,9 @@ pub(super) fn advance(count: &mut u32, step: u32, period: u32) {
     };
 }
 
-/// `(cos, sin)` of `2π count/period` for `count < period ≤ MAX_PERIOD` (module docs), by the
-/// sample type's kernel ([`Sample::phasor`]: [`phasor_portable`], or the same operations in
-/// assembly).
-#[inline(always)]
-pub(super) fn phasor<F: Sample>(
-    count: u32,
-    period: NonZeroU32,
-    rad_per_quarter_count: F,
-) -> (F, F) {
-    F::phasor(count, period, rad_per_quarter_count)
-}
-
 /// The polynomials' coefficients in `f32` (`SIN_COEFFS`, `COS_COEFFS` rounded), as the `f32`
 /// evaluation reads them: `S1 S2 S3 C1 C2 C3 C4 1` (the Arm kernel loads them in one `vldm`;
-/// the firmware's `kernel_check` compares its phasors with [`phasor_portable`]'s bits).
+/// the firmware's `kernel_check` compares its phasors with [`phasor`]'s bits).
 #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
 pub(crate) const F32_COEFFS: [f32; 8] = [
     SIN_COEFFS[0] as f32,
@@ -184,10 +172,11 @@ pub(crate) const F32_COEFFS: [f32; 8] = [
     1.0,
 ];
 
-/// [`phasor`] in plain Rust (module docs): the exact quadrant reduction, then the short
-/// polynomials (or `sin_cos` for `f64`).
+/// `(cos, sin)` of `2π count/period` for `count < period ≤ MAX_PERIOD` (module docs): the
+/// exact quadrant reduction, then the short polynomials (or `sin_cos` for `f64`). (The Arm
+/// walk kernel evaluates the same operations in assembly.)
 #[inline(always)]
-pub(crate) fn phasor_portable<F: Sample>(
+pub(crate) fn phasor<F: Sample>(
     count: u32,
     period: NonZeroU32,
     rad_per_quarter_count: F,

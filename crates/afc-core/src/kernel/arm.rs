@@ -32,7 +32,6 @@ use super::{portable, Block, WalkPlan};
 use crate::afc::{AfcLearning, F32_COEFFS};
 use crate::biquad::{Biquad, Df2tState};
 use crate::sos::{SosCascade, SosState};
-use core::num::NonZeroU32;
 
 /// [`portable::biquad_tick`]: coefficients and state in one `vldm` each; the new state is
 /// stored (one `vstm`) only once `s1 + s2` is finite, else [`biquad_recover`] runs from the
@@ -539,7 +538,10 @@ pub(super) fn afc_walk<const B: usize>(
 
 /// The whole walk along `plan` (`#[repr(C)]`: runs at 0, their number at 32, the grid's
 /// harmonic at 40, period at 44, `π/(2M)` at 48, squared flag at 52): the count advanced
-/// (stored back), [`phasor_kernel`]'s base phasor at the old count (into `s1`, `s2`; the error
+/// (stored back), the base phasor at the old count ([`portable::phasor`]'s operations: the
+/// integer reduction with `udiv` and `mls`, both polynomials with their coefficients loaded
+/// in one `vldm` straight into the Horner accumulators, the quadrant's swap and signs by
+/// `vneg`) (into `s1`, `s2`; the error
 /// kept in `lr` meanwhile), the gap phasor (`s3`, `s4`: the base phasor or its square, as
 /// [`portable::walk_phasors`]), then per run its extra rotations (in place, through `s6`,
 /// `s7`), the addresses of its first channel's constants and `[p, q]` and of its bank's sum,
@@ -687,76 +689,8 @@ unsafe extern "C" fn afc_walk_kernel<const B: usize>(
     )
 }
 
-/// The `f32` polynomial coefficients where [`phasor_kernel`] loads them (one `vldm`).
+/// The `f32` polynomial coefficients where [`afc_walk_kernel`] loads them (one `vldm`).
 static PHASOR_COEFFS: [f32; 8] = F32_COEFFS;
-
-/// A phasor `(cos, sin)` (`s0`, `s1` under AAPCS-VFP).
-#[repr(C)]
-struct Phasor {
-    c: f32,
-    s: f32,
-}
-
-/// [`portable::phasor`] for `f32`.
-#[inline(always)]
-pub(super) fn phasor(count: u32, period: NonZeroU32, rad_per_quarter_count: f32) -> (f32, f32) {
-    let p = phasor_kernel(count, period, rad_per_quarter_count);
-    (p.c, p.s)
-}
-
-/// [`portable::phasor`]: the integer reduction (`udiv`, `mls`), `x = r · π/(2M)`, both
-/// polynomials with their coefficients loaded in one `vldm` straight into the Horner
-/// accumulators (`vmla` of `u` and the next inner value: `c_k + u·t`, as Rust's), and the
-/// quadrant's swap and signs (`vneg`, exact).
-#[unsafe(naked)]
-extern "C" fn phasor_kernel(count: u32, period: NonZeroU32, rad_per_quarter_count: f32) -> Phasor {
-    core::arch::naked_asm!(
-        ".fpu fpv4-sp-d16",
-        "lsls r2, r0, #3",
-        "add r2, r2, r1",
-        "lsrs r2, r2, #1",
-        "udiv r2, r2, r1",           // q = ⌊(8c + M)/2⌋ / M
-        "lsls r3, r0, #2",
-        "mls r3, r2, r1, r3",        // r = 4c − qM
-        "vmov s1, r3",
-        "vcvt.f32.s32 s1, s1",
-        "vmul.f32 s1, s1, s0",       // x
-        "movw r12, :lower16:{coeffs}",
-        "movt r12, :upper16:{coeffs}",
-        "vldmia r12, {{s2-s9}}",     // S1 S2 S3 C1 C2 C3 C4 1
-        "vmul.f32 s10, s1, s1",      // u = x²
-        "vmla.f32 s3, s10, s4",      // S2 + u S3
-        "vmla.f32 s2, s10, s3",      // S1 + u (…)
-        "vmul.f32 s11, s1, s10",     // x u
-        "vmla.f32 s1, s11, s2",      // sin x = x + x u (…)
-        "vmla.f32 s7, s10, s8",      // C3 + u C4
-        "vmla.f32 s6, s10, s7",      // C2 + u (…)
-        "vmla.f32 s5, s10, s6",      // C1 + u (…)
-        "vmla.f32 s9, s10, s5",      // cos x = 1 + u (…)
-        "and r2, r2, #3",
-        "cmp r2, #1",
-        "beq 1f",
-        "cmp r2, #2",
-        "beq 2f",
-        "cmp r2, #3",
-        "beq 3f",
-        "vmov.f32 s0, s9",           // (cos, sin)
-        "bx lr",
-        "1:",
-        "vneg.f32 s0, s1",           // (−sin, cos)
-        "vmov.f32 s1, s9",
-        "bx lr",
-        "2:",
-        "vneg.f32 s0, s9",           // (−cos, −sin)
-        "vneg.f32 s1, s1",
-        "bx lr",
-        "3:",
-        "vmov.f32 s0, s1",           // (sin, −cos)
-        "vneg.f32 s1, s9",
-        "bx lr",
-        coeffs = sym PHASOR_COEFFS,
-    )
-}
 
 /// [`portable::chain_summing`] for `C ≥ 1` controller and `NN ≥ 1` notch sections: one call
 /// for both cascades.
