@@ -478,3 +478,75 @@ fn the_walk_is_planned_where_the_banks_share_a_grid() {
     assert_eq!(runs(&pair(&[1, 3, 5], &[2, 4, 6])), None); // gap 2 from 1 and from 2
     assert_eq!(runs(&pair(&[1, 3, 5], &[3, 7, 9])), None); // harmonic 3 in both
 }
+
+/// Two or three chains whose banks share one grid and split runs of its harmonics between
+/// them (each bank 2–5 channels, its first run early enough to share the grid's base phasor,
+/// a run of two consecutive grid harmonics in each so that its gap is the grid's; some chains
+/// clip): what the walk is planned for.
+fn walkable<F: Sample>(rng: &mut Rng) -> MisoController<F, 3, 2, 4, 5, 0> {
+    let period = [200, 120, 1000][rng.below(3) as usize];
+    let (first, gap) = [(1, 2), (2, 2), (1, 1), (3, 3), (5, 2)][rng.below(5) as usize];
+    let n_act = 2 + rng.below(2) as usize;
+    let mut owned: Vec<Vec<u32>> = std::vec![Vec::new(); n_act];
+    let mut h = first;
+    let mut turn = 0;
+    while 2 * (h + 3 * gap) < period && owned.iter().any(|v| v.len() < 4) {
+        // every bank's first run in turn, then runs to random banks, sometimes a gap
+        let k = if turn < n_act {
+            turn
+        } else {
+            rng.below(n_act as u64) as usize
+        };
+        turn += 1;
+        if let Some(v) = owned.get_mut(k).filter(|v| v.len() < 4) {
+            for _ in 0..2 {
+                v.push(h);
+                h += gap;
+            }
+        }
+        h += gap * rng.below(2) as u32;
+    }
+    let chains: Vec<ActuatorChain<F, 2, 4, 5>> = owned
+        .iter()
+        .enumerate()
+        .map(|(i, hs)| {
+            chain::<F, 5>(i, 200.0 + 150.0 * i as f64)
+                .with_bank(bank(hs, period, 1e-3, &[], &[]), Injection::BeforeNotch)
+        })
+        .collect();
+    MisoController::new(&chains, AfcBank::empty(), Injection::ControllerInput).unwrap()
+}
+
+/// The walk against bank by bank on random walkable layouts, `f32` and `f64`: the same
+/// controller with its walk removed gives the same bits for every output of every tick and
+/// for the learned state, through NaN/±inf errors, clipping, overflows and the bank
+/// disturbances of [`disturb_state`] (switches, disabled channels, phase resets).
+#[test]
+fn the_walk_gives_the_bits_of_bank_by_bank() {
+    fn check<F: Sample>() -> usize {
+        let mut rng = Rng(0x3a1c_0000_0000_0042);
+        let mut walked = 0;
+        for i in 0..40 {
+            let ctl = walkable::<F>(&mut rng);
+            if ctl.walk.is_none() {
+                continue;
+            }
+            walked += 1;
+            let by_bank = MisoController { walk: None, ..ctl };
+            let mut cov = Coverage::default();
+            let seed = 500 + i;
+            let (a, b) = (
+                run(&ctl, 3000, seed, true, &mut cov),
+                run(&by_bank, 3000, seed, true, &mut cov),
+            );
+            let plan = ctl.walk.map(|w| w.segments().to_vec());
+            assert_eq!(a, b, "layout {i}: runs {plan:?}");
+        }
+        walked
+    }
+    let (w32, w64) = (check::<f32>(), check::<f64>());
+    assert!(
+        w32 >= 25 && w64 >= 25,
+        "walks planned: {w32} f32, {w64} f64 of 40"
+    );
+}
