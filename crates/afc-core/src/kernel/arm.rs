@@ -33,6 +33,99 @@ use crate::afc::{AfcLearning, F32_COEFFS};
 use crate::biquad::{Biquad, Df2tState};
 use crate::sos::{SosCascade, SosState};
 
+/// The assembler macros `nanoservo_even` and `nanoservo_odd` of the unchecked section kernels
+/// ([`cascade_summing_kernel`], [`chain_summing_kernel`]): one DF2T section, its coefficients
+/// from `r0` and its old state from `r1` (both pointers advanced), the new state to `r2`
+/// (advanced), its `s1 + s2` added to the running sum in `s11` (`s12` scratch). `even` takes
+/// the section's input in `s0` and leaves its output in `s8` (state in `s8`, `s9`, the new
+/// `s2` in `s10`); `odd` takes it in `s8` and leaves it in `s0` (state in `s0`, `s1`, the new
+/// `s2` in `s2`). The order of [`portable::df2t`]: `y = s1 + b0 x`, `s1 ← (s2 + b1 x) − a1 y`,
+/// `s2 ← b2 x − a2 y`.
+macro_rules! summing_sections {
+    () => {
+        concat!(
+            ".macro nanoservo_even\n",
+            "vldmia r0!, {{s3-s7}}\n",
+            "vldmia r1!, {{s8-s9}}\n",
+            "vmla.f32 s8, s3, s0\n",
+            "vmla.f32 s9, s4, s0\n",
+            "vmul.f32 s10, s5, s0\n",
+            "vmls.f32 s9, s6, s8\n",
+            "vmls.f32 s10, s7, s8\n",
+            "vstmia r2!, {{s9-s10}}\n",
+            "vadd.f32 s12, s9, s10\n",
+            "vadd.f32 s11, s11, s12\n",
+            ".endm\n",
+            ".macro nanoservo_odd\n",
+            "vldmia r0!, {{s3-s7}}\n",
+            "vldmia r1!, {{s0-s1}}\n",
+            "vmla.f32 s0, s3, s8\n",
+            "vmla.f32 s1, s4, s8\n",
+            "vmul.f32 s2, s5, s8\n",
+            "vmls.f32 s1, s6, s0\n",
+            "vmls.f32 s2, s7, s0\n",
+            "vstmia r2!, {{s1-s2}}\n",
+            "vadd.f32 s12, s1, s2\n",
+            "vadd.f32 s11, s11, s12\n",
+            ".endm",
+        )
+    };
+}
+
+/// The assembler macro `nanoservo_channel l, p, c, s, cn, sn` of the AFC kernels
+/// ([`afc_segment_kernel`], [`afc_walk_kernel`]): one plain channel learning from `e` (`s0`) at
+/// the phasor `(c, s)`, its constants from `l` (`λ cos θ`, `λ sin θ` and the two it does not
+/// read, which keeps the 16-byte stride in one `vldm`) and its `[p, q]` at `p` (both advanced),
+/// its output `p c + q s` added to the sum in `s5`, then the phasor rotated by the gap phasor
+/// (`s3`, `s4`) into `(cn, sn)` (`s8`–`s15` scratch). The order of [`AfcLearning`]'s plain
+/// update and output and of the rotation `(c cg − s sg, s cg + c sg)`.
+/// `n` sections (`n ≥ 1`, an assembler expression: a `const` operand's placeholder) of
+/// [`summing_sections`] from the input in `s0`, their output left in `s0`.
+macro_rules! summing_run {
+    ($n:literal) => {
+        concat!(
+            "nanoservo_even\n",
+            ".rept (",
+            $n,
+            " - 1) / 2\n",
+            "nanoservo_odd\n",
+            "nanoservo_even\n",
+            ".endr\n",
+            ".if (",
+            $n,
+            " - 1) % 2\n",
+            "nanoservo_odd\n",
+            ".else\n",
+            "vmov.f32 s0, s8\n",
+            ".endif",
+        )
+    };
+}
+
+macro_rules! afc_channel {
+    () => {
+        concat!(
+            ".macro nanoservo_channel l, p, c, s, cn, sn\n",
+            "vldmia \\l!, {{s8-s11}}\n",
+            "vldmia \\p, {{s12-s13}}\n",
+            "vmul.f32 s14, s8, \\c\n",
+            "vmls.f32 s14, s9, \\s\n",
+            "vmul.f32 s15, s8, \\s\n",
+            "vmla.f32 s15, s9, \\c\n",
+            "vmla.f32 s12, s0, s14\n",
+            "vmla.f32 s13, s0, s15\n",
+            "vstmia \\p!, {{s12-s13}}\n",
+            "vmla.f32 s5, s12, \\c\n",
+            "vmla.f32 s5, s13, \\s\n",
+            "vmul.f32 \\cn, \\c, s3\n",
+            "vmls.f32 \\cn, \\s, s4\n",
+            "vmul.f32 \\sn, \\s, s3\n",
+            "vmla.f32 \\sn, \\c, s4\n",
+            ".endm",
+        )
+    };
+}
+
 /// [`portable::biquad_tick`]: coefficients and state in one `vldm` each; the new state is
 /// stored (one `vstm`) only once `s1 + s2` is finite, else [`biquad_recover`] runs from the
 /// untouched state.
@@ -369,28 +462,12 @@ unsafe extern "C" fn afc_segment_kernel(
     core::arch::naked_asm!(
         ".fpu fpv4-sp-d16",
         // e s0, phasor (c s), gap (cg s3, sg s4), sum s5; channel at (c, s) into (cn, sn)
-        ".macro nanoservo_channel c, s, cn, sn",
-        "vldmia r0!, {{s8-s11}}", // λ cos θ, λ sin θ (retain, limit² unused)
-        "vldmia r1, {{s12-s13}}", // p q
-        "vmul.f32 s14, s8, \\c",  // λc c
-        "vmls.f32 s14, s9, \\s",  //   − λs s
-        "vmul.f32 s15, s8, \\s",  // λc s
-        "vmla.f32 s15, s9, \\c",  //   + λs c
-        "vmla.f32 s12, s0, s14",  // p + e (λc c − λs s)
-        "vmla.f32 s13, s0, s15",  // q + e (λc s + λs c)
-        "vstmia r1!, {{s12-s13}}",
-        "vmla.f32 s5, s12, \\c",  // sum + p c
-        "vmla.f32 s5, s13, \\s",  //   + q s
-        "vmul.f32 \\cn, \\c, s3", // c cg
-        "vmls.f32 \\cn, \\s, s4", //   − s sg
-        "vmul.f32 \\sn, \\s, s3", // s cg
-        "vmla.f32 \\sn, \\c, s4", //   + c sg
-        ".endm",
+        afc_channel!(),
         "2:",
-        "nanoservo_channel s1, s2, s6, s7",
+        "nanoservo_channel r0, r1, s1, s2, s6, s7",
         "subs r2, r2, #1",
         "beq 3f",
-        "nanoservo_channel s6, s7, s1, s2",
+        "nanoservo_channel r0, r1, s6, s7, s1, s2",
         "subs r2, r2, #1",
         "bne 2b",
         ".purgem nanoservo_channel",
@@ -459,42 +536,8 @@ unsafe extern "C" fn cascade_summing_kernel<const N: usize>(
     core::arch::naked_asm!(
         ".fpu fpv4-sp-d16",
         "vmov.f32 s11, s1",
-        // a section from `s0` into `s8` (state in s8 s9, new s2 in s10)
-        ".macro nanoservo_even",
-        "vldmia r0!, {{s3-s7}}",
-        "vldmia r1!, {{s8-s9}}",
-        "vmla.f32 s8, s3, s0",
-        "vmla.f32 s9, s4, s0",
-        "vmul.f32 s10, s5, s0",
-        "vmls.f32 s9, s6, s8",
-        "vmls.f32 s10, s7, s8",
-        "vstmia r2!, {{s9-s10}}",
-        "vadd.f32 s12, s9, s10",
-        "vadd.f32 s11, s11, s12",
-        ".endm",
-        // a section from `s8` into `s0` (state in s0 s1, new s2 in s2)
-        ".macro nanoservo_odd",
-        "vldmia r0!, {{s3-s7}}",
-        "vldmia r1!, {{s0-s1}}",
-        "vmla.f32 s0, s3, s8",
-        "vmla.f32 s1, s4, s8",
-        "vmul.f32 s2, s5, s8",
-        "vmls.f32 s1, s6, s0",
-        "vmls.f32 s2, s7, s0",
-        "vstmia r2!, {{s1-s2}}",
-        "vadd.f32 s12, s1, s2",
-        "vadd.f32 s11, s11, s12",
-        ".endm",
-        "nanoservo_even",
-        ".rept ({n} - 1) / 2",
-        "nanoservo_odd",
-        "nanoservo_even",
-        ".endr",
-        ".if ({n} - 1) % 2",
-        "nanoservo_odd",
-        ".else",
-        "vmov.f32 s0, s8",
-        ".endif",
+        summing_sections!(),
+        summing_run!("{n}"),
         ".purgem nanoservo_even",
         ".purgem nanoservo_odd",
         "vmov.f32 s1, s11",
@@ -628,23 +671,7 @@ unsafe extern "C" fn afc_walk_kernel<const B: usize>(
         "16:",
         "vmov s0, lr",              // e
         "ldr r12, [r0, #32]",       // runs (≥ 1)
-        ".macro nanoservo_channel c, s, cn, sn",
-        "vldmia r5!, {{s8-s11}}",   // λ cos θ, λ sin θ (retain, limit² unused)
-        "vldmia r6, {{s12-s13}}",   // p q
-        "vmul.f32 s14, s8, \\c",
-        "vmls.f32 s14, s9, \\s",
-        "vmul.f32 s15, s8, \\s",
-        "vmla.f32 s15, s9, \\c",
-        "vmla.f32 s12, s0, s14",
-        "vmla.f32 s13, s0, s15",
-        "vstmia r6!, {{s12-s13}}",
-        "vmla.f32 s5, s12, \\c",
-        "vmla.f32 s5, s13, \\s",
-        "vmul.f32 \\cn, \\c, s3",
-        "vmls.f32 \\cn, \\s, s4",
-        "vmul.f32 \\sn, \\s, s3",
-        "vmla.f32 \\sn, \\c, s4",
-        ".endm",
+        afc_channel!(),
         "1:",
         "ldrh r4, [r0, #0]",        // bank
         "ldrh r5, [r0, #2]",        // start
@@ -669,10 +696,10 @@ unsafe extern "C" fn afc_walk_kernel<const B: usize>(
         "add lr, r3, r4, lsl #2",   // &accs[bank]
         "vldr s5, [lr]",
         "4:",
-        "nanoservo_channel s1, s2, s6, s7",
+        "nanoservo_channel r5, r6, s1, s2, s6, s7",
         "subs r7, r7, #1",
         "beq 5f",
-        "nanoservo_channel s6, s7, s1, s2",
+        "nanoservo_channel r5, r6, s6, s7, s1, s2",
         "subs r7, r7, #1",
         "bne 4b",
         "b 6f",
@@ -739,56 +766,15 @@ unsafe extern "C" fn chain_summing_kernel<const C: usize, const NN: usize>(
         "ldr r12, [sp]",            // notch state
         "vmov.f32 s13, s1",         // a
         "vmov.f32 s11, s2",         // sum
-        ".macro nanoservo_even",
-        "vldmia r0!, {{s3-s7}}",
-        "vldmia r1!, {{s8-s9}}",
-        "vmla.f32 s8, s3, s0",
-        "vmla.f32 s9, s4, s0",
-        "vmul.f32 s10, s5, s0",
-        "vmls.f32 s9, s6, s8",
-        "vmls.f32 s10, s7, s8",
-        "vstmia r2!, {{s9-s10}}",
-        "vadd.f32 s12, s9, s10",
-        "vadd.f32 s11, s11, s12",
-        ".endm",
-        ".macro nanoservo_odd",
-        "vldmia r0!, {{s3-s7}}",
-        "vldmia r1!, {{s0-s1}}",
-        "vmla.f32 s0, s3, s8",
-        "vmla.f32 s1, s4, s8",
-        "vmul.f32 s2, s5, s8",
-        "vmls.f32 s1, s6, s0",
-        "vmls.f32 s2, s7, s0",
-        "vstmia r2!, {{s1-s2}}",
-        "vadd.f32 s12, s1, s2",
-        "vadd.f32 s11, s11, s12",
-        ".endm",
+        summing_sections!(),
         // the controller, `s0` in
-        "nanoservo_even",
-        ".rept ({c} - 1) / 2",
-        "nanoservo_odd",
-        "nanoservo_even",
-        ".endr",
-        ".if ({c} - 1) % 2",
-        "nanoservo_odd",
-        "vadd.f32 s0, s0, s13",     // its output (in s0) + a
-        ".else",
-        "vadd.f32 s0, s8, s13",     // its output (in s8) + a
-        ".endif",
+        summing_run!("{c}"),
+        "vadd.f32 s0, s0, s13",     // its output + a
         // the notches in place, `s0` in
         "mov r0, r3",
         "mov r1, r12",
         "mov r2, r12",
-        "nanoservo_even",
-        ".rept ({nn} - 1) / 2",
-        "nanoservo_odd",
-        "nanoservo_even",
-        ".endr",
-        ".if ({nn} - 1) % 2",
-        "nanoservo_odd",
-        ".else",
-        "vmov.f32 s0, s8",
-        ".endif",
+        summing_run!("{nn}"),
         ".purgem nanoservo_even",
         ".purgem nanoservo_odd",
         "vmov.f32 s1, s11",
