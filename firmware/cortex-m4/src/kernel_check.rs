@@ -253,8 +253,53 @@ fn summing<const N: usize>(sections: &[Biquad<f32>; 5], t: &mut Tally) {
     }
 }
 
+/// A chain's two cascades in one call (`chain_summing`: controller into a new state, plus the
+/// AFC addend `a`, notches in place) against the portable composition, `C` and `NN` sections.
+fn chain<const C: usize, const NN: usize>(sections: &[Biquad<f32>; 5], t: &mut Tally) {
+    let pick = |off: usize| -> [Biquad<f32>; 5] {
+        core::array::from_fn(|i| sections[(off + i) % sections.len()])
+    };
+    let (cs, ns) = (pick(1), pick(3));
+    let (Ok(ctl), Ok(notch)) = (
+        SosCascade::<f32, C>::from_sections(1.0, &cs[..C]),
+        SosCascade::<f32, NN>::from_sections(1.0, &ns[..NN]),
+    ) else {
+        t.see(false);
+        return;
+    };
+    let zero = (SosState::default(), SosState::default());
+    let ((mut ca, mut na), (mut cb, mut nb)) = (zero, zero);
+    let (mut sum_a, mut sum_b) = (0.0_f32, 0.0_f32);
+    let regs = |s: &[u32; 16]| {
+        s.map(|v| {
+            if f32::from_bits(v).is_nan() {
+                0x7fc0_0000
+            } else {
+                v
+            }
+        })
+    };
+    for i in 0..TICKS {
+        if i % 50 == 0 {
+            ((ca, na), (cb, nb), sum_a, sum_b) = (zero, zero, 0.0, 0.0);
+        }
+        let (x, a) = (sample(i, 1.0), 0.3 * super::input(i + 7));
+        let (mut new_a, mut new_b) = (SosState::default(), SosState::default());
+        let (ya, sa) =
+            <f32 as Sample>::chain_summing(&ctl, &ca, &mut new_a, &notch, &mut na, x, a, sum_a);
+        let (yb, sb) = portable::chain_summing(&ctl, &cb, &mut new_b, &notch, &mut nb, x, a, sum_b);
+        t.see(same_or_nan(ya, yb) && same_or_nan(sa, sb));
+        t.see(regs(&registers(&new_a)) == regs(&registers(&new_b)));
+        t.see(regs(&registers(&na)) == regs(&registers(&nb)));
+        (ca, cb, sum_a, sum_b) = (new_a, new_b, sa, sb);
+    }
+}
+
 fn summings(sections: &[Biquad<f32>; 5]) -> bool {
     let mut t = Tally::default();
+    chain::<1, 1>(sections, &mut t);
+    chain::<2, 4>(sections, &mut t);
+    chain::<3, 2>(sections, &mut t);
     summing::<1>(sections, &mut t);
     summing::<2>(sections, &mut t);
     summing::<3>(sections, &mut t);
