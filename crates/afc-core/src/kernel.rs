@@ -19,7 +19,7 @@
 //!
 //! The trait is sealed: it exists to pick a kernel, not to be implemented elsewhere.
 
-use crate::afc::AfcLearning;
+use crate::afc::{AfcError, AfcLearning};
 use crate::biquad::{Biquad, Df2tState};
 use crate::sos::{SosCascade, SosState};
 use core::num::NonZeroU32;
@@ -82,15 +82,22 @@ pub struct WalkPhase<F> {
 }
 
 impl<F> WalkPhase<F> {
-    /// The grid of harmonic `step` (`< period`) of a period of `period` samples, `π/(2M)` rad
-    /// in `F`, gap phasor squared or not (type docs; `None` if `step ≥ period`).
+    /// The grid of harmonic `step` of a period of `period` samples, `π/(2M)` rad in `F`, gap
+    /// phasor squared or not (type docs). Errors: [`AfcError::HarmonicOutOfRange`] unless
+    /// `0 < 2·step < period` (a bank's base harmonic always is).
     pub fn new(
         step: u32,
         period: NonZeroU32,
         rad_per_quarter_count: F,
         squared: bool,
-    ) -> Option<Self> {
-        (step < period.get()).then_some(Self {
+    ) -> Result<Self, AfcError> {
+        if step == 0 || 2 * u64::from(step) >= u64::from(period.get()) {
+            return Err(AfcError::HarmonicOutOfRange {
+                harmonic: step,
+                period_samples: period.get(),
+            });
+        }
+        Ok(Self {
             step,
             period,
             rad_per_quarter_count,
@@ -127,26 +134,54 @@ pub struct WalkPlan<F, const B: usize> {
 }
 
 impl<F: Copy, const B: usize> WalkPlan<F, B> {
-    /// The plan of `segments` over `banks` banks on the grid `phase` (`None` if there is no
-    /// run or more than [`MAX_WALK_SEGMENTS`], or a run is empty, does not fit its bank or
-    /// names a bank `≥ banks`).
-    pub fn new(segments: &[WalkSegment], banks: usize, phase: WalkPhase<F>) -> Option<Self> {
-        let fits = |s: &WalkSegment| {
-            usize::from(s.bank) < banks
-                && s.len > 0
-                && usize::from(s.start) + usize::from(s.len) <= B
-        };
-        if segments.is_empty() || segments.len() > MAX_WALK_SEGMENTS || !segments.iter().all(fits) {
-            return None;
+    /// The plan of `segments` over `banks` banks on the grid `phase`. Errors:
+    /// [`AfcError::InvalidWalk`] if there is no run or more than [`MAX_WALK_SEGMENTS`], or a
+    /// run has no channel, does not fit its bank's `B` slots or names a bank `≥ banks`.
+    ///
+    /// ```
+    /// use afc_core::kernel::{WalkPhase, WalkPlan, WalkSegment};
+    /// use core::num::NonZeroU32;
+    /// let m = NonZeroU32::new(200).unwrap();
+    /// let phase = WalkPhase::new(1, m, core::f32::consts::FRAC_PI_2 / 200.0, true).unwrap();
+    /// // Table 6: lower 1…9, upper 11…19, lower 21
+    /// let runs = [WalkSegment::new(0, 0, 5, 0), WalkSegment::new(1, 0, 5, 0), WalkSegment::new(0, 5, 1, 0)];
+    /// assert!(WalkPlan::<f32, 6>::new(&runs, 2, phase).is_ok());
+    /// assert!(WalkPlan::<f32, 5>::new(&runs, 2, phase).is_err()); // channel 5 of 5 slots
+    /// ```
+    pub fn new(
+        segments: &[WalkSegment],
+        banks: usize,
+        phase: WalkPhase<F>,
+    ) -> Result<Self, AfcError> {
+        let wrong = |index, reason| Err(AfcError::InvalidWalk { index, reason });
+        if segments.is_empty() || segments.len() > MAX_WALK_SEGMENTS {
+            return wrong(segments.len(), "a walk has 1 to MAX_WALK_SEGMENTS = 4 runs");
+        }
+        for (index, s) in segments.iter().enumerate() {
+            if s.len == 0 {
+                return wrong(index, "has no channel");
+            }
+            if usize::from(s.bank) >= banks {
+                return wrong(index, "names a bank beyond the walk's banks");
+            }
+            if usize::from(s.start) + usize::from(s.len) > B {
+                return wrong(index, "reaches beyond its bank's channel slots");
+            }
         }
         let mut all = [WalkSegment::new(0, 0, 0, 0); MAX_WALK_SEGMENTS];
         all.iter_mut()
             .zip(segments)
             .for_each(|(slot, s)| *slot = *s);
-        Some(Self {
+        let count = |n: usize| {
+            u32::try_from(n).map_err(|_| AfcError::InvalidWalk {
+                index: n,
+                reason: "too many banks",
+            })
+        };
+        Ok(Self {
             segments: all,
-            len: u32::try_from(segments.len()).ok()?,
-            banks: u32::try_from(banks).ok()?,
+            len: count(segments.len())?,
+            banks: count(banks)?,
             phase,
         })
     }

@@ -643,6 +643,7 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
             self.rad_per_quarter_count,
             self.gap_phasor == GapPhasor::BaseSquared,
         )
+        .ok()
     }
 
     /// Both phase counts one tick on.

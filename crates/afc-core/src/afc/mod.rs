@@ -164,6 +164,14 @@ pub enum AfcError {
         /// which constant
         what: &'static str,
     },
+    /// A walk over several banks ([`crate::kernel::WalkPlan`]) with a run that does not fit:
+    /// no channel, beyond its bank's slots, a bank index out of range, or too many runs.
+    InvalidWalk {
+        /// the run (for a wrong number of runs: how many were given)
+        index: usize,
+        /// what is wrong with it
+        reason: &'static str,
+    },
 }
 
 impl fmt::Display for AfcError {
@@ -230,6 +238,9 @@ impl fmt::Display for AfcError {
             ),
             Self::NotRepresentable { what } => {
                 write!(f, "AFC design constant {what} is not representable in the float type")
+            }
+            Self::InvalidWalk { index, reason } => {
+                write!(f, "AFC walk run {index}: {reason}")
             }
         }
     }

@@ -84,7 +84,7 @@ pub(super) fn plan<F: Sample, const B: usize>(
         *cursors.get_mut(k)? += 1;
         previous = Some(h);
     }
-    WalkPlan::new(segments.get(..len)?, banks.len(), phase)
+    WalkPlan::new(segments.get(..len)?, banks.len(), phase).ok()
 }
 
 impl<

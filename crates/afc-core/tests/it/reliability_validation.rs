@@ -4,10 +4,12 @@
 
 use afc_core::afc::{AfcBank, AfcBankState, AfcChannel, AfcError, AfcLearning, Oscillator};
 use afc_core::hysteresis_compensator::{check_ch_params, ChCoefficients, ChParamError};
+use afc_core::kernel::{WalkPhase, WalkPlan, WalkSegment};
 use afc_core::miso::{ActuatorChain, Injection, MisoController, MisoError};
 use afc_core::playback::{Playback, PlaybackError};
 use afc_core::ptos::{Ptos, PtosError};
 use afc_core::{Biquad, FilterError, Fir, Iir, Saturation, SosCascade};
+use core::num::NonZeroU32;
 
 /// `$call` must fail with an error matching `$pat` whose message contains every `$s`.
 macro_rules! rejects {
@@ -456,4 +458,54 @@ fn playback_load_rejects_non_finite_sample_and_keeps_old_table() {
         ["1"]
     );
     assert_eq!(p.len(), 1);
+}
+
+fn period(m: u32) -> NonZeroU32 {
+    NonZeroU32::new(m).unwrap()
+}
+
+#[test]
+fn walk_phase_new_rejects_step_zero_or_at_nyquist() {
+    for step in [0, 100, 150] {
+        rejects!(
+            WalkPhase::new(step, period(200), 1e-3_f32, true),
+            AfcError::HarmonicOutOfRange { .. },
+            [
+                &format!("harmonic {step}"),
+                "200-sample",
+                "0 < 2·harmonic < period"
+            ]
+        );
+    }
+}
+
+#[test]
+fn walk_plan_new_rejects_runs_that_do_not_fit() {
+    let phase = WalkPhase::new(1, period(200), 1e-3_f32, true).unwrap();
+    let run = |bank, start, len| WalkSegment::new(bank, start, len, 0);
+    rejects!(
+        WalkPlan::<f32, 6>::new(&[], 2, phase),
+        AfcError::InvalidWalk { index: 0, .. },
+        ["walk run 0", "1 to MAX_WALK_SEGMENTS = 4 runs"]
+    );
+    rejects!(
+        WalkPlan::<f32, 6>::new(&[run(0, 0, 1); 5], 2, phase),
+        AfcError::InvalidWalk { index: 5, .. },
+        ["walk run 5", "4 runs"]
+    );
+    rejects!(
+        WalkPlan::<f32, 6>::new(&[run(0, 0, 2), run(1, 0, 0)], 2, phase),
+        AfcError::InvalidWalk { index: 1, .. },
+        ["walk run 1", "no channel"]
+    );
+    rejects!(
+        WalkPlan::<f32, 6>::new(&[run(2, 0, 1)], 2, phase),
+        AfcError::InvalidWalk { index: 0, .. },
+        ["walk run 0", "beyond the walk's banks"]
+    );
+    rejects!(
+        WalkPlan::<f32, 6>::new(&[run(0, 0, 5), run(1, 4, 3)], 2, phase),
+        AfcError::InvalidWalk { index: 1, .. },
+        ["walk run 1", "beyond its bank's channel slots"]
+    );
 }
