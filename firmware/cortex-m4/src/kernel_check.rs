@@ -328,9 +328,9 @@ fn phasors() -> bool {
     let bank = [unit];
     let run = [WalkSegment::new(0, 0, 1, 0)];
     let mut one = |count: u32, m: u32| {
-        let phase =
-            NonZeroU32::new(m).and_then(|p| WalkPhase::new(1, p, rad(m), count.is_multiple_of(2)));
-        let Some(plan) = phase.and_then(|p| WalkPlan::<f32, 1>::new(&run, 1, p)) else {
+        let phase = NonZeroU32::new(m)
+            .and_then(|p| WalkPhase::new(1, p, rad(m), count.is_multiple_of(2)).ok());
+        let Some(plan) = phase.and_then(|p| WalkPlan::<f32, 1>::new(&run, 1, p).ok()) else {
             t.see(false);
             return;
         };
@@ -422,8 +422,8 @@ fn afc() -> bool {
             .all(|(&u, &v)| same(u, v))
     };
     for (segments, squared) in [(&proposed[..], true), (&extras[..], false)] {
-        let phase = WalkPhase::new(3, m, rad(200), squared);
-        let Some(plan) = phase.and_then(|p| WalkPlan::<f32, 6>::new(segments, 2, p)) else {
+        let phase = WalkPhase::new(3, m, rad(200), squared).ok();
+        let Some(plan) = phase.and_then(|p| WalkPlan::<f32, 6>::new(segments, 2, p).ok()) else {
             t.see(false);
             continue;
         };
