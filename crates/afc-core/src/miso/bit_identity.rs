@@ -550,3 +550,60 @@ fn the_walk_gives_the_bits_of_bank_by_bank() {
         "walks planned: {w32} f32, {w64} f64 of 40"
     );
 }
+
+/// A state handed from a two-chain controller to a three-chain one of the same type: the
+/// third bank's phase was never advanced, so the walk must look again (its cached finding
+/// covered two chains) and run bank by bank; the same bits as without the walk.
+#[test]
+fn a_state_handed_to_a_controller_with_more_chains_is_looked_at_again() {
+    let mk = |n: usize| {
+        let hs: [&[u32]; 3] = [&[1, 3, 9], &[5, 7], &[11, 13]];
+        let chains: Vec<ActuatorChain<f32, 2, 4, 5>> = (0..n)
+            .map(|i| {
+                chain::<f32, 5>(i, 300.0)
+                    .with_bank(bank(hs[i], 200, 1e-3, &[], &[]), Injection::BeforeNotch)
+            })
+            .collect();
+        MisoController::<f32, 3, 2, 4, 5, 0>::new(
+            &chains,
+            AfcBank::empty(),
+            Injection::ControllerInput,
+        )
+        .unwrap()
+    };
+    let (two, three) = (mk(2), mk(3));
+    assert!(two.walk.is_some() && three.walk.is_some());
+    let outputs = |walk: bool| {
+        let (a, b) = if walk {
+            (two, three)
+        } else {
+            (
+                MisoController { walk: None, ..two },
+                MisoController {
+                    walk: None,
+                    ..three
+                },
+            )
+        };
+        let mut rng = Rng(7);
+        let mut st = a.new_state();
+        let mut d = Digest::new();
+        for k in 0..600 {
+            let ctl = if k < 300 { &a } else { &b };
+            let out = ctl.process(&mut st, error(k, &mut rng));
+            out.commands.iter().for_each(|&u| d.float(u));
+        }
+        // (from rest a channel is time-invariant: its outputs do not show its phase, its
+        // learned p, q do)
+        for i in 0..3 {
+            for j in 0..3 {
+                if let Some((p, q)) = st.chain(i).unwrap().bank().coefficients(j) {
+                    d.float(p);
+                    d.float(q);
+                }
+            }
+        }
+        d.0
+    };
+    assert_eq!(outputs(true), outputs(false));
+}

@@ -114,9 +114,9 @@ impl<
         };
         // the lead bank's enables are part of what `Verified` looks at
         let count = lead_state.bank.phase_count();
-        if !state.walk.agree {
+        if usize::from(state.walk.agreeing) != walk.banks() {
             state.walk = Verified::of(state.chains.iter().take(walk.banks()), count);
-            if !state.walk.agree {
+            if usize::from(state.walk.agreeing) != walk.banks() {
                 return false;
             }
         }
@@ -161,12 +161,14 @@ impl<
 }
 
 /// What the walk found of a state's banks, kept between ticks so that a tick need not look
-/// again: their phases agree and every channel is enabled (`agree`), and every bank's learning
-/// switch is on (`learning`). Only [`MisoState::chain_mut`] can change either (it resets
-/// this); a walk keeps the phases equal. A cache, not state: equal for `==`.
+/// again: that the first `agreeing` chains' banks have equal phases and every channel enabled
+/// (0: not looked, or they do not), and whether every one's learning switch is on. Only
+/// [`MisoState::chain_mut`] can change either (it resets this); a walk keeps the phases
+/// equal; a walk over another number of chains (a state handed to another controller of the
+/// same type) looks again. A cache, not state: equal for `==`.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Verified {
-    agree: bool,
+    agreeing: u8,
     learning: bool,
 }
 
@@ -179,24 +181,26 @@ impl PartialEq for Verified {
 impl Verified {
     /// Nothing known: the next walk looks.
     pub(super) const NOT_YET: Self = Self {
-        agree: false,
+        agreeing: 0,
         learning: false,
     };
 
-    /// Looks at `chains`' banks: `agree` if each is all enabled at base phase count `phase`.
+    /// Looks at `chains`' banks (at most 255: a walk plans over at most 8): all enabled at
+    /// base phase count `phase`?
     fn of<'a, F: Sample + 'a, const C: usize, const NN: usize, const B: usize>(
         chains: impl Iterator<Item = &'a ChainState<F, C, NN, B>>,
         phase: u32,
     ) -> Self {
-        let mut found = Self {
-            agree: true,
-            learning: true,
-        };
+        let (mut agree, mut learning, mut n) = (true, true, 0_u8);
         for st in chains {
-            found.agree &= st.bank.walk_count() == Some(phase);
-            found.learning &= st.bank.is_learning();
+            agree &= st.bank.walk_count() == Some(phase);
+            learning &= st.bank.is_learning();
+            n = n.saturating_add(1);
         }
-        found
+        Self {
+            agreeing: if agree { n } else { 0 },
+            learning,
+        }
     }
 }
 
