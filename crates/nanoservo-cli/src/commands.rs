@@ -359,8 +359,8 @@ fn dispatch(
                 *exit_code = EXIT_UNSTABLE;
             }
             if let Some(dir) = out {
-                crate::run_report::write_outputs(&r, dir)
-                    .map_err(|e| RunError::Scenario(sf::unlocated(&name, e.to_string())))?;
+                // an output that cannot be written is not the scenario's fault (exit 1)
+                crate::run_report::write_outputs(&r, dir)?;
             }
             if inv.json {
                 return to_json(&r.report);

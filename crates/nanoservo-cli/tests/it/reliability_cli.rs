@@ -80,6 +80,30 @@ fn out_naming_a_file_exits_1_with_one_line_naming_it() {
     assert_eq!(std::fs::read_to_string(&f).unwrap(), "keep");
 }
 
+/// `run FILE --out X` of an `[[actuator]]` scenario where X is a file: exit 1 (an output
+/// error, as every other `--out`), one line naming X, X untouched.
+#[test]
+fn run_out_naming_a_file_exits_1_with_one_line_naming_it() {
+    let f = scratch("run-file").join("not-a-dir");
+    std::fs::write(&f, "keep").unwrap();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/piezo_two_mode.toml");
+    let err = one_error_line(
+        &nanoservo(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            f.to_str().unwrap(),
+        ]),
+        1,
+    );
+    assert!(
+        err.contains("not-a-dir") && err.contains("not a folder"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "keep");
+}
+
 /// A write that fails part-way (here `afc-diso/previous.csv` is a directory) must leave the
 /// folder as it was: `reproduce --out` writes into a staging folder and moves the files in
 /// only when all of them can go there (`report::staging`).
