@@ -443,7 +443,7 @@ pub mod portable {
         AfcLearning, Biquad, Block, Df2tState, Float, Sample, SosCascade, SosState, WalkPhase,
         WalkPlan, WalkSegment,
     };
-    use crate::afc::{output, phasor as oscillator_phasor, rotate};
+    use crate::afc::{output, phasor as oscillator_phasor, rotate, square};
     use core::num::NonZeroU32;
 
     /// [`Biquad::process`] in plain Rust.
@@ -623,7 +623,7 @@ pub mod portable {
     pub fn walk_phasors<F: Sample>(phase: WalkPhase<F>, count: u32) -> ((F, F), (F, F)) {
         let (c, s) = phasor(count, phase.period, phase.rad_per_quarter_count);
         let gap = if phase.squared {
-            (c * c - s * s, (c + c) * s)
+            square((c, s))
         } else {
             (c, s)
         };

@@ -628,7 +628,7 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
         let (cb, sb) = phasor(state.base_count, self.period, self.rad_per_quarter_count);
         let gap = match self.gap_phasor {
             GapPhasor::Base => (cb, sb),
-            GapPhasor::BaseSquared => (cb * cb - sb * sb, (cb + cb) * sb),
+            GapPhasor::BaseSquared => square((cb, sb)),
             GapPhasor::Own => phasor(state.gap_count, self.period, self.rad_per_quarter_count),
         };
         ((cb, sb), gap)
@@ -654,6 +654,12 @@ impl<F: Sample, const N: usize> AfcBank<F, N> {
             advance(&mut state.gap_count, self.gap, self.period.get());
         }
     }
+}
+
+/// The phasor `(c, s)` squared: `(c² − s², (c + c) s)` (a bank's gap phasor when `g = 2b`).
+#[inline(always)]
+pub(crate) fn square<F: Sample>((c, s): (F, F)) -> (F, F) {
+    (c * c - s * s, (c + c) * s)
 }
 
 /// The phasor `(c, s)` rotated by the gap phasor `(cg, sg)`: `(c cg − s sg, s cg + c sg)`.

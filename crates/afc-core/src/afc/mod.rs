@@ -50,7 +50,7 @@ mod channel;
 mod learning;
 mod oscillator;
 
-pub(crate) use bank::rotate;
+pub(crate) use bank::{rotate, square};
 pub use bank::{AfcBank, AfcBankState, GapPhasor, RotationPlan};
 pub use channel::{AfcChannel, AfcChannelState};
 pub(crate) use learning::output;
